@@ -1,0 +1,26 @@
+//! # tld-solver — explicit ISPH model of a sloshing rectangular tuned liquid damper
+//!
+//! A 2-D explicit incompressible SPH (ISPH) model of a rectangular tank with damping screens,
+//! simulated in the tank frame with the base acceleration as a body force (DESIGN §3, D1–D15).
+//! The step is assembled once from the [`Scene`]'s effects (DESIGN §4): no screens → no screen
+//! stage, open top → no lid particles, nu = 0 → no viscous pass, probes evaluated only when asked.
+//!
+//! ```no_run
+//! use tld_solver::{Scene, Solver, BaseAccel};
+//! let mut tld = Solver::new(&Scene::t3_with_screens()).unwrap();
+//! tld.advance(0.01, BaseAccel { ax: 0.1, az: 0.0 }).unwrap();
+//! let f = tld.force();
+//! println!("Fx = {} N, Fz = {} N, eta = {:?} m", f.fx, f.fz, tld.probe_elevations());
+//! ```
+
+pub mod kernel;
+pub mod scene;
+pub mod signal;
+mod lattice;
+mod neighbours;
+mod solver;
+mod state;
+
+pub use scene::{DensityOption, ForceMethod, Scene, SceneErrors, SceneProblem, Screen};
+pub use solver::{BaseAccel, Force, Solver, StepError};
+pub use state::SolverState;

@@ -1,0 +1,563 @@
+//! Scene description (DESIGN §4): tank, liquid, numerics, walls, containment, screens,
+//! probes and excitation, read from TOML with serde. Every field has a default equal to
+//! the thesis's T3 tank (chapter 3, Table 3.2), so an empty file is a valid scene.
+//!
+//! [`Scene::validate`] reports every problem at once, each naming the field and the reason.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Rectangular tank geometry (m). x runs from the left wall (0) to the right wall (L), z up.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Tank {
+    /// Interior length L along the excitation (m).
+    pub length: f64,
+    /// Breadth b across the excitation (m); 2-D forces are multiplied by it.
+    pub breadth: f64,
+    /// Still-water depth h (m).
+    pub depth: f64,
+    /// Interior height H (m): height of the side walls, and of the lid when `ceiling`.
+    pub height: f64,
+    /// A lid at `height` (limited freeboard, thesis chapter 5).
+    pub ceiling: bool,
+}
+
+impl Default for Tank {
+    fn default() -> Self {
+        Self { length: 0.966, breadth: 0.966, depth: 0.119, height: 0.42, ceiling: false }
+    }
+}
+
+/// Liquid properties.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Liquid {
+    /// Reference density rho0 (kg/m3).
+    pub rho: f64,
+    /// Kinematic viscosity nu (m2/s); 0 switches the viscous term off (no cost).
+    pub nu: f64,
+    /// Gravitational acceleration g (m/s2), acting along -z.
+    pub g: f64,
+}
+
+impl Default for Liquid {
+    fn default() -> Self {
+        Self { rho: 1000.0, nu: 1.0e-6, g: 9.81 }
+    }
+}
+
+/// Source of the intermediate density rho* in the PPE blend (D6, formulation-notes §4.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityOption {
+    /// Kernel-summation density at x*, normalised by the full-lattice sum: a real volume-drift correction.
+    Summation,
+    /// Continuity density rho0 + dt sum m u*_ij . grad W (Nomeritae 2016): identical to the divergence term.
+    Continuity,
+}
+
+/// Which D13 estimate is reported as the tank force.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceMethod {
+    /// Change of fluid momentum plus body forces (D13 cross-check form, eq. 6.24–6.25): smooth, gives Fz.
+    Momentum,
+    /// Sum of the fluid–wall pair pressure forces plus the screen reactions (Green 2016).
+    Walls,
+}
+
+/// Numerical parameters (D1–D10).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Numerics {
+    /// Named preset (`draft`, `standard`, `fine`); when set it overrides dp and dt (see `presets`).
+    pub preset: Option<String>,
+    /// Particle spacing dp (m).
+    pub dp: f64,
+    /// Smoothing length over particle spacing, h/dp.
+    pub h_dp: f64,
+    /// Internal SPH time step (s), upper bound: communication steps are split into steps of at most dt.
+    pub dt: f64,
+    /// Intermediate density source of the PPE (D6).
+    pub density: DensityOption,
+    /// PPE blend factor alpha of D7 (weight of the density term).
+    pub alpha: f64,
+    /// Laplacian regularisation eta / h (D4).
+    pub eta_h: f64,
+    /// Free-surface threshold: rho_f < this * rho0 gives P = 0 (D9).
+    pub free_surface: f64,
+    /// CFL number of the stability guard: a step stops with an error when dt > cfl * h / u_max.
+    pub cfl: f64,
+    /// Which estimate is reported as Fx, Fz (D13).
+    pub force: ForceMethod,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Self {
+            preset: None,
+            dp: 0.007,
+            h_dp: 1.4,
+            dt: 5.0e-4,
+            density: DensityOption::Summation,
+            alpha: 0.01,
+            eta_h: 0.001,
+            free_surface: 0.9,
+            cfl: 0.1,
+            force: ForceMethod::Momentum,
+        }
+    }
+}
+
+/// Wall particles (D11).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Walls {
+    /// Number of layers of wall particles (≥ 3 so the kernel support 2h is covered).
+    pub layers: usize,
+}
+
+impl Default for Walls {
+    fn default() -> Self {
+        Self { layers: 3 }
+    }
+}
+
+/// Particle containment measures (D15, thesis chapter 4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Containment {
+    /// Support of the wall-velocity Shepard interpolation in q = r/h (2.0 = full kernel; 1.0 = Muta).
+    pub wall_velocity_q: f64,
+    /// Reflect fluid particles found outside the tank back inside (mirror position, reverse normal velocity).
+    pub reflection: bool,
+    /// Buffer zone: skip fluid–wall pressure pairs whose fluid particle moves away from the wall.
+    pub buffer_zone: bool,
+}
+
+impl Default for Containment {
+    fn default() -> Self {
+        Self { wall_velocity_q: 1.0, reflection: true, buffer_zone: false }
+    }
+}
+
+/// One damping screen (D12).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Screen {
+    /// Position as a fraction of the tank length L (0 < x < 1).
+    pub x: f64,
+    /// Pressure-loss coefficient Cl.
+    pub cl: f64,
+    /// Added-mass (inertia) coefficient Cm.
+    pub cm: f64,
+    /// Added-mass area per unit height A_s (m): screen thickness × solidity; 0 for slat screens.
+    pub area: f64,
+}
+
+impl Default for Screen {
+    fn default() -> Self {
+        Self { x: 0.5, cl: 2.16, cm: 0.0, area: 0.0 }
+    }
+}
+
+/// Options shared by all screens (D12).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScreenOptions {
+    /// Screen smoothing length over the fluid smoothing length, h_s / h.
+    pub h_factor: f64,
+    /// Shepard-normalise the interpolated screen velocity (formulation-notes §6).
+    pub shepard: bool,
+}
+
+impl Default for ScreenOptions {
+    fn default() -> Self {
+        Self { h_factor: 3.0, shepard: false }
+    }
+}
+
+/// Wave-height probes (D14).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Probes {
+    /// Probe positions as fractions of L.
+    pub x: Vec<f64>,
+}
+
+impl Default for Probes {
+    fn default() -> Self {
+        Self { x: vec![0.05, 0.5, 0.95] }
+    }
+}
+
+/// A time signal for a standalone run (`tld run`). Accelerations in m/s2, displacements in m.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Signal {
+    /// Identically zero.
+    Zero,
+    /// Acceleration a(t) = amplitude sin(2 pi f t).
+    SineAcceleration {
+        /// Acceleration amplitude (m/s2).
+        amplitude: f64,
+        /// Frequency f (Hz).
+        frequency: f64,
+    },
+    /// Base displacement X(t) = x0 sin(w t); the tank acceleration is -x0 w^2 sin(w t). The liquid
+    /// starts at rest in the tank frame (the initial base velocity x0 w is a rigid translation).
+    SineDisplacement {
+        /// Displacement amplitude X0 (m).
+        x0: f64,
+        /// Frequency f (Hz).
+        frequency: f64,
+    },
+    /// A half-sine acceleration pulse of the given amplitude and duration, starting at t = 0.
+    Pulse {
+        /// Peak acceleration (m/s2).
+        amplitude: f64,
+        /// Pulse duration (s).
+        duration: f64,
+    },
+    /// A table of (t, a) read from a CSV file with two columns; linear interpolation, zero outside.
+    Csv {
+        /// Path of the CSV file (header lines starting with '#' or non-numeric are skipped).
+        path: String,
+    },
+}
+
+impl Default for Signal {
+    fn default() -> Self {
+        Signal::Zero
+    }
+}
+
+/// Base excitation of a standalone run: absolute accelerations of the tank (ax along L, az up).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Excitation {
+    /// Horizontal acceleration signal ax(t).
+    pub ax: Signal,
+    /// Vertical acceleration signal az(t) (up positive, gravity excluded).
+    pub az: Signal,
+    /// Simulated duration of `tld run` (s).
+    pub duration: f64,
+}
+
+/// A complete scene. All sections are optional in TOML.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scene {
+    /// Tank geometry.
+    pub tank: Tank,
+    /// Liquid properties.
+    pub liquid: Liquid,
+    /// Numerical parameters.
+    pub numerics: Numerics,
+    /// Wall particles.
+    pub walls: Walls,
+    /// Containment measures.
+    pub containment: Containment,
+    /// Damping screens (none by default in a scene file; the FMU's default is "0.4,0.6").
+    pub screens: Vec<Screen>,
+    /// Options common to all screens.
+    pub screen_options: ScreenOptions,
+    /// Wave-height probes.
+    pub probes: Probes,
+    /// Excitation for standalone runs (ignored by the FMU, whose inputs are ax, az).
+    pub excitation: Excitation,
+}
+
+/// One problem found in a scene: the field and the reason.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneProblem {
+    /// Dotted field name, e.g. `tank.depth` or `screens[1].x`.
+    pub field: String,
+    /// Why the value is rejected.
+    pub reason: String,
+}
+
+/// Every problem found in a scene at once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneErrors(pub Vec<SceneProblem>);
+
+impl fmt::Display for SceneErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "invalid scene ({} problem{}):", self.0.len(), if self.0.len() == 1 { "" } else { "s" })?;
+        for p in &self.0 {
+            write!(f, "\n  {}: {}", p.field, p.reason)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SceneErrors {}
+
+/// A named accuracy/cost preset: particle spacing and time step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Preset {
+    /// Preset name.
+    pub name: &'static str,
+    /// Particle spacing (m).
+    pub dp: f64,
+    /// Time step (s).
+    pub dt: f64,
+}
+
+/// The named presets (DESIGN §7). Their measured cost and error are in `docs/accuracy-cost.md`.
+pub const PRESETS: [Preset; 3] = [
+    Preset { name: "draft", dp: 0.010, dt: 1.0e-3 },
+    Preset { name: "standard", dp: 0.007, dt: 5.0e-4 },
+    Preset { name: "fine", dp: 0.005, dt: 2.5e-4 },
+];
+
+/// Look a preset up by name.
+pub fn preset(name: &str) -> Option<Preset> {
+    PRESETS.iter().copied().find(|p| p.name == name)
+}
+
+impl Scene {
+    /// Parse a scene from TOML text (unknown fields are errors).
+    pub fn from_toml(text: &str) -> Result<Scene, String> {
+        toml::from_str(text).map_err(|e| e.to_string())
+    }
+
+    /// Read and parse a scene file.
+    pub fn from_file(path: &std::path::Path) -> Result<Scene, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read scene {}: {e}", path.display()))?;
+        Scene::from_toml(&text).map_err(|e| format!("scene {}: {e}", path.display()))
+    }
+
+    /// Serialise as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("scene serialises")
+    }
+
+    /// The T3 tank of the thesis with screens at 0.4 L and 0.6 L (Cl = 2.16): the FMU default.
+    pub fn t3_with_screens() -> Scene {
+        let mut s = Scene::default();
+        s.screens = vec![Screen { x: 0.4, ..Screen::default() }, Screen { x: 0.6, ..Screen::default() }];
+        s
+    }
+
+    /// Apply `numerics.preset` (if any) to dp and dt.
+    pub fn resolved(&self) -> Result<Scene, SceneErrors> {
+        let mut s = self.clone();
+        if let Some(name) = &self.numerics.preset {
+            match preset(name) {
+                Some(p) => {
+                    s.numerics.dp = p.dp;
+                    s.numerics.dt = p.dt;
+                }
+                None => {
+                    return Err(SceneErrors(vec![SceneProblem {
+                        field: "numerics.preset".into(),
+                        reason: format!("unknown preset '{name}' (known: draft, standard, fine)"),
+                    }]))
+                }
+            }
+        }
+        Ok(s)
+    }
+
+    /// Smoothing length h = h_dp * dp (m).
+    pub fn smoothing_length(&self) -> f64 {
+        self.numerics.h_dp * self.numerics.dp
+    }
+
+    /// Check every field; returns all problems at once.
+    pub fn validate(&self) -> Result<(), SceneErrors> {
+        let mut v = Vec::new();
+        let mut bad = |field: &str, reason: String| v.push(SceneProblem { field: field.into(), reason });
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let t = &self.tank;
+        for (name, val) in [
+            ("tank.length", t.length),
+            ("tank.breadth", t.breadth),
+            ("tank.depth", t.depth),
+            ("tank.height", t.height),
+            ("liquid.rho", self.liquid.rho),
+            ("numerics.dp", self.numerics.dp),
+            ("numerics.h_dp", self.numerics.h_dp),
+            ("numerics.dt", self.numerics.dt),
+            ("numerics.cfl", self.numerics.cfl),
+        ] {
+            if !positive(val) {
+                bad(name, format!("must be a finite number > 0, got {val}"));
+            }
+        }
+        if !(self.liquid.nu.is_finite() && self.liquid.nu >= 0.0) {
+            bad("liquid.nu", format!("must be finite and >= 0, got {}", self.liquid.nu));
+        }
+        if !(self.liquid.g.is_finite() && self.liquid.g >= 0.0) {
+            bad("liquid.g", format!("must be finite and >= 0, got {}", self.liquid.g));
+        }
+        if let Some(name) = &self.numerics.preset {
+            if preset(name).is_none() {
+                bad("numerics.preset", format!("unknown preset '{name}' (known: draft, standard, fine)"));
+            }
+        }
+        if positive(t.depth) && positive(t.height) {
+            if t.ceiling && t.depth >= t.height {
+                bad("tank.depth", format!("depth {} m must be below the lid at tank.height = {} m", t.depth, t.height));
+            } else if t.depth > t.height {
+                bad("tank.depth", format!("depth {} m exceeds the wall height tank.height = {} m", t.depth, t.height));
+            }
+        }
+        let dp = self.numerics.dp;
+        if positive(dp) && positive(t.depth) && dp > t.depth / 4.0 {
+            bad("numerics.dp", format!("dp = {dp} m is too coarse for the depth {} m: need dp <= h/4 (at least 4 layers)", t.depth));
+        }
+        if positive(dp) && positive(t.length) && dp > t.length / 8.0 {
+            bad("numerics.dp", format!("dp = {dp} m is too coarse for the length {} m: need dp <= L/8", t.length));
+        }
+        if positive(dp) && t.ceiling && positive(t.height) && positive(t.depth) && t.height - t.depth < dp {
+            bad("tank.height", format!("freeboard H - h = {} m is less than one particle spacing dp = {dp} m", t.height - t.depth));
+        }
+        let hdp = self.numerics.h_dp;
+        if positive(hdp) && !(1.0..=2.0).contains(&hdp) {
+            bad("numerics.h_dp", format!("h/dp = {hdp} outside the supported range [1.0, 2.0]"));
+        }
+        if self.walls.layers < 3 {
+            bad("walls.layers", format!("need at least 3 wall layers to cover the kernel support, got {}", self.walls.layers));
+        }
+        if positive(hdp) && self.walls.layers >= 3 && (self.walls.layers as f64) < 2.0 * hdp {
+            bad("walls.layers", format!("{} layers do not cover the kernel support 2h = {:.2} dp", self.walls.layers, 2.0 * hdp));
+        }
+        let n = &self.numerics;
+        if !(n.alpha.is_finite() && (0.0..=1.0).contains(&n.alpha)) {
+            bad("numerics.alpha", format!("must be in [0, 1], got {}", n.alpha));
+        }
+        if !(n.eta_h.is_finite() && n.eta_h > 0.0 && n.eta_h < 1.0) {
+            bad("numerics.eta_h", format!("must be in (0, 1), got {}", n.eta_h));
+        }
+        if !(n.free_surface.is_finite() && n.free_surface > 0.0 && n.free_surface < 1.0) {
+            bad("numerics.free_surface", format!("must be in (0, 1), got {}", n.free_surface));
+        }
+        let h = self.smoothing_length();
+        if positive(n.dt) && positive(h) && self.liquid.nu > 0.0 && n.dt > 0.125 * h * h / self.liquid.nu {
+            bad("numerics.dt", format!("dt = {} s exceeds the viscous limit 0.125 h^2/nu = {:.3e} s", n.dt, 0.125 * h * h / self.liquid.nu));
+        }
+        if positive(n.dt) && positive(h) && positive(t.depth) && positive(n.cfl) {
+            // Long-wave speed sqrt(g h) is the velocity scale every sloshing case reaches.
+            let u_ref = (self.liquid.g * t.depth).sqrt();
+            let limit = n.cfl * h / u_ref;
+            if n.dt > limit {
+                bad("numerics.dt", format!(
+                    "dt = {} s exceeds the stability limit cfl*h/sqrt(g h) = {:.3e} s (cfl = {}, h = {:.4} m)",
+                    n.dt, limit, n.cfl, h
+                ));
+            }
+        }
+        let q = self.containment.wall_velocity_q;
+        if !(q.is_finite() && q > 0.0 && q <= 2.0) {
+            bad("containment.wall_velocity_q", format!("must be in (0, 2], got {q}"));
+        }
+        for (i, s) in self.screens.iter().enumerate() {
+            if !(s.x.is_finite() && s.x > 0.0 && s.x < 1.0) {
+                bad(&format!("screens[{i}].x"), format!("screen at {} L is outside the tank (need 0 < x < 1)", s.x));
+            }
+            if !(s.cl.is_finite() && s.cl >= 0.0) {
+                bad(&format!("screens[{i}].cl"), format!("must be finite and >= 0, got {}", s.cl));
+            }
+            if !s.cm.is_finite() {
+                bad(&format!("screens[{i}].cm"), format!("must be finite, got {}", s.cm));
+            }
+            if !(s.area.is_finite() && s.area >= 0.0) {
+                bad(&format!("screens[{i}].area"), format!("must be finite and >= 0, got {}", s.area));
+            }
+        }
+        let hf = self.screen_options.h_factor;
+        if !(hf.is_finite() && hf >= 1.0) {
+            bad("screen_options.h_factor", format!("must be >= 1, got {hf}"));
+        }
+        for (i, x) in self.probes.x.iter().enumerate() {
+            if !(x.is_finite() && (0.0..=1.0).contains(x)) {
+                bad(&format!("probes.x[{i}]"), format!("probe at {x} L is outside the tank (need 0 <= x <= 1)"));
+            }
+        }
+        if !(self.excitation.duration.is_finite() && self.excitation.duration >= 0.0) {
+            bad("excitation.duration", format!("must be finite and >= 0, got {}", self.excitation.duration));
+        }
+        for (name, sig) in [("excitation.ax", &self.excitation.ax), ("excitation.az", &self.excitation.az)] {
+            if let Err(reason) = sig.check() {
+                bad(name, reason);
+            }
+        }
+        if v.is_empty() {
+            Ok(())
+        } else {
+            Err(SceneErrors(v))
+        }
+    }
+}
+
+impl Signal {
+    fn check(&self) -> Result<(), String> {
+        let fin = |x: f64, n: &str| if x.is_finite() { Ok(()) } else { Err(format!("{n} must be finite, got {x}")) };
+        match self {
+            Signal::Zero | Signal::Csv { .. } => Ok(()),
+            Signal::SineAcceleration { amplitude, frequency } => {
+                fin(*amplitude, "amplitude")?;
+                fin(*frequency, "frequency")
+            }
+            Signal::SineDisplacement { x0, frequency } => {
+                fin(*x0, "x0")?;
+                fin(*frequency, "frequency")
+            }
+            Signal::Pulse { amplitude, duration } => {
+                fin(*amplitude, "amplitude")?;
+                if duration.is_finite() && *duration > 0.0 {
+                    Ok(())
+                } else {
+                    Err(format!("pulse duration must be > 0, got {duration}"))
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_toml_is_t3() {
+        let s = Scene::from_toml("").unwrap();
+        assert_eq!(s, Scene::default());
+        s.validate().unwrap();
+    }
+
+    #[test]
+    fn validation_reports_every_problem() {
+        let mut s = Scene::default();
+        s.tank.ceiling = true;
+        s.tank.depth = 0.5;
+        s.numerics.dp = -1.0;
+        s.screens.push(Screen { x: 1.5, ..Screen::default() });
+        s.probes.x.push(2.0);
+        let e = s.validate().unwrap_err();
+        let fields: Vec<_> = e.0.iter().map(|p| p.field.as_str()).collect();
+        for f in ["numerics.dp", "tank.depth", "screens[0].x", "probes.x[3]"] {
+            assert!(fields.contains(&f), "missing {f} in {e}");
+        }
+    }
+
+    #[test]
+    fn too_coarse_and_too_large_dt() {
+        let mut s = Scene::default();
+        s.numerics.dp = 0.05;
+        s.numerics.dt = 0.01;
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("too coarse"), "{e}");
+        assert!(e.contains("numerics.dt"), "{e}");
+    }
+
+    #[test]
+    fn roundtrip_toml() {
+        let s = Scene::t3_with_screens();
+        let back = Scene::from_toml(&s.to_toml()).unwrap();
+        assert_eq!(s, back);
+    }
+}

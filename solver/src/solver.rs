@@ -1,0 +1,823 @@
+//! The explicit ISPH time step (D5–D11, D13, D15) and its outputs (D14, containment).
+//!
+//! Order of one step of size dt with base acceleration a = (ax, az):
+//! 1. screens (D12, only when the scene has screens): ghost velocities and drag, reaction on the fluid;
+//! 2. prediction (D5): `u* = u + dt (nu lap u + g - a + f_screen/m)`, `x* = x + dt u*`;
+//!    the viscous sum reuses the previous step's neighbour list (built at x*_{n-1}, which differs
+//!    from x^n by O(dt^2 |du/dt|)); free-slip walls take no viscous pairs (Adami 2012);
+//! 3. neighbour lists at x* (cell lists, W and grad W computed once);
+//! 4. walls (D11): free-slip dummy velocity from u* (support q <= q_b, D15) and Adami pressure from P^n;
+//! 5. one fused fluid pass: free-surface density (D9), divergence of u* (D6), intermediate density
+//!    (D6, summation or continuity), blended PPE source (D7) and one explicit Jacobi update (D8);
+//! 6. wall pressure from P^{n+1} (D11);
+//! 7. correction (D10) with the symmetric pressure gradient (D3); wall pair forces (D13);
+//! 8. positions `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, reflection (D15), momentum force (D13), guard.
+
+use crate::kernel::Wendland;
+use crate::lattice::Lattice;
+use crate::neighbours::Neighbours;
+use crate::scene::{DensityOption, ForceMethod, Scene, SceneErrors};
+use rayon::prelude::*;
+use std::fmt;
+
+/// Absolute acceleration of the tank (m/s2): ax along L, az up (gravity excluded).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BaseAccel {
+    /// Horizontal acceleration (m/s2).
+    pub ax: f64,
+    /// Vertical acceleration (m/s2), up positive.
+    pub az: f64,
+}
+
+/// Force of the liquid on the tank (N), already multiplied by the breadth b.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Force {
+    /// Horizontal component (N).
+    pub fx: f64,
+    /// Vertical component (N), up positive: -rho g h L b at rest.
+    pub fz: f64,
+}
+
+/// Why a step failed: numerical blow-up or a time-step limit violation (DESIGN §3).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepError {
+    /// Simulated time at the start of the failed step (s).
+    pub time: f64,
+    /// What happened, where and why.
+    pub message: String,
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "at t = {:.6} s: {}", self.time, self.message)
+    }
+}
+
+impl std::error::Error for StepError {}
+
+/// Fixed parameters of a built solver.
+#[derive(Clone, Debug)]
+pub(crate) struct Config {
+    pub rho0: f64,
+    pub nu: f64,
+    pub g: f64,
+    pub dt_max: f64,
+    pub m: f64,
+    pub h: f64,
+    pub kernel: Wendland,
+    pub eta2: f64,
+    pub alpha: f64,
+    pub rho_fs: f64,
+    pub density: DensityOption,
+    pub lattice_sum: f64,
+    pub cfl: f64,
+    pub length: f64,
+    pub height: f64,
+    pub depth: f64,
+    pub breadth: f64,
+    pub ceiling: bool,
+    pub reflection: bool,
+    pub buffer_zone: bool,
+    pub q_wall: f64,
+    pub force_method: ForceMethod,
+}
+
+/// Screen stage (D12): ghost particles at fixed x over the tank height.
+#[derive(Clone, Debug)]
+pub(crate) struct Screens {
+    pub kernel: Wendland,
+    pub shepard: bool,
+    /// Screen positions (m), loss, added-mass coefficients and areas.
+    pub x: Vec<f64>,
+    pub cl: Vec<f64>,
+    pub cm: Vec<f64>,
+    pub area: Vec<f64>,
+    /// Ghost spacing (m) and count per screen.
+    pub dzg: f64,
+    pub ng: usize,
+    /// Ghost velocities of the previous step (state, for a_s = dU/dt).
+    pub u_prev: Vec<f64>,
+    pub have_prev: bool,
+    /// Per-ghost scratch: velocity, kernel sums, force per unit breadth.
+    u: Vec<f64>,
+    sw: Vec<f64>,
+    svw: Vec<f64>,
+    fg: Vec<f64>,
+    /// Per-screen force on the tank (N/m) of the last step.
+    pub force: Vec<f64>,
+    /// Fluid particles within the band of each screen (scratch).
+    band: Vec<u32>,
+}
+
+/// The explicit ISPH TLD solver: particles, neighbour lists and the effects of its scene.
+pub struct Solver {
+    pub(crate) cfg: Config,
+    pub(crate) screens: Option<Screens>,
+    probes: Vec<f64>,
+    // fluid state
+    pub(crate) x: Vec<f64>,
+    pub(crate) z: Vec<f64>,
+    pub(crate) u: Vec<f64>,
+    pub(crate) w: Vec<f64>,
+    pub(crate) p: Vec<f64>,
+    /// Intermediate positions of the last step: the neighbour lists were built there.
+    pub(crate) xs: Vec<f64>,
+    pub(crate) zs: Vec<f64>,
+    pub(crate) time: f64,
+    pub(crate) steps: u64,
+    pub(crate) force_momentum: Force,
+    pub(crate) force_walls: Force,
+    pub(crate) reflections: u64,
+    // scratch
+    us: Vec<f64>,
+    ws: Vec<f64>,
+    p_new: Vec<f64>,
+    rho_num: Vec<f64>,
+    ax_extra: Vec<f64>,
+    fwx: Vec<f64>,
+    fwz: Vec<f64>,
+    // walls
+    wx: Vec<f64>,
+    wz: Vec<f64>,
+    wnx: Vec<f64>,
+    wnz: Vec<f64>,
+    wp: Vec<f64>,
+    wu: Vec<f64>,
+    ww: Vec<f64>,
+    wsum: Vec<f64>,
+    wbody: Vec<f64>,
+    nl: Neighbours,
+}
+
+impl Solver {
+    /// Build a solver at rest (flat surface, hydrostatic pressure) from a validated scene.
+    pub fn new(scene: &Scene) -> Result<Solver, SceneErrors> {
+        let scene = scene.resolved()?;
+        scene.validate()?;
+        let lat = Lattice::new(&scene);
+        let n = &scene.numerics;
+        let h = n.h_dp * n.dp;
+        let kernel = Wendland::new(h);
+        let rho0 = scene.liquid.rho;
+        let cfg = Config {
+            rho0,
+            nu: scene.liquid.nu,
+            g: scene.liquid.g,
+            dt_max: n.dt,
+            m: rho0 * lat.dx * lat.dz,
+            h,
+            kernel,
+            eta2: (n.eta_h * h).powi(2),
+            alpha: n.alpha,
+            rho_fs: n.free_surface * rho0,
+            density: n.density,
+            lattice_sum: kernel.lattice_sum(n.dp),
+            cfl: n.cfl,
+            length: scene.tank.length,
+            height: scene.tank.height,
+            depth: scene.tank.depth,
+            breadth: scene.tank.breadth,
+            ceiling: scene.tank.ceiling,
+            reflection: scene.containment.reflection,
+            buffer_zone: scene.containment.buffer_zone,
+            q_wall: scene.containment.wall_velocity_q,
+            force_method: n.force,
+        };
+        let nf = lat.fluid.len();
+        let nw = lat.wall.len();
+        let x: Vec<f64> = lat.fluid.iter().map(|p| p[0]).collect();
+        let z: Vec<f64> = lat.fluid.iter().map(|p| p[1]).collect();
+        let p = z.iter().map(|&z| rho0 * cfg.g * (cfg.depth - z)).collect();
+        let wx: Vec<f64> = lat.wall.iter().map(|p| p[0]).collect();
+        let wz: Vec<f64> = lat.wall.iter().map(|p| p[1]).collect();
+        let screens = (!scene.screens.is_empty()).then(|| {
+            let hs = scene.screen_options.h_factor * h;
+            let ng = ((scene.tank.height / lat.dz) - 1e-9).ceil() as usize;
+            let ns = scene.screens.len();
+            Screens {
+                kernel: Wendland::new(hs),
+                shepard: scene.screen_options.shepard,
+                x: scene.screens.iter().map(|s| s.x * scene.tank.length).collect(),
+                cl: scene.screens.iter().map(|s| s.cl).collect(),
+                cm: scene.screens.iter().map(|s| s.cm).collect(),
+                area: scene.screens.iter().map(|s| s.area).collect(),
+                dzg: lat.dz,
+                ng,
+                u_prev: vec![0.0; ns * ng],
+                have_prev: false,
+                u: vec![0.0; ng],
+                sw: vec![0.0; ng],
+                svw: vec![0.0; ng],
+                fg: vec![0.0; ng],
+                force: vec![0.0; ns],
+                band: Vec::with_capacity(nf),
+            }
+        });
+        let nl = Neighbours::new(nf, nw, &wx, &wz, &kernel);
+        let mut s = Solver {
+            screens,
+            probes: scene.probes.x.iter().map(|f| f * scene.tank.length).collect(),
+            xs: x.clone(),
+            zs: z.clone(),
+            u: vec![0.0; nf],
+            w: vec![0.0; nf],
+            p,
+            x,
+            z,
+            time: 0.0,
+            steps: 0,
+            force_momentum: Force::default(),
+            force_walls: Force::default(),
+            reflections: 0,
+            us: vec![0.0; nf],
+            ws: vec![0.0; nf],
+            p_new: vec![0.0; nf],
+            rho_num: vec![0.0; nf],
+            ax_extra: vec![0.0; nf],
+            fwx: vec![0.0; nf],
+            fwz: vec![0.0; nf],
+            wnx: lat.normal.iter().map(|n| n[0]).collect(),
+            wnz: lat.normal.iter().map(|n| n[1]).collect(),
+            wp: vec![0.0; nw],
+            wu: vec![0.0; nw],
+            ww: vec![0.0; nw],
+            wsum: vec![0.0; nw],
+            wbody: vec![0.0; nw],
+            wx,
+            wz,
+            nl,
+            cfg,
+        };
+        let weight = -s.total_mass() * s.cfg.g * s.cfg.breadth;
+        s.force_momentum = Force { fx: 0.0, fz: weight };
+        s.force_walls = s.force_momentum;
+        s.rebuild_neighbours();
+        Ok(s)
+    }
+
+    /// Rebuild the neighbour lists at the stored intermediate positions (after a state restore).
+    pub(crate) fn rebuild_neighbours(&mut self) {
+        self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel);
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Number of internal steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Internal time step bound dt (s).
+    pub fn dt(&self) -> f64 {
+        self.cfg.dt_max
+    }
+
+    /// Number of fluid particles.
+    pub fn n_fluid(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Number of wall (dummy) particles, lid included.
+    pub fn n_wall(&self) -> usize {
+        self.wx.len()
+    }
+
+    /// Number of screen ghost particles (0 without screens).
+    pub fn n_screen(&self) -> usize {
+        self.screens.as_ref().map_or(0, |s| s.x.len() * s.ng)
+    }
+
+    /// Mass of one fluid particle per unit breadth (kg/m).
+    pub fn particle_mass(&self) -> f64 {
+        self.cfg.m
+    }
+
+    /// Smoothing length h (m).
+    pub fn smoothing_length(&self) -> f64 {
+        self.cfg.h
+    }
+
+    /// Total liquid mass per unit breadth (kg/m).
+    pub fn total_mass(&self) -> f64 {
+        self.cfg.m * self.x.len() as f64
+    }
+
+    /// Liquid mass m_w = rho L h b (kg).
+    pub fn liquid_mass(&self) -> f64 {
+        self.total_mass() * self.cfg.breadth
+    }
+
+    /// Fluid positions (x, z) in m.
+    pub fn positions(&self) -> (&[f64], &[f64]) {
+        (&self.x, &self.z)
+    }
+
+    /// Fluid velocities relative to the tank (u, w) in m/s.
+    pub fn velocities(&self) -> (&[f64], &[f64]) {
+        (&self.u, &self.w)
+    }
+
+    /// Fluid pressures (Pa).
+    pub fn pressures(&self) -> &[f64] {
+        &self.p
+    }
+
+    /// Wall particle positions (x, z) and their pressures of the last step (Pa).
+    pub fn walls(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.wx, &self.wz, &self.wp)
+    }
+
+    /// Tank force (N) by the scene's D13 method.
+    pub fn force(&self) -> Force {
+        match self.cfg.force_method {
+            ForceMethod::Momentum => self.force_momentum,
+            ForceMethod::Walls => self.force_walls,
+        }
+    }
+
+    /// Tank force from the change of fluid momentum (D13 cross-check form, eq. 6.24–6.25), N.
+    pub fn force_momentum(&self) -> Force {
+        self.force_momentum
+    }
+
+    /// Tank force from the fluid–wall pair pressure forces plus the screen reactions (D13), N.
+    pub fn force_walls(&self) -> Force {
+        self.force_walls
+    }
+
+    /// Horizontal force of each screen on the tank in the last step (N, times b).
+    pub fn screen_forces(&self) -> Vec<f64> {
+        self.screens.as_ref().map_or(Vec::new(), |s| s.force.iter().map(|f| f * self.cfg.breadth).collect())
+    }
+
+    /// Number of particle reflections (D15) so far.
+    pub fn reflections(&self) -> u64 {
+        self.reflections
+    }
+
+    /// Fraction of fluid particles inside the tank box [0, L] x [0, H] (containment health).
+    pub fn fluid_inside(&self) -> f64 {
+        let (l, hh) = (self.cfg.length, self.cfg.height);
+        let inside = self.x.iter().zip(&self.z).filter(|(&x, &z)| (0.0..=l).contains(&x) && (0.0..=hh).contains(&z)).count();
+        inside as f64 / self.x.len() as f64
+    }
+
+    /// Kinetic energy of the liquid relative to the tank (J, times b).
+    pub fn kinetic_energy(&self) -> f64 {
+        let s: f64 = self.u.iter().zip(&self.w).map(|(u, w)| u * u + w * w).sum();
+        0.5 * self.cfg.m * s * self.cfg.breadth
+    }
+
+    /// Maximum particle speed relative to the tank (m/s).
+    pub fn max_speed(&self) -> f64 {
+        self.u.iter().zip(&self.w).map(|(u, w)| u * u + w * w).fold(0.0, f64::max).sqrt()
+    }
+
+    /// Probe positions (m).
+    pub fn probe_positions(&self) -> &[f64] {
+        &self.probes
+    }
+
+    /// Free-surface elevation above the still level at each probe (D14), m.
+    pub fn probe_elevations(&self) -> Vec<f64> {
+        self.probes.iter().map(|&xp| self.elevation_at(xp)).collect()
+    }
+
+    /// Free-surface elevation at x = xp (D14): the highest z where sum_j m W(xp, z) >= 0.5 rho0,
+    /// linearly interpolated, minus the still depth h.
+    pub fn elevation_at(&self, xp: f64) -> f64 {
+        let k = &self.cfg.kernel;
+        let reach = k.support();
+        let mut ztop = f64::MIN;
+        for (&x, &z) in self.x.iter().zip(&self.z) {
+            if (x - xp).abs() < reach {
+                ztop = ztop.max(z);
+            }
+        }
+        if ztop == f64::MIN {
+            return -self.cfg.depth;
+        }
+        let density = |zq: f64| -> f64 {
+            let mut s = 0.0;
+            for (&x, &z) in self.x.iter().zip(&self.z) {
+                let dx = x - xp;
+                if dx.abs() < reach {
+                    let dz = z - zq;
+                    s += k.w((dx * dx + dz * dz).sqrt());
+                }
+            }
+            s * self.cfg.m
+        };
+        let target = 0.5 * self.cfg.rho0;
+        let step = 0.05 * self.cfg.h;
+        let mut zq = ztop + reach;
+        let mut prev = density(zq);
+        while zq > -reach {
+            let znext = zq - step;
+            let d = density(znext);
+            if d >= target {
+                let frac = (target - d) / (prev - d);
+                return znext + frac * step - self.cfg.depth;
+            }
+            prev = d;
+            zq = znext;
+        }
+        -self.cfg.depth
+    }
+
+    /// Advance by `duration` seconds with the acceleration held, in the smallest number of equal
+    /// internal steps of at most dt (a relative tolerance of 1e-9 absorbs floating noise).
+    pub fn advance(&mut self, duration: f64, a: BaseAccel) -> Result<(), StepError> {
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(StepError { time: self.time, message: format!("step size must be finite and > 0, got {duration}") });
+        }
+        let n = ((duration / self.cfg.dt_max) * (1.0 - 1e-9)).ceil().max(1.0) as u64;
+        let dt = duration / n as f64;
+        let t0 = self.time;
+        for k in 0..n {
+            self.step(dt, a)?;
+            self.time = t0 + (k + 1) as f64 * dt;
+        }
+        Ok(())
+    }
+
+    /// One internal step of size dt (at most the scene's dt) with base acceleration a.
+    pub fn step(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
+        let t = self.time;
+        let fail = |message: String| StepError { time: t, message };
+        if !(a.ax.is_finite() && a.az.is_finite()) {
+            return Err(fail(format!("non-finite base acceleration ax = {}, az = {}", a.ax, a.az)));
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(fail(format!("time step must be finite and > 0, got {dt}")));
+        }
+        let (bx, bz) = (-a.ax, -self.cfg.g - a.az); // body force per unit mass in the tank frame (D5)
+        self.screen_stage(dt);
+        self.predict(dt, bx, bz);
+        self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel);
+        self.walls_from_fluid(bx, bz);
+        self.pressure_update(dt);
+        self.wall_pressure();
+        self.correct(dt);
+        self.finish(dt, a).map_err(fail)?;
+        self.time += dt;
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// D12: screen ghost velocities, Morison forces, reaction distributed to the fluid.
+    fn screen_stage(&mut self, dt: f64) {
+        let Some(s) = self.screens.as_mut() else { return };
+        let m = self.cfg.m;
+        let vol = m / self.cfg.rho0;
+        let rho0 = self.cfg.rho0;
+        let reach = s.kernel.support();
+        self.ax_extra.iter_mut().for_each(|a| *a = 0.0);
+        for k in 0..s.x.len() {
+            let xs = s.x[k];
+            s.band.clear();
+            for (i, &x) in self.x.iter().enumerate() {
+                if (x - xs).abs() < reach {
+                    s.band.push(i as u32);
+                }
+            }
+            s.u.iter_mut().for_each(|v| *v = 0.0);
+            s.sw.iter_mut().for_each(|v| *v = 0.0);
+            s.svw.iter_mut().for_each(|v| *v = 0.0);
+            let ghost_range = |z: f64| {
+                let lo = (((z - reach) / s.dzg) - 0.5).ceil().max(0.0) as usize;
+                let hi = ((((z + reach) / s.dzg) - 0.5).floor() as i64).min(s.ng as i64 - 1);
+                (lo, hi)
+            };
+            for &i in &s.band {
+                let i = i as usize;
+                let dx = self.x[i] - xs;
+                let (lo, hi) = ghost_range(self.z[i]);
+                if hi < lo as i64 {
+                    continue;
+                }
+                for g in lo..=hi as usize {
+                    let dz = self.z[i] - (g as f64 + 0.5) * s.dzg;
+                    let wgt = s.kernel.w((dx * dx + dz * dz).sqrt());
+                    s.u[g] += vol * self.u[i] * wgt;
+                    s.svw[g] += vol * wgt;
+                    s.sw[g] += wgt;
+                }
+            }
+            let mut total = 0.0;
+            for g in 0..s.ng {
+                let ug = if s.shepard {
+                    if s.svw[g] > 0.5 * self.cfg.lattice_sum { s.u[g] / s.svw[g] } else { 0.0 }
+                } else {
+                    s.u[g]
+                };
+                let acc = if s.have_prev { (ug - s.u_prev[k * s.ng + g]) / dt } else { 0.0 };
+                s.u_prev[k * s.ng + g] = ug;
+                let f = (0.5 * s.cl[k] * rho0 * ug.abs() * ug + s.cm[k] * rho0 * s.area[k] * acc) * s.dzg;
+                s.fg[g] = f;
+                total += f;
+            }
+            s.force[k] = total;
+            for &i in &s.band {
+                let i = i as usize;
+                let dx = self.x[i] - xs;
+                let (lo, hi) = ghost_range(self.z[i]);
+                if hi < lo as i64 {
+                    continue;
+                }
+                let mut fi = 0.0;
+                for g in lo..=hi as usize {
+                    if s.sw[g] > 0.0 {
+                        let dz = self.z[i] - (g as f64 + 0.5) * s.dzg;
+                        fi -= s.fg[g] * s.kernel.w((dx * dx + dz * dz).sqrt()) / s.sw[g];
+                    }
+                }
+                self.ax_extra[i] += fi / m;
+            }
+        }
+        s.have_prev = true;
+    }
+
+    /// D5: predicted velocity and position.
+    fn predict(&mut self, dt: f64, bx: f64, bz: f64) {
+        let c = &self.cfg;
+        let (x, z, u, w) = (&self.x, &self.z, &self.u, &self.w);
+        let ff = &self.nl.ff;
+        let screens = self.screens.is_some();
+        let ax_extra = &self.ax_extra;
+        let visc = c.nu > 0.0;
+        // nu lap u (D4, Morris): coefficient 4 m nu / (2 rho0) * r.gradW / (r^2 + eta^2)
+        let kv = 2.0 * c.m * c.nu / c.rho0;
+        let r2max = c.kernel.support() * c.kernel.support();
+        self.us
+            .par_iter_mut()
+            .zip(self.ws.par_iter_mut())
+            .zip(self.xs.par_iter_mut().zip(self.zs.par_iter_mut()))
+            .enumerate()
+            .with_min_len(128)
+            .for_each(|(i, ((us, ws), (xs, zs)))| {
+                let (mut lu, mut lw) = (0.0, 0.0);
+                if visc {
+                    for nb in ff.of(i) {
+                        let j = nb.j as usize;
+                        let dx = x[i] - x[j];
+                        let dz = z[i] - z[j];
+                        let r2 = dx * dx + dz * dz;
+                        if r2 >= r2max {
+                            continue;
+                        }
+                        let f = c.kernel.grad_factor(r2.sqrt());
+                        let coef = kv * r2 * f / (r2 + c.eta2);
+                        lu += coef * (u[i] - u[j]);
+                        lw += coef * (w[i] - w[j]);
+                    }
+                }
+                let extra = if screens { ax_extra[i] } else { 0.0 };
+                *us = u[i] + dt * (lu + bx + extra);
+                *ws = w[i] + dt * (lw + bz);
+                *xs = x[i] + dt * *us;
+                *zs = z[i] + dt * *ws;
+            });
+    }
+
+    /// D11: free-slip dummy velocities from u* (support q <= q_b) and Adami pressure from P^n.
+    /// Stores the kernel sum and body-force term per wall for the second pressure pass.
+    fn walls_from_fluid(&mut self, bx: f64, bz: f64) {
+        let c = &self.cfg;
+        let (xs, zs, us, ws, p) = (&self.xs, &self.zs, &self.us, &self.ws, &self.p);
+        let (wx, wz, wnx, wnz) = (&self.wx, &self.wz, &self.wnx, &self.wnz);
+        let wf = &self.nl.wf;
+        let rq2 = (c.q_wall * c.h).powi(2);
+        self.wp
+            .par_iter_mut()
+            .zip(self.wu.par_iter_mut().zip(self.ww.par_iter_mut()))
+            .zip(self.wsum.par_iter_mut().zip(self.wbody.par_iter_mut()))
+            .enumerate()
+            .with_min_len(128)
+            .for_each(|(k, ((wp, (wu, ww)), (wsum, wbody)))| {
+                let (mut sw, mut spw, mut sxw, mut szw) = (0.0, 0.0, 0.0, 0.0);
+                let (mut svw, mut su, mut sv) = (0.0, 0.0, 0.0);
+                for nb in wf.of(k) {
+                    let j = nb.j as usize;
+                    let dx = wx[k] - xs[j];
+                    let dz = wz[k] - zs[j];
+                    sw += nb.w;
+                    spw += p[j] * nb.w;
+                    sxw += dx * nb.w;
+                    szw += dz * nb.w;
+                    if dx * dx + dz * dz <= rq2 {
+                        svw += nb.w;
+                        su += us[j] * nb.w;
+                        sv += ws[j] * nb.w;
+                    }
+                }
+                *wsum = sw;
+                if sw > 0.0 {
+                    *wbody = c.rho0 * (bx * sxw + bz * szw);
+                    *wp = ((spw + *wbody) / sw).max(0.0);
+                } else {
+                    *wbody = 0.0;
+                    *wp = 0.0;
+                }
+                if svw > 0.0 {
+                    let (ux, uz) = (su / svw, sv / svw);
+                    let un = ux * wnx[k] + uz * wnz[k];
+                    *wu = ux - 2.0 * un * wnx[k];
+                    *ww = uz - 2.0 * un * wnz[k];
+                } else {
+                    *wu = 0.0;
+                    *ww = 0.0;
+                }
+            });
+    }
+
+    /// D6–D9: one fused pass over the fluid at x*: free-surface density, divergence of u*,
+    /// intermediate density, blended source and one explicit Jacobi update of the PPE.
+    fn pressure_update(&mut self, dt: f64) {
+        let c = &self.cfg;
+        let (xs, zs, us, ws, p) = (&self.xs, &self.zs, &self.us, &self.ws, &self.p);
+        let (wx, wz, wu, ww, wp) = (&self.wx, &self.wz, &self.wu, &self.ww, &self.wp);
+        let (ff, fw) = (&self.nl.ff, &self.nl.fw);
+        let w0 = c.kernel.w(0.0);
+        let kc = 2.0 * c.m / (c.rho0 * c.rho0); // 8 m / (rho_i + rho_j)^2 with rho = rho0
+        let inv_dt = 1.0 / dt;
+        let inv_dt2 = inv_dt * inv_dt;
+        self.p_new
+            .par_iter_mut()
+            .zip(self.rho_num.par_iter_mut())
+            .enumerate()
+            .with_min_len(128)
+            .for_each(|(i, (pn, rn))| {
+                let (xi, zi, ui, wi) = (xs[i], zs[i], us[i], ws[i]);
+                let (mut sw, mut sdiv, mut sc, mut scp) = (w0, 0.0, 0.0, 0.0);
+                for nb in ff.of(i) {
+                    let j = nb.j as usize;
+                    let dx = xi - xs[j];
+                    let dz = zi - zs[j];
+                    let r2 = dx * dx + dz * dz;
+                    sw += nb.w;
+                    sdiv += ((ui - us[j]) * dx + (wi - ws[j]) * dz) * nb.f;
+                    let cij = -kc * r2 * nb.f / (r2 + c.eta2);
+                    sc += cij;
+                    scp += cij * p[j];
+                }
+                for nb in fw.of(i) {
+                    let j = nb.j as usize;
+                    let dx = xi - wx[j];
+                    let dz = zi - wz[j];
+                    let r2 = dx * dx + dz * dz;
+                    sw += nb.w;
+                    sdiv += ((ui - wu[j]) * dx + (wi - ww[j]) * dz) * nb.f;
+                    let cij = -kc * r2 * nb.f / (r2 + c.eta2);
+                    sc += cij;
+                    scp += cij * wp[j];
+                }
+                let rho_num = c.m * sw;
+                *rn = rho_num;
+                let div = -c.m * sdiv / c.rho0;
+                let rho_star = match c.density {
+                    DensityOption::Summation => rho_num / c.lattice_sum,
+                    DensityOption::Continuity => c.rho0 * (1.0 - dt * div),
+                };
+                let src = c.alpha * (c.rho0 - rho_star) / c.rho0 * inv_dt2 + (1.0 - c.alpha) * div * inv_dt;
+                *pn = if rho_num < c.rho_fs || sc <= 0.0 { 0.0 } else { ((scp - src) / sc).max(0.0) };
+            });
+        std::mem::swap(&mut self.p, &mut self.p_new);
+    }
+
+    /// D11: wall pressure from the updated fluid pressure (kernel sums reused).
+    fn wall_pressure(&mut self) {
+        let (p, wf) = (&self.p, &self.nl.wf);
+        let (wsum, wbody) = (&self.wsum, &self.wbody);
+        self.wp.par_iter_mut().enumerate().with_min_len(128).for_each(|(k, wp)| {
+            if wsum[k] > 0.0 {
+                let spw: f64 = wf.of(k).iter().map(|nb| p[nb.j as usize] * nb.w).sum();
+                *wp = ((spw + wbody[k]) / wsum[k]).max(0.0);
+            } else {
+                *wp = 0.0;
+            }
+        });
+    }
+
+    /// D10 velocity correction with the symmetric pressure gradient (D3); per-particle force of
+    /// the walls' pressure pairs, whose reaction is the wall part of the D13 tank force.
+    fn correct(&mut self, dt: f64) {
+        let c = &self.cfg;
+        let (xs, zs, p) = (&self.xs, &self.zs, &self.p);
+        let (wx, wz, wp) = (&self.wx, &self.wz, &self.wp);
+        let (ff, fw) = (&self.nl.ff, &self.nl.fw);
+        let km = c.m / (c.rho0 * c.rho0);
+        let buffer = c.buffer_zone;
+        self.us
+            .par_iter_mut()
+            .zip(self.ws.par_iter_mut())
+            .zip(self.fwx.par_iter_mut().zip(self.fwz.par_iter_mut()))
+            .enumerate()
+            .with_min_len(128)
+            .for_each(|(i, ((us, ws), (fwx, fwz)))| {
+                let (xi, zi, pi) = (xs[i], zs[i], p[i]);
+                let (mut gx, mut gz) = (0.0, 0.0);
+                for nb in ff.of(i) {
+                    let j = nb.j as usize;
+                    let s = (pi + p[j]) * nb.f;
+                    gx += s * (xi - xs[j]);
+                    gz += s * (zi - zs[j]);
+                }
+                let (mut hx, mut hz) = (0.0, 0.0);
+                for nb in fw.of(i) {
+                    let j = nb.j as usize;
+                    let dx = xi - wx[j];
+                    let dz = zi - wz[j];
+                    if buffer && *us * dx + *ws * dz > 0.0 {
+                        continue;
+                    }
+                    let s = (pi + wp[j]) * nb.f;
+                    hx += s * dx;
+                    hz += s * dz;
+                }
+                *us -= dt * km * (gx + hx);
+                *ws -= dt * km * (gz + hz);
+                // reaction on the walls: + m * (grad P / rho)_wall-part
+                *fwx = c.m * km * hx;
+                *fwz = c.m * km * hz;
+            });
+    }
+
+    /// D10 position update, D15 reflection, D13 forces, stability guard.
+    fn finish(&mut self, dt: f64, a: BaseAccel) -> Result<(), String> {
+        let c = &self.cfg;
+        let (l, hh) = (c.length, c.height);
+        let (mut dpx, mut dpz) = (0.0, 0.0);
+        let mut umax2: f64 = 0.0;
+        let mut worst = 0usize;
+        for i in 0..self.x.len() {
+            let (un, wn) = (self.us[i], self.ws[i]);
+            let mut xn = self.x[i] + 0.5 * dt * (self.u[i] + un);
+            let mut zn = self.z[i] + 0.5 * dt * (self.w[i] + wn);
+            let (mut un, mut wn) = (un, wn);
+            if !(xn.is_finite() && zn.is_finite() && un.is_finite() && wn.is_finite()) {
+                return Err(format!(
+                    "non-finite state of fluid particle {i} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged"
+                ));
+            }
+            if c.reflection {
+                let mut hit = false;
+                if xn < 0.0 {
+                    xn = (-xn).min(0.5 * l);
+                    un = un.abs();
+                    hit = true;
+                } else if xn > l {
+                    xn = (2.0 * l - xn).max(0.5 * l);
+                    un = -un.abs();
+                    hit = true;
+                }
+                if zn < 0.0 {
+                    zn = (-zn).min(0.5 * hh);
+                    wn = wn.abs();
+                    hit = true;
+                } else if c.ceiling && zn > hh {
+                    zn = (2.0 * hh - zn).max(0.5 * hh);
+                    wn = -wn.abs();
+                    hit = true;
+                }
+                if hit {
+                    self.reflections += 1;
+                }
+            }
+            dpx += un - self.u[i];
+            dpz += wn - self.w[i];
+            let s2 = un * un + wn * wn;
+            if s2 > umax2 {
+                umax2 = s2;
+                worst = i;
+            }
+            self.x[i] = xn;
+            self.z[i] = zn;
+            self.u[i] = un;
+            self.w[i] = wn;
+        }
+        let mass = self.total_mass();
+        let b = c.breadth;
+        self.force_momentum =
+            Force { fx: -b * (c.m * dpx / dt + mass * a.ax), fz: -b * (c.m * dpz / dt + mass * (a.az + c.g)) };
+        let (mut fx, fz) = (self.fwx.iter().sum::<f64>(), self.fwz.iter().sum::<f64>());
+        if let Some(s) = &self.screens {
+            fx += s.force.iter().sum::<f64>();
+        }
+        self.force_walls = Force { fx: b * fx, fz: b * fz };
+        let umax = umax2.sqrt();
+        if umax > 0.0 && dt > c.cfl * c.h / umax {
+            return Err(format!(
+                "time-step limit violated: dt = {dt:.3e} s > {} h / u_max = {:.3e} s; fluid particle {worst} at (x, z) = ({:.4}, {:.4}) m moves at {umax:.3} m/s. Reduce dt or the excitation.",
+                c.cfl,
+                c.cfl * c.h / umax,
+                self.x[worst],
+                self.z[worst]
+            ));
+        }
+        Ok(())
+    }
+}

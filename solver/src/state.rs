@@ -1,0 +1,120 @@
+//! Snapshot of a solver's dynamic state: in-memory ([`SolverState`]) for get/set state and a
+//! versioned little-endian byte format for serialisation (FMI fmi2SerializeFMUstate).
+//!
+//! The state is everything the next step reads: time, particle positions, velocities and
+//! pressures, the intermediate positions at which the neighbour lists were built, the screens'
+//! previous ghost velocities, the last forces and the reflection count. Restoring rebuilds the
+//! neighbour lists from the stored intermediate positions, so a replay is bit-identical.
+
+use crate::solver::{Force, Solver};
+
+/// Dynamic state of a [`Solver`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverState {
+    time: f64,
+    steps: u64,
+    reflections: u64,
+    have_prev: bool,
+    forces: [f64; 4],
+    arrays: [Vec<f64>; 7],
+    screen_prev: Vec<f64>,
+}
+
+const MAGIC: &[u8; 8] = b"TLDSTAT1";
+
+impl Solver {
+    /// Capture the dynamic state.
+    pub fn state(&self) -> SolverState {
+        let f = [self.force_momentum.fx, self.force_momentum.fz, self.force_walls.fx, self.force_walls.fz];
+        SolverState {
+            time: self.time,
+            steps: self.steps,
+            reflections: self.reflections,
+            have_prev: self.screens.as_ref().is_some_and(|s| s.have_prev),
+            forces: f,
+            arrays: [
+                self.x.clone(),
+                self.z.clone(),
+                self.u.clone(),
+                self.w.clone(),
+                self.p.clone(),
+                self.xs.clone(),
+                self.zs.clone(),
+            ],
+            screen_prev: self.screens.as_ref().map_or(Vec::new(), |s| s.u_prev.clone()),
+        }
+    }
+
+    /// Restore a state captured from a solver of the same scene.
+    pub fn set_state(&mut self, st: &SolverState) -> Result<(), String> {
+        let n = self.x.len();
+        if st.arrays.iter().any(|a| a.len() != n) {
+            return Err(format!("state holds {} particles, this solver has {n}", st.arrays[0].len()));
+        }
+        let ns = self.screens.as_ref().map_or(0, |s| s.u_prev.len());
+        if st.screen_prev.len() != ns {
+            return Err(format!("state holds {} screen ghosts, this solver has {ns}", st.screen_prev.len()));
+        }
+        self.time = st.time;
+        self.steps = st.steps;
+        self.reflections = st.reflections;
+        self.force_momentum = Force { fx: st.forces[0], fz: st.forces[1] };
+        self.force_walls = Force { fx: st.forces[2], fz: st.forces[3] };
+        let [x, z, u, w, p, xs, zs] = &st.arrays;
+        self.x.copy_from_slice(x);
+        self.z.copy_from_slice(z);
+        self.u.copy_from_slice(u);
+        self.w.copy_from_slice(w);
+        self.p.copy_from_slice(p);
+        self.xs.copy_from_slice(xs);
+        self.zs.copy_from_slice(zs);
+        if let Some(s) = self.screens.as_mut() {
+            s.u_prev.copy_from_slice(&st.screen_prev);
+            s.have_prev = st.have_prev;
+        }
+        self.rebuild_neighbours();
+        Ok(())
+    }
+}
+
+impl SolverState {
+    /// Simulated time of the state (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Serialise: magic, counts, then little-endian f64 arrays.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let n = self.arrays[0].len();
+        let mut out = Vec::with_capacity(64 + 8 * (7 * n + self.screen_prev.len()));
+        out.extend_from_slice(MAGIC);
+        for v in [n as u64, self.screen_prev.len() as u64, self.steps, self.reflections, self.have_prev as u64] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&self.time.to_le_bytes());
+        for v in self.forces.iter().chain(self.arrays.iter().flatten()).chain(&self.screen_prev) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out
+    }
+
+    /// Parse bytes written by [`SolverState::to_bytes`], checking the header and the size.
+    pub fn from_bytes(bytes: &[u8]) -> Result<SolverState, String> {
+        if bytes.len() < 56 || &bytes[..8] != MAGIC {
+            return Err("not a TLD solver state (bad magic or too short)".into());
+        }
+        let word = |k: usize| u64::from_le_bytes(bytes[8 + 8 * k..16 + 8 * k].try_into().unwrap());
+        let (n, ns) = (word(0) as usize, word(1) as usize);
+        let expect = 56 + 8 * (4 + 7 * n + ns);
+        if bytes.len() != expect {
+            return Err(format!("state size {} bytes, expected {expect} for {n} particles", bytes.len()));
+        }
+        let mut vals = bytes[48..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap()));
+        let time = vals.next().unwrap();
+        let forces = [vals.next().unwrap(), vals.next().unwrap(), vals.next().unwrap(), vals.next().unwrap()];
+        let mut take = |k: usize| -> Vec<f64> { (&mut vals).take(k).collect() };
+        let arrays = [take(n), take(n), take(n), take(n), take(n), take(n), take(n)];
+        let screen_prev = take(ns);
+        Ok(SolverState { time, steps: word(2), reflections: word(3), have_prev: word(4) != 0, forces, arrays, screen_prev })
+    }
+}
