@@ -55,6 +55,17 @@ impl fmt::Display for StepError {
 
 impl std::error::Error for StepError {}
 
+/// The summation-density term of the PPE (D6 option `summation`) acts only on particles whose
+/// kernel-summation density is at least this fraction of the full-lattice value: near the free
+/// surface the kernel is truncated and the density deficit is geometric, not a volume error.
+/// Measured (T3, at rest): applying it there drives a pseudo-acoustic breathing mode (Fz ±30 %).
+pub const INTERIOR_DENSITY: f64 = 0.97;
+
+/// Bound on the relative density error fed to the PPE blend (D7); keeps the density-invariant
+/// term a slow drift correction (measured: at rest T3 settles after a one-off surface
+/// relaxation of ~0.5 dp, where the continuity option keeps rising ~2 mm/s).
+pub const DRIFT_CAP: f64 = 0.005;
+
 /// Fixed parameters of a built solver.
 #[derive(Clone, Debug)]
 pub(crate) struct Config {
@@ -80,6 +91,8 @@ pub(crate) struct Config {
     pub buffer_zone: bool,
     pub q_wall: f64,
     pub force_method: ForceMethod,
+    pub drift_cap: f64,
+    pub interior_rho: f64,
 }
 
 /// Screen stage (D12): ghost particles at fixed x over the tank height.
@@ -182,6 +195,8 @@ impl Solver {
             buffer_zone: scene.containment.buffer_zone,
             q_wall: scene.containment.wall_velocity_q,
             force_method: n.force,
+            interior_rho: INTERIOR_DENSITY * kernel.lattice_sum(n.dp) * rho0,
+            drift_cap: DRIFT_CAP,
         };
         let nf = lat.fluid.len();
         let nw = lat.wall.len();
@@ -682,7 +697,9 @@ impl Solver {
                     DensityOption::Summation => rho_num / c.lattice_sum,
                     DensityOption::Continuity => c.rho0 * (1.0 - dt * div),
                 };
-                let src = c.alpha * (c.rho0 - rho_star) / c.rho0 * inv_dt2 + (1.0 - c.alpha) * div * inv_dt;
+                let interior = rho_num >= c.interior_rho;
+                let drho = if interior { ((c.rho0 - rho_star) / c.rho0).clamp(-c.drift_cap, c.drift_cap) } else { 0.0 };
+                let src = c.alpha * drho * inv_dt2 + (1.0 - c.alpha) * div * inv_dt;
                 *pn = if rho_num < c.rho_fs || sc <= 0.0 { 0.0 } else { ((scp - src) / sc).max(0.0) };
             });
         std::mem::swap(&mut self.p, &mut self.p_new);
