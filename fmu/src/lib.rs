@@ -1,1 +1,28 @@
-//! FMU
+//! # tld-fmu — the tuned liquid damper as an FMI 2.0 Co-Simulation FMU
+//!
+//! A `cdylib` (`TunedLiquidDamper.so`) exporting the 34 FMI 2.0 co-simulation functions around
+//! [`tld_solver::Solver`], plus the packaging of `TunedLiquidDamper.fmu` (DESIGN §1, §2).
+//!
+//! * [`vars`] — the variable table, the single source of truth for get/set dispatch, parameter
+//!   mapping onto the [`tld_solver::Scene`] and the generated `modelDescription.xml`;
+//! * [`model_description`] — the XML and its content-hash GUID;
+//! * [`instance`] — one instance: state machine, parameter precedence, logging, FMU states;
+//! * `exports` — the thin `extern "C"` layer (catch_unwind around every entry point);
+//! * [`package`] — [`package::package_fmu`] builds the library and zips the `.fmu`.
+//!
+//! Interface contract (DESIGN §2): inputs `ax`, `az` (m/s2, absolute tank acceleration, gravity
+//! excluded); outputs `Fx`, `Fz` (N, liquid on tank, times b; `Fz = -rho g h L b` at rest),
+//! `eta_left`, `eta_center`, `eta_right` (m, D14 probes at 0.05 L, 0.5 L, 0.95 L),
+//! `fluid_inside` (1); parameters `L b h H ceiling screens Cl Cm dp h_dp dt rho nu g scene preset`.
+
+#![allow(non_snake_case)] // the crate name is the FMI model identifier
+
+pub mod exports;
+pub mod ffi;
+pub mod instance;
+pub mod model_description;
+pub mod package;
+pub mod vars;
+
+pub use model_description::{guid, model_description_xml, MODEL_IDENTIFIER};
+pub use package::{build_library, package_fmu, package_fmu_with_library};

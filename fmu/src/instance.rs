@@ -1,0 +1,1110 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine, parameter resolution into a
+//! [`Scene`], the solver, logging through the host callback, and FMU states (DESIGN §2).
+//!
+//! Everything an instance needs lives in [`Instance`]; there is no global mutable state, so any
+//! number of instances run side by side (FMI 2.0 `canBeInstantiatedOnlyOncePerProcess="false"`).
+//! The methods here are safe Rust returning `Result<_, String>`; `exports.rs` turns an `Err`
+//! into `fmi2Error` plus a log line under `logStatusError`.
+
+use crate::ffi::*;
+use crate::model_description::guid;
+use crate::vars::{self, Causality, Kind, SceneLink, Value, LOG_CATEGORIES, VARIABLES};
+use std::ffi::{CStr, CString};
+use std::path::{Path, PathBuf};
+use tld_solver::{BaseAccel, Scene, Screen, Solver, SolverState};
+
+/// Instance modes of the FMI 2.0 co-simulation state machine (spec §4.2.4, figure 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// After fmi2Instantiate or fmi2Reset: parameters and inputs may be set.
+    Instantiated,
+    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+    Initialization,
+    /// Initialised, ready for fmi2DoStep ("slaveInitialized/stepComplete").
+    StepComplete,
+    /// A doStep failed: outputs may be read; fmi2Reset or fmi2Terminate follow.
+    StepFailed,
+    /// After fmi2Terminate.
+    Terminated,
+    /// After an fmi2Error that leaves the instance unusable (e.g. invalid parameters): reset it.
+    Error,
+    /// After an internal panic (fmi2Fatal): only fmi2FreeInstance is allowed.
+    Fatal,
+}
+
+/// A saved FMU state (fmi2GetFMUstate): everything the next step reads.
+#[derive(Clone, Debug)]
+pub struct SavedState {
+    mode: Mode,
+    time: f64,
+    inputs: Vec<f64>,
+    scene_hash: u64,
+    solver: SolverState,
+}
+
+const STATE_MAGIC: &[u8; 8] = b"TLDFMUst";
+const STATE_VERSION: u32 = 1;
+
+/// Index of the categories in [`LOG_CATEGORIES`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Category {
+    /// `logEvents`.
+    Events = 0,
+    /// `logStatusWarning`.
+    Warning = 1,
+    /// `logStatusError`.
+    Error = 2,
+    /// `logStatusFatal`.
+    Fatal = 3,
+}
+
+/// Where resources live, from the host's `fmuResourceLocation` URI (FMI 2.0 §2.1.6):
+/// `file:///abs`, `file:/abs`, `file://localhost/abs` or a bare absolute path; percent-escapes
+/// are decoded. Any other scheme or a relative path is an error.
+pub fn resource_dir_from_uri(uri: &str) -> Result<PathBuf, String> {
+    let rest = if let Some(r) = uri.strip_prefix("file://") {
+        if r.starts_with('/') {
+            r
+        } else if let Some(r) = r.strip_prefix("localhost") {
+            r
+        } else {
+            return Err(format!(
+                "resource location '{uri}': only local file URIs are supported"
+            ));
+        }
+    } else if let Some(r) = uri.strip_prefix("file:") {
+        r
+    } else if uri.starts_with('/') {
+        uri
+    } else {
+        return Err(format!("resource location '{uri}' is not a file: URI"));
+    };
+    let bytes = rest.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = bytes
+                .get(i + 1..i + 3)
+                .and_then(|h| std::str::from_utf8(h).ok())
+                .and_then(|h| u8::from_str_radix(h, 16).ok());
+            match hex {
+                Some(b) => {
+                    out.push(b);
+                    i += 3;
+                    continue;
+                }
+                None => return Err(format!("resource location '{uri}': bad percent-escape")),
+            }
+        }
+        out.push(bytes[i]);
+        i += 1;
+    }
+    let path = String::from_utf8(out)
+        .map_err(|_| format!("resource location '{uri}' is not UTF-8 after decoding"))?;
+    if !path.starts_with('/') {
+        return Err(format!("resource location '{uri}' is not an absolute path"));
+    }
+    Ok(PathBuf::from(path))
+}
+
+fn fnv64(bytes: &[u8]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// An FMU instance (the `fmi2Component` handed to the host is a `Box<Instance>`).
+pub struct Instance {
+    cookie: u64,
+    name: CString,
+    logger: Fmi2CallbackLogger,
+    env: Fmi2ComponentEnvironment,
+    logging_on: bool,
+    categories: [bool; LOG_CATEGORIES.len()],
+    resource_dir: Option<PathBuf>,
+    /// Current mode of the state machine.
+    pub mode: Mode,
+    values: Vec<Value>,
+    set_by_host: Vec<bool>,
+    start_time: f64,
+    stop_time: Option<f64>,
+    time: f64,
+    solver: Option<Solver>,
+    scene: Option<Scene>,
+    scene_hash: u64,
+    outputs_dirty: bool,
+    strings: Vec<CString>,
+}
+
+/// Value of [`Instance::cookie`] for a live instance (catches some stale or foreign pointers).
+pub const COOKIE: u64 = 0x544c_445f_464d_5532; // "TLD_FMU2"
+
+impl Instance {
+    /// Create an instance (fmi2Instantiate after the GUID and type checks).
+    pub fn new(
+        name: &str,
+        resource_location: Option<&str>,
+        callbacks: Option<Fmi2CallbackFunctions>,
+        logging_on: bool,
+    ) -> Instance {
+        let mut inst = Instance {
+            cookie: COOKIE,
+            name: CString::new(name.replace('\0', "?")).unwrap_or_default(),
+            logger: callbacks.and_then(|c| c.logger),
+            env: callbacks.map_or(std::ptr::null_mut(), |c| c.component_environment),
+            logging_on,
+            categories: [true; LOG_CATEGORIES.len()],
+            resource_dir: None,
+            mode: Mode::Instantiated,
+            values: Vec::new(),
+            set_by_host: Vec::new(),
+            start_time: 0.0,
+            stop_time: None,
+            time: 0.0,
+            solver: None,
+            scene: None,
+            scene_hash: 0,
+            outputs_dirty: true,
+            strings: Vec::new(),
+        };
+        inst.reset_values();
+        match resource_location {
+            None | Some("") => inst.log(
+                FMI2_OK,
+                Category::Events,
+                "no fmuResourceLocation given: scene files need an absolute path",
+            ),
+            Some(uri) => match resource_dir_from_uri(uri) {
+                Ok(dir) => {
+                    inst.log(
+                        FMI2_OK,
+                        Category::Events,
+                        &format!("resources at {}", dir.display()),
+                    );
+                    inst.resource_dir = Some(dir);
+                }
+                Err(e) => inst.log(
+                    FMI2_WARNING,
+                    Category::Warning,
+                    &format!("{e}; scene files need an absolute path"),
+                ),
+            },
+        }
+        inst
+    }
+
+    /// Whether this looks like a live instance.
+    pub fn is_live(&self) -> bool {
+        self.cookie == COOKIE
+    }
+
+    /// Mark the instance dead (fmi2FreeInstance) before it is dropped.
+    pub fn kill(&mut self) {
+        self.cookie = 0;
+    }
+
+    fn reset_values(&mut self) {
+        self.values = VARIABLES.iter().map(|v| v.start.value(v.kind)).collect();
+        self.set_by_host = vec![false; VARIABLES.len()];
+        self.solver = None;
+        self.scene = None;
+        self.scene_hash = 0;
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.outputs_dirty = true;
+        self.mode = Mode::Instantiated;
+    }
+
+    /// Send a message to the host's logger. Errors and fatal errors are always sent; other
+    /// messages only with logging on and their category enabled (fmi2SetDebugLogging). The text
+    /// goes as the argument of the format "%s", never as the format itself.
+    pub fn log(&self, status: Fmi2Status, category: Category, msg: &str) {
+        let always = matches!(category, Category::Error | Category::Fatal);
+        if !(always || (self.logging_on && self.categories[category as usize])) {
+            return;
+        }
+        let Some(logger) = self.logger else { return };
+        let cat = CString::new(LOG_CATEGORIES[category as usize].0).unwrap_or_default();
+        let text = CString::new(msg.replace('\0', "?")).unwrap_or_default();
+        // SAFETY: the host promised a valid logger; all strings are NUL-terminated and live
+        // for the duration of the call.
+        unsafe {
+            logger(
+                self.env,
+                self.name.as_ptr(),
+                status,
+                cat.as_ptr(),
+                c"%s".as_ptr(),
+                text.as_ptr(),
+            )
+        };
+    }
+
+    /// Log an error from `func` and return fmi2Error.
+    pub fn error(&self, func: &str, msg: &str) -> Fmi2Status {
+        self.log(FMI2_ERROR, Category::Error, &format!("{func}: {msg}"));
+        FMI2_ERROR
+    }
+
+    fn event(&self, msg: &str) {
+        self.log(FMI2_OK, Category::Events, msg);
+    }
+
+    fn require(&self, func: &str, allowed: &[Mode]) -> Result<(), String> {
+        if allowed.contains(&self.mode) {
+            Ok(())
+        } else {
+            let names: Vec<String> = allowed.iter().map(|m| format!("{m:?}")).collect();
+            Err(format!(
+                "{func} is not allowed in mode {:?} (allowed in: {})",
+                self.mode,
+                names.join(", ")
+            ))
+        }
+    }
+
+    /// fmi2SetDebugLogging.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
+        self.require(
+            "fmi2SetDebugLogging",
+            &[
+                Mode::Instantiated,
+                Mode::Initialization,
+                Mode::StepComplete,
+                Mode::StepFailed,
+                Mode::Terminated,
+                Mode::Error,
+            ],
+        )?;
+        if categories.is_empty() {
+            self.logging_on = on;
+            self.categories = [on; LOG_CATEGORIES.len()];
+            return Ok(());
+        }
+        let mut unknown = Vec::new();
+        for c in categories {
+            if c == "logAll" {
+                self.categories = [on; LOG_CATEGORIES.len()];
+            } else if let Some(i) = LOG_CATEGORIES.iter().position(|(n, _)| n == c) {
+                self.categories[i] = on;
+            } else {
+                unknown.push(c.clone());
+            }
+        }
+        self.logging_on = self.categories.iter().any(|&c| c);
+        if unknown.is_empty() {
+            Ok(())
+        } else {
+            let known: Vec<&str> = LOG_CATEGORIES.iter().map(|c| c.0).collect();
+            Err(format!(
+                "unknown log categor{} {} (known: {})",
+                if unknown.len() == 1 { "y" } else { "ies" },
+                unknown.join(", "),
+                known.join(", ")
+            ))
+        }
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), String> {
+        self.require("fmi2SetupExperiment", &[Mode::Instantiated])?;
+        if !start.is_finite() {
+            return Err(format!("startTime must be finite, got {start}"));
+        }
+        if let Some(s) = stop {
+            if !(s.is_finite() && s >= start) {
+                return Err(format!(
+                    "stopTime {s} must be finite and >= startTime {start}"
+                ));
+            }
+        }
+        self.start_time = start;
+        self.stop_time = stop;
+        self.time = start;
+        Ok(())
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization(&mut self) -> Result<(), String> {
+        self.require("fmi2EnterInitializationMode", &[Mode::Instantiated])?;
+        self.mode = Mode::Initialization;
+        self.event("entered initialization mode");
+        Ok(())
+    }
+
+    /// fmi2ExitInitializationMode: resolve the parameters into a scene, validate it (every
+    /// problem at once, each naming the variable), build the solver at rest.
+    pub fn exit_initialization(&mut self) -> Result<(), String> {
+        self.require("fmi2ExitInitializationMode", &[Mode::Initialization])?;
+        if let Err(e) = self.ensure_solver() {
+            self.mode = Mode::Error;
+            return Err(e);
+        }
+        self.write_back_parameters();
+        self.time = self.start_time;
+        self.mode = Mode::StepComplete;
+        let s = self.solver.as_ref().expect("solver built");
+        self.event(&format!(
+            "initialized: {} fluid, {} wall, {} screen particles; dp = {} m, dt = {} s; t = {}",
+            s.n_fluid(),
+            s.n_wall(),
+            s.n_screen(),
+            self.scene.as_ref().map_or(0.0, |sc| sc.numerics.dp),
+            s.dt(),
+            self.time
+        ));
+        Ok(())
+    }
+
+    /// Build the solver from the current parameters unless it exists.
+    fn ensure_solver(&mut self) -> Result<(), String> {
+        if self.solver.is_some() {
+            return Ok(());
+        }
+        let scene = self.resolve_scene()?;
+        let solver = Solver::new(&scene).map_err(|e| describe_problems(&e.0))?;
+        if scene.probes.x.len() < 3 {
+            self.log(
+                FMI2_WARNING,
+                Category::Warning,
+                &format!(
+                    "the scene has {} probes: eta outputs beyond them read 0",
+                    scene.probes.x.len()
+                ),
+            );
+        }
+        self.scene_hash = fnv64(scene.to_toml().as_bytes());
+        self.scene = Some(scene);
+        self.solver = Some(solver);
+        self.outputs_dirty = true;
+        Ok(())
+    }
+
+    fn string_value(&self, name: &str) -> &str {
+        match &self.values[vars::vr_of(name) as usize] {
+            Value::String(s) => s,
+            _ => "",
+        }
+    }
+
+    /// The scene the parameters describe (precedence, DESIGN §2): the `scene` file (or
+    /// `Scene::t3_with_screens()` without one) is the base; every scalar parameter the host set
+    /// overrides it (without a scene file every parameter applies, so the defaults of the
+    /// variable table rule); a non-empty `preset` finally overrides dp and dt.
+    pub fn resolve_scene(&self) -> Result<Scene, String> {
+        let mut problems: Vec<String> = Vec::new();
+        let scene_name = self.string_value("scene").trim().to_string();
+        let (mut scene, from_file) = if scene_name.is_empty() {
+            (Scene::t3_with_screens(), false)
+        } else {
+            let path = self.scene_path(&scene_name)?;
+            let s = Scene::from_file(&path).map_err(|e| format!("scene: {e}"))?;
+            self.event(&format!("scene file {}", path.display()));
+            (s, true)
+        };
+        let cl = match &self.values[vars::vr_of("Cl") as usize] {
+            Value::Real(x) => *x,
+            _ => 2.16,
+        };
+        let cm = match &self.values[vars::vr_of("Cm") as usize] {
+            Value::Real(x) => *x,
+            _ => 0.0,
+        };
+        for (i, v) in VARIABLES.iter().enumerate() {
+            if v.causality != Causality::Parameter || (from_file && !self.set_by_host[i]) {
+                continue;
+            }
+            match (v.link, &self.values[i]) {
+                (SceneLink::Real(set, _, _), Value::Real(x)) => set(&mut scene, *x),
+                (SceneLink::Boolean(set, _, _), Value::Boolean(b)) => set(&mut scene, *b),
+                (SceneLink::Special(_), Value::String(s)) if v.name == "screens" => {
+                    match parse_screens(s) {
+                        Ok(xs) => {
+                            scene.screens = xs
+                                .into_iter()
+                                .map(|x| Screen {
+                                    x,
+                                    cl,
+                                    cm,
+                                    ..Screen::default()
+                                })
+                                .collect()
+                        }
+                        Err(e) => problems.push(format!("screens: {e}")),
+                    }
+                }
+                (SceneLink::Special(_), Value::String(s)) if v.name == "preset" => {
+                    let p = s.trim();
+                    scene.numerics.preset = (!p.is_empty()).then(|| p.to_string());
+                }
+                _ => {}
+            }
+        }
+        let resolved = match scene.resolved() {
+            Ok(r) => r,
+            Err(e) => {
+                problems.extend(problem_lines(&e.0));
+                scene.numerics.preset = None;
+                scene.clone()
+            }
+        };
+        if let Err(e) = resolved.validate() {
+            problems.extend(problem_lines(&e.0));
+        }
+        if problems.is_empty() {
+            Ok(resolved)
+        } else {
+            Err(format!(
+                "invalid parameters ({} problem{}):\n  {}",
+                problems.len(),
+                if problems.len() == 1 { "" } else { "s" },
+                problems.join("\n  ")
+            ))
+        }
+    }
+
+    fn scene_path(&self, name: &str) -> Result<PathBuf, String> {
+        if name.starts_with("file:") {
+            return resource_dir_from_uri(name).map_err(|e| format!("scene: {e}"));
+        }
+        let p = Path::new(name);
+        if p.is_absolute() {
+            return Ok(p.to_path_buf());
+        }
+        match &self.resource_dir {
+            Some(d) => Ok(d.join(p)),
+            None => Err(format!("scene: '{name}' is relative but the host gave no usable fmuResourceLocation; use an absolute path")),
+        }
+    }
+
+    /// After initialisation the Real/Boolean parameters report the effective values (scene file,
+    /// preset applied).
+    fn write_back_parameters(&mut self) {
+        let Some(scene) = &self.scene else { return };
+        for (i, v) in VARIABLES.iter().enumerate() {
+            match v.link {
+                SceneLink::Real(_, get, _) => self.values[i] = Value::Real(get(scene)),
+                SceneLink::Boolean(_, get, _) => self.values[i] = Value::Boolean(get(scene)),
+                _ => {}
+            }
+        }
+    }
+
+    fn update_outputs(&mut self) {
+        if !self.outputs_dirty {
+            return;
+        }
+        let Some(s) = &self.solver else { return };
+        let f = s.force();
+        let eta = s.probe_elevations();
+        let vals = [
+            ("Fx", f.fx),
+            ("Fz", f.fz),
+            ("eta_left", eta.first().copied().unwrap_or(0.0)),
+            ("eta_center", eta.get(1).copied().unwrap_or(0.0)),
+            ("eta_right", eta.get(2).copied().unwrap_or(0.0)),
+            ("fluid_inside", s.fluid_inside()),
+        ];
+        for (n, x) in vals {
+            self.values[vars::vr_of(n) as usize] = Value::Real(x);
+        }
+        self.outputs_dirty = false;
+    }
+
+    fn var(&self, vr: Fmi2ValueReference, kind: Kind) -> Result<usize, String> {
+        let i = vr as usize;
+        match VARIABLES.get(i) {
+            Some(v) if v.kind == kind => Ok(i),
+            Some(v) => Err(format!(
+                "value reference {vr} is {} of type {:?}, not {kind:?}",
+                v.name, v.kind
+            )),
+            None => Err(format!("no {kind:?} variable with value reference {vr}")),
+        }
+    }
+
+    const GET_MODES: [Mode; 5] = [
+        Mode::Initialization,
+        Mode::StepComplete,
+        Mode::StepFailed,
+        Mode::Terminated,
+        Mode::Error,
+    ];
+
+    /// fmi2GetReal.
+    pub fn get_real(&mut self, vrs: &[Fmi2ValueReference], out: &mut [f64]) -> Result<(), String> {
+        self.require("fmi2GetReal", &Self::GET_MODES)?;
+        let idx: Vec<usize> = vrs
+            .iter()
+            .map(|&vr| self.var(vr, Kind::Real))
+            .collect::<Result<_, _>>()?;
+        if idx
+            .iter()
+            .any(|&i| VARIABLES[i].causality == Causality::Output)
+        {
+            if self.mode == Mode::Initialization {
+                self.ensure_solver()?;
+            }
+            self.update_outputs();
+        }
+        for (o, i) in out.iter_mut().zip(idx) {
+            *o = match self.values[i] {
+                Value::Real(x) => x,
+                _ => f64::NAN,
+            };
+        }
+        Ok(())
+    }
+
+    /// fmi2GetBoolean.
+    pub fn get_boolean(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        out: &mut [bool],
+    ) -> Result<(), String> {
+        self.require("fmi2GetBoolean", &Self::GET_MODES)?;
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            let i = self.var(vr, Kind::Boolean)?;
+            *o = matches!(self.values[i], Value::Boolean(true));
+        }
+        Ok(())
+    }
+
+    /// fmi2GetString: pointers stay valid until the next fmi2GetString on this instance.
+    pub fn get_string(&mut self, vrs: &[Fmi2ValueReference]) -> Result<&[CString], String> {
+        self.require("fmi2GetString", &Self::GET_MODES)?;
+        let mut strings = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let i = self.var(vr, Kind::String)?;
+            let s = match &self.values[i] {
+                Value::String(s) => s.as_str(),
+                _ => "",
+            };
+            strings.push(CString::new(s.replace('\0', "?")).unwrap_or_default());
+        }
+        self.strings = strings;
+        Ok(&self.strings)
+    }
+
+    fn check_settable(&self, func: &str, i: usize) -> Result<(), String> {
+        let v = &VARIABLES[i];
+        match v.causality {
+            Causality::Output => Err(format!("{} is an output and cannot be set", v.name)),
+            Causality::Input => self.require(
+                func,
+                &[Mode::Instantiated, Mode::Initialization, Mode::StepComplete],
+            ),
+            Causality::Parameter => {
+                if matches!(self.mode, Mode::Instantiated | Mode::Initialization) {
+                    Ok(())
+                } else {
+                    Err(format!("parameter {} is fixed: set it before fmi2ExitInitializationMode (mode is {:?})", v.name, self.mode))
+                }
+            }
+        }
+    }
+
+    fn store(&mut self, i: usize, value: Value) {
+        if VARIABLES[i].causality == Causality::Parameter && self.values[i] != value {
+            // A parameter change invalidates a solver built for output queries in initialization mode.
+            self.solver = None;
+            self.scene = None;
+        }
+        self.values[i] = value;
+        self.set_by_host[i] = true;
+    }
+
+    /// fmi2SetReal: NaN or infinite values are rejected, naming the variable.
+    pub fn set_real(&mut self, vrs: &[Fmi2ValueReference], vals: &[f64]) -> Result<(), String> {
+        let mut checked = Vec::with_capacity(vrs.len());
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            let i = self.var(vr, Kind::Real)?;
+            self.check_settable("fmi2SetReal", i)?;
+            if !x.is_finite() {
+                return Err(format!(
+                    "{} = {x} is not a finite number",
+                    VARIABLES[i].name
+                ));
+            }
+            checked.push((i, x));
+        }
+        for (i, x) in checked {
+            self.store(i, Value::Real(x));
+        }
+        Ok(())
+    }
+
+    /// fmi2SetBoolean.
+    pub fn set_boolean(&mut self, vrs: &[Fmi2ValueReference], vals: &[bool]) -> Result<(), String> {
+        for (&vr, &b) in vrs.iter().zip(vals) {
+            let i = self.var(vr, Kind::Boolean)?;
+            self.check_settable("fmi2SetBoolean", i)?;
+            self.store(i, Value::Boolean(b));
+        }
+        Ok(())
+    }
+
+    /// fmi2SetString.
+    pub fn set_string(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        vals: &[String],
+    ) -> Result<(), String> {
+        for (&vr, s) in vrs.iter().zip(vals) {
+            let i = self.var(vr, Kind::String)?;
+            self.check_settable("fmi2SetString", i)?;
+            self.store(i, Value::String(s.clone()));
+        }
+        Ok(())
+    }
+
+    /// Check that a value reference list only names variables of the given type (fmi2Get/SetInteger).
+    pub fn no_integers(&self, vrs: &[Fmi2ValueReference]) -> Result<(), String> {
+        match vrs.first() {
+            None => Ok(()),
+            Some(&vr) => self.var(vr, Kind::Real).and(Err(format!(
+                "this FMU has no Integer variables (value reference {vr})"
+            ))),
+        }
+    }
+
+    fn input(&self, name: &str) -> f64 {
+        match self.values[vars::vr_of(name) as usize] {
+            Value::Real(x) => x,
+            _ => f64::NAN,
+        }
+    }
+
+    /// fmi2DoStep: checks the communication point, the step size and the inputs, then advances
+    /// the solver in equal internal steps of at most dt (`Solver::advance`, DESIGN §2).
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        self.require("fmi2DoStep", &[Mode::StepComplete])?;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!(
+                "communicationStepSize must be finite and > 0, got {h}"
+            ));
+        }
+        let tol = 1e-9 * (1.0 + self.time.abs().max(h));
+        if !(t.is_finite() && (t - self.time).abs() <= tol) {
+            return Err(format!(
+                "currentCommunicationPoint = {t} s does not continue from the FMU time {} s",
+                self.time
+            ));
+        }
+        if let Some(stop) = self.stop_time {
+            if t + h > stop + tol {
+                return Err(format!(
+                    "step to {} s passes the stopTime {stop} s set in fmi2SetupExperiment",
+                    t + h
+                ));
+            }
+        }
+        let (ax, az) = (self.input("ax"), self.input("az"));
+        for (n, x) in [("ax", ax), ("az", az)] {
+            if !x.is_finite() {
+                return Err(format!("input {n} = {x} is not finite"));
+            }
+        }
+        let solver = self.solver.as_mut().ok_or("no solver (internal error)")?;
+        self.outputs_dirty = true;
+        match solver.advance(h, BaseAccel { ax, az }) {
+            Ok(()) => {
+                self.time = t + h;
+                Ok(())
+            }
+            Err(e) => {
+                self.mode = Mode::StepFailed;
+                Err(format!("step from t = {t} s by {h} s failed ({e}); the instance needs fmi2Reset (or fmi2SetFMUstate)"))
+            }
+        }
+    }
+
+    /// Communication time of the last successful step (fmi2GetRealStatus(fmi2LastSuccessfulTime)).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) -> Result<(), String> {
+        self.require("fmi2Terminate", &[Mode::StepComplete, Mode::StepFailed])?;
+        self.mode = Mode::Terminated;
+        self.event("terminated");
+        Ok(())
+    }
+
+    /// fmi2Reset: back to the state after fmi2Instantiate (start values, no solver).
+    pub fn reset(&mut self) -> Result<(), String> {
+        self.require(
+            "fmi2Reset",
+            &[
+                Mode::Instantiated,
+                Mode::Initialization,
+                Mode::StepComplete,
+                Mode::StepFailed,
+                Mode::Terminated,
+                Mode::Error,
+            ],
+        )?;
+        self.reset_values();
+        self.event("reset to the instantiated mode with start values");
+        Ok(())
+    }
+
+    /// fmi2GetFMUstate.
+    pub fn get_state(&mut self) -> Result<SavedState, String> {
+        self.require(
+            "fmi2GetFMUstate",
+            &[Mode::StepComplete, Mode::StepFailed, Mode::Terminated],
+        )?;
+        let solver = self.solver.as_ref().ok_or("no solver (internal error)")?;
+        let inputs = VARIABLES
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.causality == Causality::Input)
+            .map(|(i, _)| match self.values[i] {
+                Value::Real(x) => x,
+                _ => 0.0,
+            });
+        Ok(SavedState {
+            mode: self.mode,
+            time: self.time,
+            inputs: inputs.collect(),
+            scene_hash: self.scene_hash,
+            solver: solver.state(),
+        })
+    }
+
+    /// fmi2SetFMUstate. In the instantiated or initialization mode the solver is first built
+    /// from the current parameters, so a deserialized state restores into a fresh instance;
+    /// the parameters must describe the same scene as the saved one.
+    pub fn set_state(&mut self, st: &SavedState) -> Result<(), String> {
+        self.require(
+            "fmi2SetFMUstate",
+            &[
+                Mode::Instantiated,
+                Mode::Initialization,
+                Mode::StepComplete,
+                Mode::StepFailed,
+                Mode::Terminated,
+            ],
+        )?;
+        self.ensure_solver()?;
+        if st.scene_hash != self.scene_hash {
+            return Err(
+                "the saved state belongs to different parameters (scene) than this instance's"
+                    .into(),
+            );
+        }
+        let solver = self.solver.as_mut().ok_or("no solver (internal error)")?;
+        solver.set_state(&st.solver)?;
+        let mut k = 0;
+        for (i, v) in VARIABLES.iter().enumerate() {
+            if v.causality == Causality::Input {
+                self.values[i] = Value::Real(st.inputs.get(k).copied().unwrap_or(0.0));
+                k += 1;
+            }
+        }
+        self.write_back_parameters();
+        self.time = st.time;
+        self.mode = st.mode;
+        self.outputs_dirty = true;
+        self.event(&format!("state restored at t = {} s", st.time));
+        Ok(())
+    }
+}
+
+impl SavedState {
+    /// Serialise (fmi2SerializeFMUstate), little-endian: magic "TLDFMUst", format version, total
+    /// size, GUID, scene hash, mode, time, inputs, then the solver's own versioned bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let solver = self.solver.to_bytes();
+        let g = guid().as_bytes();
+        let mut out = Vec::with_capacity(64 + g.len() + 8 * self.inputs.len() + solver.len());
+        out.extend_from_slice(STATE_MAGIC);
+        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
+        out.extend_from_slice(&0u64.to_le_bytes()); // total size, patched below
+        out.extend_from_slice(&(g.len() as u32).to_le_bytes());
+        out.extend_from_slice(g);
+        out.extend_from_slice(&self.scene_hash.to_le_bytes());
+        out.push(match self.mode {
+            Mode::StepFailed => 1,
+            Mode::Terminated => 2,
+            _ => 0,
+        });
+        out.extend_from_slice(&self.time.to_le_bytes());
+        out.extend_from_slice(&(self.inputs.len() as u32).to_le_bytes());
+        for x in &self.inputs {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        out.extend_from_slice(&(solver.len() as u64).to_le_bytes());
+        out.extend_from_slice(&solver);
+        let n = out.len() as u64;
+        out[12..20].copy_from_slice(&n.to_le_bytes());
+        out
+    }
+
+    /// Parse bytes of [`SavedState::to_bytes`]: checks magic, version, size and GUID.
+    pub fn from_bytes(b: &[u8]) -> Result<SavedState, String> {
+        let mut r = Reader { b, pos: 0 };
+        if r.take(8)? != STATE_MAGIC {
+            return Err("not a TunedLiquidDamper FMU state (bad magic)".into());
+        }
+        let version = r.u32()?;
+        if version != STATE_VERSION {
+            return Err(format!(
+                "FMU state format version {version}, this FMU reads version {STATE_VERSION}"
+            ));
+        }
+        let total = r.u64()?;
+        if total != b.len() as u64 {
+            return Err(format!(
+                "FMU state is {} bytes, its header says {total}",
+                b.len()
+            ));
+        }
+        let gl = r.u32()? as usize;
+        let g = r.take(gl)?;
+        if g != guid().as_bytes() {
+            return Err(format!(
+                "FMU state was saved by a different FMU build (GUID {}, this FMU {})",
+                String::from_utf8_lossy(g),
+                guid()
+            ));
+        }
+        let scene_hash = r.u64()?;
+        let mode = match r.take(1)?[0] {
+            1 => Mode::StepFailed,
+            2 => Mode::Terminated,
+            _ => Mode::StepComplete,
+        };
+        let time = f64::from_le_bytes(r.take(8)?.try_into().unwrap());
+        let ni = r.u32()? as usize;
+        let mut inputs = Vec::with_capacity(ni.min(16));
+        for _ in 0..ni {
+            inputs.push(f64::from_le_bytes(r.take(8)?.try_into().unwrap()));
+        }
+        let sl = r.u64()? as usize;
+        let solver = SolverState::from_bytes(r.take(sl)?)?;
+        if r.pos != b.len() {
+            return Err("trailing bytes after the FMU state".into());
+        }
+        Ok(SavedState {
+            mode,
+            time,
+            inputs,
+            scene_hash,
+            solver,
+        })
+    }
+}
+
+struct Reader<'a> {
+    b: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let end = self
+            .pos
+            .checked_add(n)
+            .filter(|&e| e <= self.b.len())
+            .ok_or("FMU state truncated")?;
+        let s = &self.b[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+}
+
+/// Parse the `screens` parameter: comma- (or space-) separated fractions of L; "" = none.
+pub fn parse_screens(s: &str) -> Result<Vec<f64>, String> {
+    s.split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .map(|t| {
+            t.parse::<f64>().map_err(|_| {
+                format!("'{t}' in \"{s}\" is not a number (expected e.g. \"0.4,0.6\")")
+            })
+        })
+        .collect()
+}
+
+fn problem_lines(p: &[tld_solver::SceneProblem]) -> Vec<String> {
+    p.iter()
+        .map(|p| match vars::var_for_scene_field(&p.field) {
+            Some(v) => format!("{v} ({}): {}", p.field, p.reason),
+            None => format!("scene {}: {}", p.field, p.reason),
+        })
+        .collect()
+}
+
+fn describe_problems(p: &[tld_solver::SceneProblem]) -> String {
+    format!(
+        "invalid parameters ({} problem{}):\n  {}",
+        p.len(),
+        if p.len() == 1 { "" } else { "s" },
+        problem_lines(p).join("\n  ")
+    )
+}
+
+/// Read a C string argument (NULL → None, invalid UTF-8 → error).
+///
+/// # Safety
+/// `p` must be NULL or point to a NUL-terminated string.
+pub unsafe fn c_str<'a>(p: Fmi2String) -> Result<Option<&'a str>, String> {
+    if p.is_null() {
+        return Ok(None);
+    }
+    // SAFETY: caller guarantees a NUL-terminated string.
+    unsafe { CStr::from_ptr(p) }
+        .to_str()
+        .map(Some)
+        .map_err(|_| "string argument is not valid UTF-8".to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resource_uris() {
+        assert_eq!(
+            resource_dir_from_uri("file:///tmp/a%20b/resources").unwrap(),
+            PathBuf::from("/tmp/a b/resources")
+        );
+        assert_eq!(
+            resource_dir_from_uri("file:/tmp/x").unwrap(),
+            PathBuf::from("/tmp/x")
+        );
+        assert_eq!(
+            resource_dir_from_uri("file://localhost/tmp/x/").unwrap(),
+            PathBuf::from("/tmp/x/")
+        );
+        assert_eq!(
+            resource_dir_from_uri("/tmp/x").unwrap(),
+            PathBuf::from("/tmp/x")
+        );
+        assert!(resource_dir_from_uri("http://example.com/x").is_err());
+        assert!(resource_dir_from_uri("file://server/share").is_err());
+        assert!(resource_dir_from_uri("file:///tmp/%zz").is_err());
+        assert!(resource_dir_from_uri("file:relative").is_err());
+    }
+
+    #[test]
+    fn screens_parse() {
+        assert_eq!(parse_screens("0.4,0.6").unwrap(), vec![0.4, 0.6]);
+        assert_eq!(parse_screens(" 0.5 ").unwrap(), vec![0.5]);
+        assert!(parse_screens("").unwrap().is_empty());
+        assert!(parse_screens("0.4,x").is_err());
+    }
+
+    #[test]
+    fn invalid_parameters_are_all_listed_by_variable() {
+        let mut i = Instance::new("t", None, None, false);
+        i.set_real(&[vars::vr_of("dp"), vars::vr_of("h")], &[-1.0, 0.5])
+            .unwrap();
+        i.set_boolean(&[vars::vr_of("ceiling")], &[true]).unwrap();
+        i.set_string(&[vars::vr_of("screens")], &["0.4,1.3".into()])
+            .unwrap();
+        let e = i.resolve_scene().unwrap_err();
+        for needle in [
+            "dp (numerics.dp)",
+            "h (tank.depth)",
+            "screens (screens[1].x)",
+        ] {
+            assert!(e.contains(needle), "{needle} missing in {e}");
+        }
+    }
+
+    #[test]
+    fn defaults_are_t3_with_screens() {
+        let i = Instance::new("t", None, None, false);
+        let s = i.resolve_scene().unwrap();
+        assert_eq!(s, Scene::t3_with_screens().resolved().unwrap());
+    }
+
+    #[test]
+    fn host_scalars_override_scene_file_and_preset_overrides_dp() {
+        let dir = std::env::temp_dir().join(format!("tld-fmu-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut base = Scene::default();
+        base.tank.length = 1.2;
+        base.tank.depth = 0.1;
+        base.screens = vec![Screen {
+            x: 0.5,
+            cl: 3.0,
+            ..Screen::default()
+        }];
+        std::fs::write(dir.join("s.toml"), base.to_toml()).unwrap();
+        let uri = format!("file://{}", dir.display());
+        let mut i = Instance::new("t", Some(&uri), None, false);
+        i.set_string(
+            &[vars::vr_of("scene"), vars::vr_of("preset")],
+            &["s.toml".into(), "draft".into()],
+        )
+        .unwrap();
+        i.set_real(&[vars::vr_of("h")], &[0.12]).unwrap();
+        let s = i.resolve_scene().unwrap();
+        assert_eq!(s.tank.length, 1.2); // from the file
+        assert_eq!(s.tank.depth, 0.12); // host override
+        assert_eq!(s.screens.len(), 1); // the file's screens, Cl not set by the host
+        assert_eq!(s.screens[0].cl, 3.0);
+        assert_eq!(s.numerics.dp, 0.010); // preset draft
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn state_bytes_roundtrip_and_checks() {
+        let mut i = Instance::new("t", None, None, false);
+        i.set_real(&[vars::vr_of("dp")], &[0.014]).unwrap();
+        i.enter_initialization().unwrap();
+        i.exit_initialization().unwrap();
+        i.set_real(&[vars::vr_of("ax")], &[0.3]).unwrap();
+        i.do_step(0.0, 0.01).unwrap();
+        let st = i.get_state().unwrap();
+        let b = st.to_bytes();
+        let back = SavedState::from_bytes(&b).unwrap();
+        assert_eq!(back.to_bytes(), b);
+        assert!(SavedState::from_bytes(&b[..b.len() - 1]).is_err());
+        let mut bad = b.clone();
+        bad[0] = b'X';
+        assert!(SavedState::from_bytes(&bad).is_err());
+        let mut bad = b.clone();
+        bad[24] ^= 1; // inside the GUID
+        assert!(SavedState::from_bytes(&bad).unwrap_err().contains("GUID"));
+    }
+
+    #[test]
+    fn wrong_order_and_bad_inputs() {
+        let mut i = Instance::new("t", None, None, false);
+        assert!(i.do_step(0.0, 0.01).is_err());
+        assert!(i.exit_initialization().is_err());
+        assert!(i
+            .set_real(&[vars::vr_of("ax")], &[f64::NAN])
+            .unwrap_err()
+            .contains("ax"));
+        assert!(i.set_real(&[vars::vr_of("Fx")], &[1.0]).is_err());
+        i.set_real(&[vars::vr_of("dp")], &[0.014]).unwrap();
+        i.enter_initialization().unwrap();
+        i.exit_initialization().unwrap();
+        assert!(i
+            .set_real(&[vars::vr_of("dp")], &[0.01])
+            .unwrap_err()
+            .contains("fixed"));
+        assert!(i.do_step(0.5, 0.01).unwrap_err().contains("continue"));
+        assert!(i.do_step(0.0, 0.0).is_err());
+        i.do_step(0.0, 0.01).unwrap();
+        i.do_step(0.01, 0.003).unwrap();
+        assert!((i.time() - 0.013).abs() < 1e-15);
+    }
+}
