@@ -212,7 +212,7 @@ impl<S: Structure, T: TldModel> CoSimulation<S, T> {
             .map_err(|e| format!("TLD step failed at t = {t_new}: {e}"))?;
         self.t = t_new;
         self.last = Some(out);
-        if self.record_every > 0 && self.step_count % self.record_every as u64 == 0 {
+        if self.record_every > 0 && self.step_count.is_multiple_of(self.record_every as u64) {
             // The recorded acceleration is the one fed to the TLD (computed with the held force).
             let mut s = self.structure.sample(self.t, &held);
             s.ax = ax;

@@ -94,7 +94,7 @@ impl RectTank {
     /// Modal (sloshing) mass of odd mode n, `m_n = 8 ρ b L² tanh(k_n h)/(n³π³)` (eq. 6.29 for n = 1); 0
     /// for even n (not excited by horizontal motion).
     pub fn modal_mass(&self, n: usize) -> f64 {
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             return 0.0;
         }
         8.0 * self.rho * self.b * self.l * self.l * (self.k(n) * self.h).tanh()
@@ -501,27 +501,36 @@ impl TldModel for MechanicalTld {
     }
 }
 
+/// Record of [`shake_table`]: times, TLD outputs and the applied accelerations.
+#[derive(Debug, Clone, Default)]
+pub struct ShakeTableRecord {
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// TLD outputs at `t`.
+    pub out: Vec<TldOutput>,
+    /// Applied base acceleration at `t`, m/s².
+    pub ax: Vec<f64>,
+}
+
 /// Drive a [`TldModel`] directly with a base motion (a shake-table sweep point, thesis §2.4): step
-/// with `ax = Xg_dd(t_{n+1})` held, `az = 0`; returns `(t, outputs, ax)` sampled every step.
+/// with `ax = Xg_dd(t_{n+1})` held, `az = 0`, sampled every step.
 pub fn shake_table(
     tld: &mut dyn TldModel,
     base: &dyn BaseMotion,
     dt: f64,
     duration: f64,
-) -> Result<(Vec<f64>, Vec<TldOutput>, Vec<f64>), String> {
+) -> Result<ShakeTableRecord, String> {
     let n = (duration / dt).round() as usize;
-    let mut t = Vec::with_capacity(n + 1);
-    let mut out = Vec::with_capacity(n + 1);
-    let mut acc = Vec::with_capacity(n + 1);
-    t.push(0.0);
-    out.push(tld.initial_output()?);
-    acc.push(base.acc(0.0));
+    let mut r = ShakeTableRecord::default();
+    r.t.push(0.0);
+    r.out.push(tld.initial_output()?);
+    r.ax.push(base.acc(0.0));
     for i in 1..=n {
         let ti = i as f64 * dt;
         let a = base.acc(ti);
-        out.push(tld.step(dt, a, 0.0)?);
-        t.push(ti);
-        acc.push(a);
+        r.out.push(tld.step(dt, a, 0.0)?);
+        r.t.push(ti);
+        r.ax.push(a);
     }
-    Ok((t, out, acc))
+    Ok(r)
 }

@@ -81,7 +81,7 @@ pub fn welch_cross(
         .iter()
         .enumerate()
         .map(|(k, c)| {
-            let two = if k == 0 || (nper % 2 == 0 && k == nf - 1) {
+            let two = if k == 0 || (nper.is_multiple_of(2) && k == nf - 1) {
                 1.0
             } else {
                 2.0

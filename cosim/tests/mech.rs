@@ -107,7 +107,8 @@ fn time_domain_linear_model_matches_frequency_domain() {
     let f = beta * t.omega(1) / (2.0 * std::f64::consts::PI);
     let base = SineBase::new(a, f, 0.0);
     let dt = 0.002;
-    let (tt, out, _) = tld_cosim::mech::shake_table(&mut tld, &base, dt, 400.0).unwrap();
+    let rec = tld_cosim::mech::shake_table(&mut tld, &base, dt, 400.0).unwrap();
+    let (tt, out) = (rec.t, rec.out);
     let period = 1.0 / f;
     let eta_r: Vec<f64> = out.iter().map(|o| o.eta[2]).collect();
     let fx: Vec<f64> = out.iter().map(|o| o.fx).collect();
@@ -135,8 +136,9 @@ fn quadratic_screen_close_to_equivalent_linear_at_resonance() {
     let fp = t.frequency_response(a, t.omega(1), 1, true);
     let mut tld = MechanicalTld::new(t.clone(), 1, ScreenDamping::Quadratic);
     let f = t.omega(1) / (2.0 * std::f64::consts::PI);
-    let (tt, out, _) =
+    let rec =
         tld_cosim::mech::shake_table(&mut tld, &SineBase::new(a, f, 0.0), 0.002, 300.0).unwrap();
+    let (tt, out) = (rec.t, rec.out);
     let eta_r: Vec<f64> = out.iter().map(|o| o.eta[2]).collect();
     let (emax, emin) = post::cycle_peaks(&tt, &eta_r, 1.0 / f, 10);
     let eta_ref = fp.x1.norm() * t.participation(1) * (0.95 * std::f64::consts::PI).cos().abs();
