@@ -16,6 +16,8 @@
 //! Sign convention (DESIGN §2): x from the left wall to the right wall, z up. A rigidly moving liquid
 //! gives `Fx = -m_w ax`; the SDOF structure obeys `Ms Xdd + Cs Xd + Ks X = F_ext + Fx`.
 
+#![warn(missing_docs)]
+
 pub mod excitation;
 pub mod master;
 pub mod mech;

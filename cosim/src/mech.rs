@@ -362,6 +362,149 @@ impl StructureTld {
     }
 }
 
+impl StructureTld {
+    /// RMS response to a flat force PSD with a fixed TLD damping ratio `zeta_tld` (no iteration).
+    pub fn random_response_fixed(
+        &self,
+        s0: f64,
+        f_lo: f64,
+        f_hi: f64,
+        zeta_tld: f64,
+    ) -> RandomResponse {
+        let hs = |f: f64| self.frf(2.0 * PI * f, zeta_tld).0.norm_sqr();
+        let hr = |f: f64| self.frf(2.0 * PI * f, zeta_tld).1.norm_sqr();
+        let ha = |f: f64| (2.0 * PI * f).powi(4) * self.frf(2.0 * PI * f, zeta_tld).0.norm_sqr();
+        let vx = s0 * integrate(&hs, f_lo, f_hi, 1e-8);
+        let vr = s0 * integrate(&hr, f_lo, f_hi, 1e-8);
+        let va = s0 * integrate(&ha, f_lo, f_hi, 1e-8);
+        RandomResponse {
+            sigma_x: vx.sqrt(),
+            sigma_a: va.sqrt(),
+            sigma_xr: vr.sqrt(),
+            sigma_eta: self.tank.participation(1) * vr.sqrt(),
+            zeta_tld,
+        }
+    }
+
+    /// Squared MAF of the structure with TLD, `|Ks H_s(ω)|²` (eq. 3.17 for the linear model).
+    pub fn maf_squared(&self, f_hz: f64, zeta_tld: f64) -> f64 {
+        (self.frf(2.0 * PI * f_hz, zeta_tld).0 * self.ks).norm_sqr()
+    }
+}
+
+/// Linear equivalent mechanical model of the base-excited pendulum TMD–TLD (thesis §6.2.4,
+/// eq. 6.27–6.29; small-angle, mode 1):
+/// `(m + m_w) Ẍ_T + m_eq ẍ_r + c_T Ẋ_T + (m + m_w)(g/Lp) X_T = −(m + m_w) ẍ_g`,
+/// `m_eq (Ẍ_T + ẍ_r) + c_eq ẋ_r + k_eq x_r = −m_eq ẍ_g`,
+/// with `X_T` the TMD displacement relative to the base, `x_r` the equivalent TLD displacement
+/// relative to the tank, `c_T = 2 ζ_TMD ω_TMD m` (eq. 6.7, m without the liquid as in
+/// [`crate::structure::PendulumTmd`]; the liquid's weight adds the stiffness `m_w g/Lp`, eq. 6.28),
+/// `c_eq = 2 (ζ_w + ζ_eq(|x_r|)) m_eq ω_1`.
+#[derive(Debug, Clone)]
+pub struct PendulumTld {
+    /// Pendulum mass without the liquid, kg.
+    pub m: f64,
+    /// Pendulum length, m.
+    pub lp: f64,
+    /// TMD damping ratio (eq. 6.7).
+    pub zeta: f64,
+    /// Tank (with screens).
+    pub tank: RectTank,
+}
+
+/// One frequency point of [`PendulumTld::response`] (phasors w.r.t. `x_g = A sin Ωt`).
+#[derive(Debug, Clone, Copy)]
+pub struct PendulumTldPoint {
+    /// Ω, rad/s.
+    pub omega: f64,
+    /// Base amplitude A, m.
+    pub a: f64,
+    /// TMD displacement relative to the base, m.
+    pub x_tmd: Complex64,
+    /// Equivalent TLD displacement relative to the tank, m.
+    pub x_r: Complex64,
+    /// Wall wave height `Γ_1 x_r`, m.
+    pub eta_wall: Complex64,
+    /// Horizontal liquid force on the tank Fx, N.
+    pub f_tld: Complex64,
+    /// Force the base exerts on the TMD–TLD `m a_T − Fx` (eq. 6.30), N.
+    pub f_base: Complex64,
+    /// Converged TLD damping ratio.
+    pub zeta_tld: f64,
+    /// Energy dissipated per cycle by TMD–TLD from the base, eq. 6.31: `π |F||A| sin(arg F − arg A)`, J.
+    pub energy_tmd_tld: f64,
+    /// Energy dissipated per cycle by the TLD from the TMD: `∮ (−Fx) dX_abs`, J.
+    pub energy_tld: f64,
+}
+
+impl PendulumTld {
+    /// Steady response at Ω to `x_g = A sin Ωt` with the amplitude-dependent screen damping iterated
+    /// (bisection on |x_r|).
+    pub fn response(&self, a: f64, omega: f64) -> PendulumTldPoint {
+        let t = &self.tank;
+        let (mw, me) = (t.water_mass(), t.m_eq());
+        let w1 = t.omega(1);
+        let ke = me * w1 * w1;
+        let mt = self.m + mw;
+        let wt = (t.g / self.lp).sqrt();
+        let ct = 2.0 * self.zeta * wt * self.m;
+        let kt = mt * t.g / self.lp;
+        let w2 = omega * omega;
+        let solve = |z: f64| {
+            let ce = 2.0 * z * me * w1;
+            let a11 = Complex64::new(kt - w2 * mt, omega * ct);
+            let a12 = Complex64::new(-w2 * me, 0.0);
+            let a22 = Complex64::new(ke - w2 * me, omega * ce);
+            // x_g'' = -w2 A  ->  rhs = [mt, me] w2 A
+            let (r1, r2) = (
+                Complex64::new(mt * w2 * a, 0.0),
+                Complex64::new(me * w2 * a, 0.0),
+            );
+            let det = a11 * a22 - a12 * a12;
+            ((r1 * a22 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det)
+        };
+        let zw = t.zeta_w(1);
+        let mut z = zw;
+        if !t.screens.is_empty() && t.cl > 0.0 {
+            let r = |x: f64| solve(zw + t.zeta_eq_sin(x)).1.norm();
+            let (mut lo, mut hi) = (0.0, r(0.0));
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid - r(mid) > 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+                if hi - lo <= 1e-14 * hi.max(1e-300) {
+                    break;
+                }
+            }
+            z = zw + t.zeta_eq_sin(0.5 * (lo + hi));
+        }
+        let (xt, xr) = solve(z);
+        let ag = Complex64::new(-w2 * a, 0.0);
+        let a_tank = ag - xt * w2;
+        let a_r = -xr * w2;
+        let f_tld = -(a_tank * mw) - a_r * me;
+        let f_base = a_tank * self.m - f_tld;
+        let xg = Complex64::new(a, 0.0);
+        let work =
+            |f: Complex64, x: Complex64| PI * f.norm() * x.norm() * (f.arg() - x.arg()).sin();
+        PendulumTldPoint {
+            omega,
+            a,
+            x_tmd: xt,
+            x_r: xr,
+            eta_wall: xr * t.participation(1),
+            f_tld,
+            f_base,
+            zeta_tld: z,
+            energy_tmd_tld: work(f_base, xg),
+            energy_tld: work(-f_tld, xg + xt),
+        }
+    }
+}
+
 /// Screen damping in the time-domain model [`MechanicalTld`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ScreenDamping {

@@ -318,3 +318,87 @@ pub fn lowpass(x: &[f64], fs: f64, fc: f64) -> Vec<f64> {
     z.reverse();
     z
 }
+
+/// Damping ratio from a free decay: mean logarithmic decrement of successive positive peaks of `x`
+/// (`ζ ≈ δ / sqrt(4π² + δ²)`), skipping the first `skip_peaks` peaks. `None` if fewer than two peaks.
+pub fn decay_damping(x: &[f64], skip_peaks: usize) -> Option<f64> {
+    let peaks: Vec<f64> = x
+        .windows(3)
+        .filter(|w| w[1] > w[0] && w[1] >= w[2] && w[1] > 0.0)
+        .map(|w| w[1])
+        .skip(skip_peaks)
+        .collect();
+    if peaks.len() < 2 {
+        return None;
+    }
+    let delta = (peaks[0] / peaks[peaks.len() - 1]).ln() / (peaks.len() - 1) as f64;
+    Some(delta / (4.0 * PI * PI + delta * delta).sqrt())
+}
+
+/// Equivalent mode-1 damping ratio from random records, thesis eq. 5.23 (Love & Tait):
+/// `ζ_1 = −Γ E[Ẍ q̇] / (2 ω_1 E[q̇²])`, with `acc` the tank acceleration, `q` the (low-pass filtered,
+/// §5.5.1: cut-off 1.5 ω_1) wall wave height at x = L in our sign convention (`q = Γ X_1`),
+/// `gamma` = Γ_1 ([`crate::mech::RectTank::participation`]), sampled at `fs`. Derived from the mode-1
+/// equation `ẍ_r + 2ζωẋ_r + ω²x_r = −Ẍ` multiplied by `ẋ_r` and averaged (stationary response).
+pub fn damping_from_records(acc: &[f64], q: &[f64], fs: f64, gamma: f64, omega1: f64) -> f64 {
+    let n = acc.len().min(q.len());
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 1..n - 1 {
+        let qd = (q[i + 1] - q[i - 1]) * 0.5 * fs;
+        num += acc[i] * qd;
+        den += qd * qd;
+    }
+    -gamma * num / (2.0 * omega1 * den)
+}
+
+/// Steady-state sweep summary for one excitation frequency (thesis §2.4, eq. 2.26–2.27; issue 4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepPoint {
+    /// Mean per-cycle maximum / minimum of the wave height, m.
+    pub eta_max: f64,
+    /// See `eta_max`.
+    pub eta_min: f64,
+    /// Mean per-cycle max / min of the normalised water force `Fx / (m_w ω² X0)`.
+    pub force_max: f64,
+    /// See `force_max`.
+    pub force_min: f64,
+    /// Mean per-cycle max / min of the normalised sloshing force `(Fx + m_w ax)/(m_w ω² X0)`
+    /// (water force minus the rigid-liquid inertia `−m_w ax`, eq. 2.27 in the DESIGN §2 sign).
+    pub slosh_max: f64,
+    /// See `slosh_max`.
+    pub slosh_min: f64,
+}
+
+/// Per-cycle peak averages over the last `last_cycles` full cycles of a shake-table record (`t`,
+/// wave height `eta`, force `fx`, base acceleration `ax`) at circular frequency `omega`, amplitude `x0`.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_point(
+    t: &[f64],
+    eta: &[f64],
+    fx: &[f64],
+    ax: &[f64],
+    m_w: f64,
+    x0: f64,
+    omega: f64,
+    last_cycles: usize,
+) -> SweepPoint {
+    let period = 2.0 * PI / omega;
+    let norm = m_w * omega * omega * x0;
+    let fnorm: Vec<f64> = fx.iter().map(|f| f / norm).collect();
+    let snorm: Vec<f64> = fx
+        .iter()
+        .zip(ax)
+        .map(|(f, a)| (f + m_w * a) / norm)
+        .collect();
+    let (eta_max, eta_min) = cycle_peaks(t, eta, period, last_cycles);
+    let (force_max, force_min) = cycle_peaks(t, &fnorm, period, last_cycles);
+    let (slosh_max, slosh_min) = cycle_peaks(t, &snorm, period, last_cycles);
+    SweepPoint {
+        eta_max,
+        eta_min,
+        force_max,
+        force_min,
+        slosh_max,
+        slosh_min,
+    }
+}
