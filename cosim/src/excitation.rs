@@ -1,8 +1,6 @@
 //! Excitation signals (thesis §3.4, §5.3, §6.3; issue 5): band-limited white-noise force, transient
 //! segments, sinusoidal base displacement (with a start that has no velocity jump) and sweeps.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rustfft::{num_complex::Complex64, FftPlanner};
 use std::f64::consts::PI;
 
@@ -61,8 +59,9 @@ impl Signal for Zero {
 /// Construction: a sum of cosines `F(t) = Σ_k a cos(2π k Δf t + φ_k)` over every frequency bin
 /// `k Δf` in `[f_lo, f_hi]` with `Δf = 1/period`, equal amplitudes `a = σ_F sqrt(2/N_c)` (so the RMS
 /// is exactly σ_F and the one-sided PSD is flat, `S0 = σ_F² / (f_hi − f_lo)`) and phases `φ_k`
-/// uniform on [0, 2π) drawn from a ChaCha8 generator seeded with `seed` (deterministic per seed on
-/// every platform). The sum is evaluated once by an inverse FFT on a grid at `fs` and linearly
+/// uniform on [0, 2π) drawn in increasing-frequency order from [`SplitMix64`] seeded with `seed`
+/// (`φ_k = 2π · (next() >> 11) · 2⁻⁵³`; deterministic per seed on every platform and trivially
+/// reproducible in Python for the FMPy master). The sum is evaluated once by an inverse FFT on a grid at `fs` and linearly
 /// interpolated; the signal repeats with `period`. Choose `period` much longer than the structure's
 /// correlation time `1/(ζ ω)` so that the line spectrum resolves the resonance (`Δf ≪ ζ f_s`).
 #[derive(Debug, Clone)]
@@ -94,11 +93,11 @@ impl BandLimitedNoise {
         );
         let nc = k_hi - k_lo + 1;
         let amplitude = sigma * (2.0 / nc as f64).sqrt();
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut rng = SplitMix64(seed);
         let mut spec = vec![Complex64::new(0.0, 0.0); n];
         let mut freqs = Vec::with_capacity(nc);
         for k in k_lo..=k_hi {
-            let phi: f64 = rng.gen::<f64>() * 2.0 * PI;
+            let phi = rng.next_f64() * 2.0 * PI;
             let c = Complex64::from_polar(0.5 * amplitude, phi);
             spec[k] = c;
             spec[n - k] = c.conj();
@@ -143,6 +142,16 @@ impl BandLimitedNoise {
         self.period
     }
 
+    /// The signal samples on the grid `t_j = j / fs`, one period (for CSV export / other masters).
+    pub fn samples(&self) -> &[f64] {
+        &self.samples
+    }
+
+    /// Sample rate of the grid, Hz.
+    pub fn fs(&self) -> f64 {
+        self.fs
+    }
+
     /// The cosine components `(frequency Hz, amplitude)`; the exact steady-state response variance
     /// of a linear system with FRF `H` is `Σ a² |H(f_k)|² / 2`.
     pub fn components(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
@@ -162,6 +171,27 @@ fn interp_periodic(samples: &[f64], fs: f64, period: f64, t: f64) -> f64 {
     let j = (i + 1) % samples.len();
     let w = tt - tt.floor();
     samples[i] * (1.0 - w) + samples[j] * w
+}
+
+/// SplitMix64 pseudo-random generator (Steele, Lea & Flood 2014) — tiny, portable, reproducible:
+/// `state += 0x9E3779B97F4A7C15; z = state; z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9;
+/// z = (z ^ (z >> 27)) * 0x94D049BB133111EB; return z ^ (z >> 31)` (wrapping u64 arithmetic).
+#[derive(Debug, Clone, Copy)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// Next 64-bit output.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Next uniform value in [0, 1): `(next_u64() >> 11) · 2⁻⁵³`.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
 }
 
 /// A transient force (thesis §3.4.2: a 35 s segment cut from the random signal, normalised by its

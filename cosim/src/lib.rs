@@ -18,6 +18,7 @@
 
 #![warn(missing_docs)]
 
+pub mod config;
 pub mod excitation;
 pub mod master;
 pub mod mech;

@@ -42,6 +42,21 @@ pub trait Structure {
     }
 }
 
+impl<S: Structure + ?Sized> Structure for Box<S> {
+    fn step(&mut self, t: f64, dt: f64, tld: &TldOutput) {
+        (**self).step(t, dt, tld)
+    }
+    fn tank_acceleration(&self, t: f64, tld: &TldOutput) -> (f64, f64) {
+        (**self).tank_acceleration(t, tld)
+    }
+    fn sample(&self, t: f64, tld: &TldOutput) -> StructureSample {
+        (**self).sample(t, tld)
+    }
+    fn excitation_label(&self) -> &'static str {
+        (**self).excitation_label()
+    }
+}
+
 /// Single-degree-of-freedom structure `Ms Xdd + Cs Xd + Ks X = F_ext(t) + Fx` (eq. 3.1 / 5.9, DESIGN §2),
 /// the TLD at the structure's modal coordinate.
 pub struct Sdof {

@@ -144,3 +144,64 @@ fn normalised_error_and_interp() {
     assert!((post::interp(&[0.0, 1.0], &[0.0, 2.0], 0.25) - 0.5).abs() < 1e-15);
     assert_eq!(post::normalised_error(&a, &a), 0.0);
 }
+
+#[test]
+fn splitmix64_reference_value() {
+    let mut r = tld_cosim::excitation::SplitMix64(0);
+    assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
+}
+
+#[test]
+fn sine_base_ramp_starts_from_rest_and_derivatives_are_consistent() {
+    use tld_cosim::BaseMotion;
+    let b = SineBase::new(0.005, 0.55, 2.0);
+    assert_eq!((b.disp(0.0), b.vel(0.0), b.acc(0.0)), (0.0, 0.0, 0.0));
+    let h = 1e-5;
+    for t in [0.3, 1.7, 3.0, 5.0] {
+        let vd = (b.disp(t + h) - b.disp(t - h)) / (2.0 * h);
+        let ad = (b.vel(t + h) - b.vel(t - h)) / (2.0 * h);
+        assert!((vd - b.vel(t)).abs() < 1e-8 && (ad - b.acc(t)).abs() < 1e-6);
+    }
+    let c = tld_cosim::Chirp {
+        x0: 0.01,
+        f0: 0.4,
+        f1: 0.7,
+        duration: 100.0,
+    };
+    for t in [0.5, 50.0, 120.0] {
+        let vd = (c.disp(t + h) - c.disp(t - h)) / (2.0 * h);
+        let ad = (c.vel(t + h) - c.vel(t - h)) / (2.0 * h);
+        assert!((vd - c.vel(t)).abs() < 1e-7 && (ad - c.acc(t)).abs() < 1e-5);
+    }
+}
+
+#[test]
+fn transient_segment_peak_and_support() {
+    use tld_cosim::Signal;
+    let src = BandLimitedNoise::new(0.2, 1.2, 1.0, 512.0, 20.0, 5);
+    let tr = tld_cosim::TransientSegment::from_signal(&src, 100.0, 35.0, 555.0, 20.0, 10.0);
+    let vals: Vec<f64> = (0..2000).map(|i| tr.value(i as f64 * 0.05)).collect();
+    let pk = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!((pk - 555.0).abs() < 1e-9);
+    assert_eq!(tr.value(9.99), 0.0);
+    assert_eq!(tr.value(45.01), 0.0);
+}
+
+#[test]
+fn config_builds_from_toml_like_json() {
+    use tld_cosim::config::*;
+    let s: StructureConfig =
+        serde_json::from_str(r#"{"kind":"sdof","ms":4480,"cs":31,"ks":55100}"#).unwrap();
+    let e: ExcitationConfig =
+        serde_json::from_str(r#"{"kind":"noise","sigma":165,"seed":1}"#).unwrap();
+    let st = build_structure(&s, &e).unwrap();
+    let h = run(st, tld_cosim::NoTld, 0.01, 10.0, 1).unwrap();
+    assert!(h.x().iter().any(|v| v.abs() > 0.0));
+    let p: StructureConfig =
+        serde_json::from_str(r#"{"kind":"pendulum","m":1251,"f_hz":0.55,"zeta":0.003}"#).unwrap();
+    let bad: ExcitationConfig = serde_json::from_str(r#"{"kind":"noise","sigma":1}"#).unwrap();
+    assert!(build_structure(&p, &bad).is_err());
+    let ok: ExcitationConfig =
+        serde_json::from_str(r#"{"kind":"sine","x0":0.005,"f_hz":0.55}"#).unwrap();
+    assert!(build_structure(&p, &ok).is_ok());
+}
