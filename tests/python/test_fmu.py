@@ -1,0 +1,241 @@
+"""The TunedLiquidDamper FMU seen from FMPy (DESIGN §2, issue 3).
+
+Coarse numerics (dp = 14 mm, dt = 1 ms) and short runs: these tests check the FMI behaviour.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+from conftest import COARSE
+
+OUTPUTS = ["Fx", "Fz", "eta_left", "eta_center", "eta_right", "fluid_inside"]
+
+
+def init(s, vr, reals=None, booleans=None, strings=None):
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    reals = {**COARSE, **(reals or {})}
+    s.setReal([vr[k] for k in reals], list(reals.values()))
+    if booleans:
+        s.setBoolean([vr[k] for k in booleans], list(booleans.values()))
+    if strings:
+        s.setString([vr[k] for k in strings], list(strings.values()))
+    s.exitInitializationMode()
+
+
+def outputs(s, vr):
+    return s.getReal([vr[n] for n in OUTPUTS])
+
+
+def drive(s, vr, t0, n, h, amp=0.5, f=0.6):
+    rec = []
+    for k in range(n):
+        t = t0 + k * h
+        s.setReal([vr["ax"]], [amp * math.sin(2 * math.pi * f * t)])
+        s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        rec.append(outputs(s, vr))
+    return np.array(rec)
+
+
+def test_validate_fmu_finds_no_problems(fmu_path):
+    assert validate_fmu(fmu_path) == []
+
+
+def test_model_description_contract(md):
+    by_name = {v.name: v for v in md.modelVariables}
+    assert by_name["ax"].causality == "input" and by_name["ax"].unit == "m/s2"
+    assert by_name["Fx"].causality == "output" and by_name["Fx"].unit == "N"
+    assert by_name["screens"].start == "0.4,0.6"
+    assert float(by_name["dp"].start) == 0.007
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
+    assert deps["Fx"] == ["ax", "az"] and deps["Fz"] == ["ax", "az"]
+
+
+def test_outputs_at_start(make_slave, vr):
+    s = make_slave()
+    init(s, vr)
+    fx, fz, el, ec, er, inside = outputs(s, vr)
+    weight = -1000 * 9.81 * 0.119 * 0.966 * 0.966
+    assert fx == 0.0
+    assert fz == pytest.approx(weight, rel=1e-3)
+    assert max(abs(el), abs(ec), abs(er)) < 2e-3
+    assert inside == 1.0
+
+
+def test_simulate_fmu_with_input_matches_manual_stepping(fmu_path, make_slave, vr):
+    h, stop = 0.01, 0.2
+    t = np.linspace(0.0, stop, 21)
+    signal = np.array(
+        list(zip(t, 0.8 * np.sin(2 * np.pi * 0.7 * t), np.zeros_like(t))),
+        dtype=[("time", np.float64), ("ax", np.float64), ("az", np.float64)],
+    )
+    res = simulate_fmu(fmu_path, stop_time=stop, output_interval=h, input=signal, start_values=dict(COARSE), output=OUTPUTS)
+    assert len(res) == 21
+    s = make_slave()
+    init(s, vr)
+    manual = [outputs(s, vr)]
+    time = 0.0
+    for k in range(20):
+        s.setReal([vr["ax"]], [float(np.interp(time, signal["time"], signal["ax"]))])
+        s.doStep(currentCommunicationPoint=time, communicationStepSize=h)
+        time = (k + 1) * h
+        manual.append(outputs(s, vr))
+    manual = np.array(manual)
+    # FMPy interpolates the input itself: last-bit differences of ax grow through the particle
+    # dynamics, hence a tolerance instead of bit equality.
+    for j, name in enumerate(OUTPUTS):
+        scale = max(1e-9, np.abs(manual[:, j]).max())
+        np.testing.assert_allclose(res[name], manual[:, j], rtol=1e-5, atol=1e-5 * scale, err_msg=name)
+    assert np.abs(res["Fx"]).max() > 1.0, "the input should produce a horizontal force"
+
+
+def test_state_get_set_and_serialize(make_slave, vr):
+    a = make_slave("a")
+    init(a, vr)
+    drive(a, vr, 0.0, 10, 0.01)
+    st = a.getFMUstate()
+    first = drive(a, vr, 0.1, 10, 0.01)
+    a.setFMUstate(st)
+    again = drive(a, vr, 0.1, 10, 0.01)
+    assert np.array_equal(first, again)
+    blob = a.serializeFMUstate(st)
+    a.freeFMUstate(st)
+
+    b = make_slave("b")
+    init(b, vr)
+    st_b = b.deSerializeFMUstate(blob)
+    b.setFMUstate(st_b)
+    restored = drive(b, vr, 0.1, 10, 0.01)
+    assert np.array_equal(first, restored)
+    b.freeFMUstate(st_b)
+    with pytest.raises(FMICallException):
+        b.deSerializeFMUstate(bytes(blob[:-8]))
+
+
+def test_two_instances_in_one_process(make_slave, vr):
+    solo = make_slave("solo")
+    init(solo, vr)
+    alone = drive(solo, vr, 0.0, 8, 0.01)
+    a, b = make_slave("a"), make_slave("b")
+    init(a, vr)
+    init(b, vr, reals={"h": 0.1}, strings={"screens": ""})
+    rec = []
+    for k in range(8):
+        t = k * 0.01
+        rec.append(drive(a, vr, t, 1, 0.01)[0])
+        b.setReal([vr["ax"]], [-1.0])
+        b.doStep(currentCommunicationPoint=t, communicationStepSize=0.01)
+    assert np.array_equal(alone, np.array(rec))
+    assert b.getReal([vr["Fx"]])[0] > 0.0
+    assert b.getReal([vr["h"]])[0] == 0.1
+
+
+def test_reset(make_slave, vr):
+    s = make_slave()
+    init(s, vr)
+    first = drive(s, vr, 0.0, 5, 0.01)
+    s.reset()
+    init(s, vr)
+    assert np.array_equal(first, drive(s, vr, 0.0, 5, 0.01))
+
+
+def test_logging_passes_text_through_percent_s(make_slave, vr):
+    s = make_slave(logging_on=True)
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setString([vr["screens"]], ["0.4,%s%d%n"])
+    with pytest.raises(FMICallException):
+        s.exitInitializationMode()
+    text = s.log.text()
+    assert "%s%d%n" in text, text
+    assert any(cat == "logStatusError" for _, cat, _ in s.log.messages)
+    assert any(cat == "logEvents" for _, cat, _ in s.log.messages)
+
+
+def test_debug_logging_off_silences_events(make_slave, vr):
+    s = make_slave(logging_on=True)
+    s.setDebugLogging(False, [])
+    s.log.messages.clear()
+    init(s, vr)
+    assert not any(cat == "logEvents" for _, cat, _ in s.log.messages)
+    with pytest.raises(FMICallException):
+        s.setDebugLogging(True, ["noSuchCategory"])
+    assert "noSuchCategory" in s.log.text()
+
+
+BAD_PARAMETERS = [
+    ("dp <= 0", {"dp": 0.0}, {}, {}, "dp (numerics.dp)"),
+    ("depth above the lid", {"h": 0.5}, {"ceiling": True}, {}, "h (tank.depth)"),
+    ("screen outside the tank", {}, {}, {"screens": "0.4,1.2"}, "screens (screens[1].x)"),
+    ("dp too coarse", {"dp": 0.05}, {}, {}, "too coarse"),
+    ("unknown preset", {}, {}, {"preset": "ultra"}, "preset"),
+    ("missing scene file", {}, {}, {"scene": "no_such_scene.toml"}, "no_such_scene.toml"),
+]
+
+
+@pytest.mark.parametrize("label,reals,booleans,strings,needle", BAD_PARAMETERS, ids=[b[0] for b in BAD_PARAMETERS])
+def test_bad_parameters_raise_at_exit_initialization(make_slave, vr, label, reals, booleans, strings, needle):
+    s = make_slave()
+    with pytest.raises(FMICallException) as e:
+        init(s, vr, reals=reals, booleans=booleans, strings=strings)
+    assert e.value.function == "fmi2ExitInitializationMode"
+    assert needle in s.log.text(), s.log.text()
+    # The interpreter and the instance survive: reset and run with valid parameters.
+    s.reset()
+    init(s, vr)
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+
+
+def test_every_problem_is_listed_at_once(make_slave, vr):
+    s = make_slave()
+    with pytest.raises(FMICallException):
+        init(s, vr, reals={"dp": -1.0, "h": 0.5}, booleans={"ceiling": True}, strings={"screens": "1.5"})
+    text = s.log.text()
+    for needle in ["dp (numerics.dp)", "h (tank.depth)", "screens (screens[0].x)"]:
+        assert needle in text, text
+
+
+def test_nan_input_raises_naming_it(make_slave, vr):
+    s = make_slave()
+    init(s, vr)
+    with pytest.raises(FMICallException):
+        s.setReal([vr["ax"]], [float("nan")])
+    assert "ax" in s.log.text()
+    with pytest.raises(FMICallException):
+        s.setReal([vr["az"]], [float("inf")])
+    assert "az" in s.log.text()
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+
+
+def test_wrong_guid_is_refused(md, unzipdir):
+    from fmpy.fmi2 import FMU2Slave
+
+    s = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bad")
+    with pytest.raises(Exception, match="instantiate"):
+        s.instantiate()
+
+
+def test_do_step_before_initialization_raises(make_slave, vr):
+    s = make_slave()
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    assert "fmi2DoStep" in s.log.text()
+    init(s, vr)
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.01)
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+
+
+def test_scene_file_from_resources(make_slave, vr):
+    s = make_slave()
+    init(s, vr, strings={"scene": "default_scene.toml"})
+    # COARSE dp/dt were set by the host and override the file; L comes from the file.
+    assert s.getReal([vr["dp"], vr["L"]]) == [0.014, 0.966]
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
