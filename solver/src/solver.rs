@@ -120,6 +120,8 @@ pub(crate) struct Screens {
     pub force: Vec<f64>,
     /// Fluid particles within the band of each screen (scratch).
     band: Vec<u32>,
+    /// Kernel weights of (band particle, ghost) pairs (scratch).
+    wcache: Vec<f64>,
 }
 
 /// The explicit ISPH TLD solver: particles, neighbour lists and the effects of its scene.
@@ -226,6 +228,7 @@ impl Solver {
                 fg: vec![0.0; ng],
                 force: vec![0.0; ns],
                 band: Vec::with_capacity(nf),
+                wcache: Vec::with_capacity(nf * 64),
             }
         });
         let nl = Neighbours::new(nf, nw, &wx, &wz, &kernel);
@@ -266,13 +269,22 @@ impl Solver {
         let weight = -s.total_mass() * s.cfg.g * s.cfg.breadth;
         s.force_momentum = Force { fx: 0.0, fz: weight };
         s.force_walls = s.force_momentum;
-        s.rebuild_neighbours();
+        let (xc, zc) = (s.x.clone(), s.z.clone());
+        s.rebuild_neighbours(&xc, &zc);
         Ok(s)
     }
 
-    /// Rebuild the neighbour lists at the stored intermediate positions (after a state restore).
-    pub(crate) fn rebuild_neighbours(&mut self) {
-        self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel);
+    /// Candidate-list build positions (state: a restore rebuilds identical lists from them).
+    pub(crate) fn candidate_positions(&self) -> (Vec<f64>, Vec<f64>) {
+        let (x, z) = self.nl.candidate_positions();
+        (x.to_vec(), z.to_vec())
+    }
+
+    /// Rebuild the candidate lists at (xc, zc) and the neighbour lists at the stored intermediate
+    /// positions (after a state restore).
+    pub(crate) fn rebuild_neighbours(&mut self, xc: &[f64], zc: &[f64]) {
+        self.nl.rebuild_candidates(xc, zc, &self.wx, &self.wz, &self.cfg.kernel);
+        self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel, self.cfg.eta2);
     }
 
     /// Simulated time (s).
@@ -472,7 +484,7 @@ impl Solver {
         let (bx, bz) = (-a.ax, -self.cfg.g - a.az); // body force per unit mass in the tank frame (D5)
         self.screen_stage(dt);
         self.predict(dt, bx, bz);
-        self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel);
+        self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel, self.cfg.eta2);
         self.walls_from_fluid(bx, bz);
         self.pressure_update(dt);
         self.wall_pressure();
@@ -507,21 +519,22 @@ impl Solver {
                 let hi = ((((z + reach) / s.dzg) - 0.5).floor() as i64).min(s.ng as i64 - 1);
                 (lo, hi)
             };
+            // one kernel evaluation per (particle, ghost) pair, cached for the distribution below
+            s.wcache.clear();
             for &i in &s.band {
                 let i = i as usize;
                 let dx = self.x[i] - xs;
                 let (lo, hi) = ghost_range(self.z[i]);
-                if hi < lo as i64 {
-                    continue;
-                }
-                for g in lo..=hi as usize {
+                for g in lo..(hi + 1).max(lo as i64) as usize {
                     let dz = self.z[i] - (g as f64 + 0.5) * s.dzg;
                     let wgt = s.kernel.w((dx * dx + dz * dz).sqrt());
+                    s.wcache.push(wgt);
                     s.u[g] += vol * self.u[i] * wgt;
                     s.svw[g] += vol * wgt;
                     s.sw[g] += wgt;
                 }
             }
+            // screen velocity U_s (un-normalised by default, D12), drag + added mass per ghost
             let mut total = 0.0;
             for g in 0..s.ng {
                 let ug = if s.shepard {
@@ -536,18 +549,16 @@ impl Solver {
                 total += f;
             }
             s.force[k] = total;
+            // reaction -F_s W_sf / sum_f' W_sf' from every ghost onto the fluid
+            let mut cached = s.wcache.iter();
             for &i in &s.band {
                 let i = i as usize;
-                let dx = self.x[i] - xs;
                 let (lo, hi) = ghost_range(self.z[i]);
-                if hi < lo as i64 {
-                    continue;
-                }
                 let mut fi = 0.0;
-                for g in lo..=hi as usize {
+                for g in lo..(hi + 1).max(lo as i64) as usize {
+                    let wgt = cached.next().copied().unwrap_or(0.0);
                     if s.sw[g] > 0.0 {
-                        let dz = self.z[i] - (g as f64 + 0.5) * s.dzg;
-                        fi -= s.fg[g] * s.kernel.w((dx * dx + dz * dz).sqrt()) / s.sw[g];
+                        fi -= s.fg[g] * wgt / s.sw[g];
                     }
                 }
                 self.ax_extra[i] += fi / m;
@@ -564,9 +575,9 @@ impl Solver {
         let screens = self.screens.is_some();
         let ax_extra = &self.ax_extra;
         let visc = c.nu > 0.0;
-        // nu lap u (D4, Morris): coefficient 4 m nu / (2 rho0) * r.gradW / (r^2 + eta^2)
+        // nu lap u (D4, Morris): 4 m nu / (2 rho0) * x.gradW / (r^2 + eta^2) = -(2 m nu / rho0) c_ij,
+        // with the pair factor c_ij of the list built at x*_{n-1} (differs from x^n by O(dt^2)).
         let kv = 2.0 * c.m * c.nu / c.rho0;
-        let r2max = c.kernel.support() * c.kernel.support();
         self.us
             .par_iter_mut()
             .zip(self.ws.par_iter_mut())
@@ -578,17 +589,11 @@ impl Solver {
                 if visc {
                     for nb in ff.of(i) {
                         let j = nb.j as usize;
-                        let dx = x[i] - x[j];
-                        let dz = z[i] - z[j];
-                        let r2 = dx * dx + dz * dz;
-                        if r2 >= r2max {
-                            continue;
-                        }
-                        let f = c.kernel.grad_factor(r2.sqrt());
-                        let coef = kv * r2 * f / (r2 + c.eta2);
-                        lu += coef * (u[i] - u[j]);
-                        lw += coef * (w[i] - w[j]);
+                        lu -= nb.c() * (u[i] - u[j]);
+                        lw -= nb.c() * (w[i] - w[j]);
                     }
+                    lu *= kv;
+                    lw *= kv;
                 }
                 let extra = if screens { ax_extra[i] } else { 0.0 };
                 *us = u[i] + dt * (lu + bx + extra);
@@ -619,14 +624,14 @@ impl Solver {
                     let j = nb.j as usize;
                     let dx = wx[k] - xs[j];
                     let dz = wz[k] - zs[j];
-                    sw += nb.w;
-                    spw += p[j] * nb.w;
-                    sxw += dx * nb.w;
-                    szw += dz * nb.w;
+                    sw += nb.w();
+                    spw += p[j] * nb.w();
+                    sxw += dx * nb.w();
+                    szw += dz * nb.w();
                     if dx * dx + dz * dz <= rq2 {
-                        svw += nb.w;
-                        su += us[j] * nb.w;
-                        sv += ws[j] * nb.w;
+                        svw += nb.w();
+                        su += us[j] * nb.w();
+                        sv += ws[j] * nb.w();
                     }
                 }
                 *wsum = sw;
@@ -672,10 +677,9 @@ impl Solver {
                     let j = nb.j as usize;
                     let dx = xi - xs[j];
                     let dz = zi - zs[j];
-                    let r2 = dx * dx + dz * dz;
-                    sw += nb.w;
-                    sdiv += ((ui - us[j]) * dx + (wi - ws[j]) * dz) * nb.f;
-                    let cij = -kc * r2 * nb.f / (r2 + c.eta2);
+                    sw += nb.w();
+                    sdiv += ((ui - us[j]) * dx + (wi - ws[j]) * dz) * nb.f();
+                    let cij = kc * nb.c();
                     sc += cij;
                     scp += cij * p[j];
                 }
@@ -683,10 +687,9 @@ impl Solver {
                     let j = nb.j as usize;
                     let dx = xi - wx[j];
                     let dz = zi - wz[j];
-                    let r2 = dx * dx + dz * dz;
-                    sw += nb.w;
-                    sdiv += ((ui - wu[j]) * dx + (wi - ww[j]) * dz) * nb.f;
-                    let cij = -kc * r2 * nb.f / (r2 + c.eta2);
+                    sw += nb.w();
+                    sdiv += ((ui - wu[j]) * dx + (wi - ww[j]) * dz) * nb.f();
+                    let cij = kc * nb.c();
                     sc += cij;
                     scp += cij * wp[j];
                 }
@@ -711,7 +714,7 @@ impl Solver {
         let (wsum, wbody) = (&self.wsum, &self.wbody);
         self.wp.par_iter_mut().enumerate().with_min_len(128).for_each(|(k, wp)| {
             if wsum[k] > 0.0 {
-                let spw: f64 = wf.of(k).iter().map(|nb| p[nb.j as usize] * nb.w).sum();
+                let spw: f64 = wf.of(k).iter().map(|nb| p[nb.j as usize] * nb.w()).sum();
                 *wp = ((spw + wbody[k]) / wsum[k]).max(0.0);
             } else {
                 *wp = 0.0;
@@ -739,7 +742,7 @@ impl Solver {
                 let (mut gx, mut gz) = (0.0, 0.0);
                 for nb in ff.of(i) {
                     let j = nb.j as usize;
-                    let s = (pi + p[j]) * nb.f;
+                    let s = (pi + p[j]) * nb.f();
                     gx += s * (xi - xs[j]);
                     gz += s * (zi - zs[j]);
                 }
@@ -751,7 +754,7 @@ impl Solver {
                     if buffer && *us * dx + *ws * dz > 0.0 {
                         continue;
                     }
-                    let s = (pi + wp[j]) * nb.f;
+                    let s = (pi + wp[j]) * nb.f();
                     hx += s * dx;
                     hz += s * dz;
                 }

@@ -16,11 +16,11 @@ pub struct SolverState {
     reflections: u64,
     have_prev: bool,
     forces: [f64; 4],
-    arrays: [Vec<f64>; 7],
+    arrays: [Vec<f64>; 9],
     screen_prev: Vec<f64>,
 }
 
-const MAGIC: &[u8; 8] = b"TLDSTAT1";
+const MAGIC: &[u8; 8] = b"TLDSTAT2";
 
 impl Solver {
     /// Capture the dynamic state.
@@ -40,6 +40,8 @@ impl Solver {
                 self.p.clone(),
                 self.xs.clone(),
                 self.zs.clone(),
+                self.candidate_positions().0,
+                self.candidate_positions().1,
             ],
             screen_prev: self.screens.as_ref().map_or(Vec::new(), |s| s.u_prev.clone()),
         }
@@ -60,7 +62,7 @@ impl Solver {
         self.reflections = st.reflections;
         self.force_momentum = Force { fx: st.forces[0], fz: st.forces[1] };
         self.force_walls = Force { fx: st.forces[2], fz: st.forces[3] };
-        let [x, z, u, w, p, xs, zs] = &st.arrays;
+        let [x, z, u, w, p, xs, zs, xc, zc] = &st.arrays;
         self.x.copy_from_slice(x);
         self.z.copy_from_slice(z);
         self.u.copy_from_slice(u);
@@ -72,7 +74,7 @@ impl Solver {
             s.u_prev.copy_from_slice(&st.screen_prev);
             s.have_prev = st.have_prev;
         }
-        self.rebuild_neighbours();
+        self.rebuild_neighbours(xc, zc);
         Ok(())
     }
 }
@@ -86,7 +88,7 @@ impl SolverState {
     /// Serialise: magic, counts, then little-endian f64 arrays.
     pub fn to_bytes(&self) -> Vec<u8> {
         let n = self.arrays[0].len();
-        let mut out = Vec::with_capacity(64 + 8 * (7 * n + self.screen_prev.len()));
+        let mut out = Vec::with_capacity(64 + 8 * (9 * n + self.screen_prev.len()));
         out.extend_from_slice(MAGIC);
         for v in [n as u64, self.screen_prev.len() as u64, self.steps, self.reflections, self.have_prev as u64] {
             out.extend_from_slice(&v.to_le_bytes());
@@ -105,7 +107,7 @@ impl SolverState {
         }
         let word = |k: usize| u64::from_le_bytes(bytes[8 + 8 * k..16 + 8 * k].try_into().unwrap());
         let (n, ns) = (word(0) as usize, word(1) as usize);
-        let expect = 56 + 8 * (4 + 7 * n + ns);
+        let expect = 56 + 8 * (4 + 9 * n + ns);
         if bytes.len() != expect {
             return Err(format!("state size {} bytes, expected {expect} for {n} particles", bytes.len()));
         }
@@ -113,7 +115,7 @@ impl SolverState {
         let time = vals.next().unwrap();
         let forces = [vals.next().unwrap(), vals.next().unwrap(), vals.next().unwrap(), vals.next().unwrap()];
         let mut take = |k: usize| -> Vec<f64> { (&mut vals).take(k).collect() };
-        let arrays = [take(n), take(n), take(n), take(n), take(n), take(n), take(n)];
+        let arrays = [take(n), take(n), take(n), take(n), take(n), take(n), take(n), take(n), take(n)];
         let screen_prev = take(ns);
         Ok(SolverState { time, steps: word(2), reflections: word(3), have_prev: word(4) != 0, forces, arrays, screen_prev })
     }
