@@ -252,7 +252,7 @@ pub fn cycle_peaks(t: &[f64], x: &[f64], period: f64, last_cycles: usize) -> (f6
 
 /// Normalised error between a model curve `x_m` and a reference curve `x_e` sampled at the same
 /// frequencies, eq. 2.28: `E = sqrt( Σ (x_m,i − x_e,i)² / Σ x_e,i² )` (Love & Tait 2013; E < 0.10
-/// acceptable). The square root is our reading of the thesis's garbled equation ([INF]); use
+/// acceptable). The square root is our reading of the thesis's garbled equation (an inference, tagged \[INF\] in the notes); use
 /// [`normalised_error_squared`] for the form without it.
 pub fn normalised_error(x_m: &[f64], x_e: &[f64]) -> f64 {
     normalised_error_squared(x_m, x_e).sqrt()
