@@ -205,3 +205,34 @@ fn config_builds_from_toml_like_json() {
         serde_json::from_str(r#"{"kind":"sine","x0":0.005,"f_hz":0.55}"#).unwrap();
     assert!(build_structure(&p, &ok).is_ok());
 }
+
+#[test]
+fn quadratic_screen_tld_matches_statistical_linearisation_under_noise() {
+    // Nonlinear (quadratic screen) time-domain TLD on the Table 3.1 structure at sigma_F = 165 N vs
+    // the random-linearised 2-DOF model (formulation-notes §9.3): effective damping within 5 %.
+    let noise = BandLimitedNoise::new(0.2, 1.2, 165.0, 4096.0, 50.0, 3);
+    let s0 = noise.psd_level();
+    let tank = RectTank::tait_t3();
+    let tld = MechanicalTld::new(tank.clone(), 5, ScreenDamping::Quadratic);
+    let mut sim =
+        CoSimulation::new(Sdof::thesis_random().with_force(noise), tld, 0.005).with_record_every(4);
+    sim.run_until(4500.0, |_| {}).unwrap();
+    let h = sim.history();
+    let rx = post::rms(&h.x(), h.fs(), 400.0);
+    let (bare, _) = post::sdof_rms_flat(4480.0, 31.0, 55100.0, s0, 0.2, 1.2);
+    let zs = 31.0 / (2.0 * (55100.0f64 * 4480.0).sqrt());
+    let sys = StructureTld {
+        ms: 4480.0,
+        cs: 31.0,
+        ks: 55100.0,
+        tank,
+        n_tanks: 1.0,
+    };
+    let lin = sys.random_response(s0, 0.2, 1.2);
+    let (zq, zl) = (
+        post::effective_damping(zs, bare, rx),
+        post::effective_damping(zs, bare, lin.sigma_x),
+    );
+    eprintln!("zeta_eff quadratic {zq:.4} vs linearised {zl:.4}");
+    assert!((zq / zl - 1.0).abs() < 0.05);
+}
