@@ -6,7 +6,7 @@ use TunedLiquidDamper::package::checked_in_files;
 
 #[test]
 fn checked_in_model_description_is_current() {
-    for (path, generated) in checked_in_files() {
+    for (path, generated) in checked_in_files().into_iter().filter(|(p, _)| p.extension().is_some_and(|e| e == "xml")) {
         let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(
             on_disk == generated,
@@ -14,6 +14,19 @@ fn checked_in_model_description_is_current() {
             path.display()
         );
     }
+}
+
+/// The checked-in default scene must describe `Scene::t3_with_screens()`; compared as a parsed
+/// scene, so new solver fields with defaults do not make it stale.
+#[test]
+fn checked_in_default_scene_is_the_fmu_default() {
+    let path = TunedLiquidDamper::package::workspace_root().join("modelDescription/resources/default_scene.toml");
+    let scene = tld_solver::Scene::from_file(&path).expect("default scene parses");
+    assert!(
+        scene == tld_solver::Scene::t3_with_screens(),
+        "{} differs from Scene::t3_with_screens(): regenerate it with `cargo run --release -p tld-fmu --bin tld-fmu-package -- --update-model-description`",
+        path.display()
+    );
 }
 
 #[test]

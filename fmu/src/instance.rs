@@ -136,7 +136,8 @@ pub struct Instance {
     solver: Option<Solver>,
     scene: Option<Scene>,
     scene_hash: u64,
-    outputs_dirty: bool,
+    /// Output groups (forces, probes, containment) not yet evaluated since the last state change.
+    outputs_dirty: [bool; 3],
     strings: Vec<CString>,
 }
 
@@ -168,7 +169,7 @@ impl Instance {
             solver: None,
             scene: None,
             scene_hash: 0,
-            outputs_dirty: true,
+            outputs_dirty: [true; 3],
             strings: Vec::new(),
         };
         inst.reset_values();
@@ -216,7 +217,7 @@ impl Instance {
         self.time = 0.0;
         self.start_time = 0.0;
         self.stop_time = None;
-        self.outputs_dirty = true;
+        self.outputs_dirty = [true; 3];
         self.mode = Mode::Instantiated;
     }
 
@@ -381,7 +382,7 @@ impl Instance {
         self.scene_hash = fnv64(scene.to_toml().as_bytes());
         self.scene = Some(scene);
         self.solver = Some(solver);
-        self.outputs_dirty = true;
+        self.outputs_dirty = [true; 3];
         Ok(())
     }
 
@@ -495,25 +496,34 @@ impl Instance {
         }
     }
 
-    fn update_outputs(&mut self) {
-        if !self.outputs_dirty {
-            return;
-        }
+    /// Refresh the requested outputs from the solver. Outputs are evaluated lazily, on
+    /// fmi2GetReal, and only the groups asked for: forces are cheap, the D14 probes scan the
+    /// particles, so a host reading only Fx pays nothing for the wave heights.
+    fn update_outputs(&mut self, idx: &[usize]) {
         let Some(s) = &self.solver else { return };
-        let f = s.force();
-        let eta = s.probe_elevations();
-        let vals = [
-            ("Fx", f.fx),
-            ("Fz", f.fz),
-            ("eta_left", eta.first().copied().unwrap_or(0.0)),
-            ("eta_center", eta.get(1).copied().unwrap_or(0.0)),
-            ("eta_right", eta.get(2).copied().unwrap_or(0.0)),
-            ("fluid_inside", s.fluid_inside()),
-        ];
+        let wants = |names: &[&str]| idx.iter().any(|&i| names.contains(&VARIABLES[i].name));
+        let mut vals: Vec<(&str, f64)> = Vec::new();
+        if self.outputs_dirty[0] && wants(&["Fx", "Fz"]) {
+            let f = s.force();
+            vals.extend([("Fx", f.fx), ("Fz", f.fz)]);
+            self.outputs_dirty[0] = false;
+        }
+        if self.outputs_dirty[1] && wants(&["eta_left", "eta_center", "eta_right"]) {
+            let eta = s.probe_elevations();
+            vals.extend([
+                ("eta_left", eta.first().copied().unwrap_or(0.0)),
+                ("eta_center", eta.get(1).copied().unwrap_or(0.0)),
+                ("eta_right", eta.get(2).copied().unwrap_or(0.0)),
+            ]);
+            self.outputs_dirty[1] = false;
+        }
+        if self.outputs_dirty[2] && wants(&["fluid_inside"]) {
+            vals.push(("fluid_inside", s.fluid_inside()));
+            self.outputs_dirty[2] = false;
+        }
         for (n, x) in vals {
             self.values[vars::vr_of(n) as usize] = Value::Real(x);
         }
-        self.outputs_dirty = false;
     }
 
     fn var(&self, vr: Fmi2ValueReference, kind: Kind) -> Result<usize, String> {
@@ -550,7 +560,7 @@ impl Instance {
             if self.mode == Mode::Initialization {
                 self.ensure_solver()?;
             }
-            self.update_outputs();
+            self.update_outputs(&idx);
         }
         for (o, i) in out.iter_mut().zip(idx) {
             *o = match self.values[i] {
@@ -711,7 +721,7 @@ impl Instance {
             }
         }
         let solver = self.solver.as_mut().ok_or("no solver (internal error)")?;
-        self.outputs_dirty = true;
+        self.outputs_dirty = [true; 3];
         match solver.advance(h, BaseAccel { ax, az }) {
             Ok(()) => {
                 self.time = t + h;
@@ -812,7 +822,7 @@ impl Instance {
         self.write_back_parameters();
         self.time = st.time;
         self.mode = st.mode;
-        self.outputs_dirty = true;
+        self.outputs_dirty = [true; 3];
         self.event(&format!("state restored at t = {} s", st.time));
         Ok(())
     }
