@@ -43,21 +43,28 @@ def vr(md):
     return {v.name: v.valueReference for v in md.modelVariables}
 
 
+# The FMU calls the variadic logger as logger(env, name, status, category, "%s", text). On
+# x86-64 a variadic call reaches a fixed six-argument callee unchanged, so this logger sees the
+# format and the text separately (and checks that user text never is the format). FMPy's own
+# logger proxy is not used: it keeps one global Python logger for all instances.
+_LOGGER6 = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p)
+
+
 class Log:
-    """Collects the FMU's log messages (formatted by FMPy's logger proxy)."""
+    """Collects the log messages of one instance: (status, category, text)."""
 
     def __init__(self):
         self.messages = []
+        self.formats = set()
+        self._fn = _LOGGER6(self._log)
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self.callbacks.logger = ctypes.cast(self._fn, fmi2CallbackLoggerTYPE)
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        from fmpy.logging import addLoggerProxy
 
-        addLoggerProxy(ctypes.byref(self.callbacks))
-
-    def _log(self, env, name, status, category, message):
-        self.messages.append((status, category.decode(), message.decode()))
+    def _log(self, env, name, status, category, fmt, text):
+        self.formats.add(fmt)
+        self.messages.append((status, category.decode(), text.decode()))
 
     def text(self):
         return "\n".join(m for _, _, m in self.messages)

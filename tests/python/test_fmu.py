@@ -155,6 +155,7 @@ def test_logging_passes_text_through_percent_s(make_slave, vr):
         s.exitInitializationMode()
     text = s.log.text()
     assert "%s%d%n" in text, text
+    assert s.log.formats == {b"%s"}
     assert any(cat == "logStatusError" for _, cat, _ in s.log.messages)
     assert any(cat == "logEvents" for _, cat, _ in s.log.messages)
 
@@ -238,4 +239,29 @@ def test_scene_file_from_resources(make_slave, vr):
     init(s, vr, strings={"scene": "default_scene.toml"})
     # COARSE dp/dt were set by the host and override the file; L comes from the file.
     assert s.getReal([vr["dp"], vr["L"]]) == [0.014, 0.966]
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+
+
+def test_failed_step_reports_and_rolls_back(make_slave, vr):
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
+
+    s = make_slave()
+    init(s, vr)
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    saved = s.getFMUstate()
+    s.setReal([vr["ax"]], [200.0])  # violently shaken: the time-step guard stops the step
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+    assert "time-step limit" in s.log.text(), s.log.text()
+    assert s.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(0.01)
+    assert all(math.isfinite(x) for x in outputs(s, vr))
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+    # Rollback to the saved state (an iterating master), then continue gently.
+    s.setFMUstate(saved)
+    s.setReal([vr["ax"]], [0.1])
+    s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+    s.freeFMUstate(saved)
+    s.reset()
+    init(s, vr)
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
