@@ -118,6 +118,15 @@ def test_state_get_set_and_serialize(make_slave, vr):
     with pytest.raises(FMICallException):
         b.deSerializeFMUstate(bytes(blob[:-8]))
 
+    # Into an instance that was only instantiated and given the same parameters: the state
+    # builds the solver from them and the instance continues at the saved time.
+    c = make_slave("c")
+    c.setReal([vr[k] for k in COARSE], list(COARSE.values()))
+    st_c = c.deSerializeFMUstate(blob)
+    c.setFMUstate(st_c)
+    assert np.array_equal(first, drive(c, vr, 0.1, 10, 0.01))
+    c.freeFMUstate(st_c)
+
 
 def test_two_instances_in_one_process(make_slave, vr):
     solo = make_slave("solo")
