@@ -138,13 +138,26 @@ fn xml_with_guid(guid: &str) -> String {
         unknown(w, i, v.depends_on);
     }
     let _ = writeln!(w, "    </Outputs>");
+    // At initialization every output is computed from the parameters (the scene at rest); Fx
+    // and Fz also from the inputs ax, az.
+    let params: Vec<&str> = VARIABLES
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+        .map(|v| v.name)
+        .collect();
     let _ = writeln!(w, "    <InitialUnknowns>");
     for (i, v) in VARIABLES
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
     {
-        unknown(w, i, v.depends_on);
+        let deps: Vec<&str> = v
+            .depends_on
+            .iter()
+            .copied()
+            .chain(params.iter().copied())
+            .collect();
+        unknown(w, i, &deps);
     }
     let _ = writeln!(w, "    </InitialUnknowns>");
     let _ = writeln!(w, "  </ModelStructure>");
