@@ -820,4 +820,51 @@ mod tests {
         assert!(!c.is_null());
         unsafe { fmi2FreeInstance(c) };
     }
+
+    #[test]
+    fn instances_run_concurrently_in_threads() {
+        let run = |ax: f64| -> Vec<u64> {
+            let g = std::ffi::CString::new(guid()).unwrap();
+            let c = unsafe {
+                fmi2Instantiate(
+                    c"t".as_ptr(),
+                    FMI2_CO_SIMULATION,
+                    g.as_ptr(),
+                    std::ptr::null(),
+                    std::ptr::null(),
+                    0,
+                    0,
+                )
+            };
+            let (dp, dt, vax, vfx) = (
+                crate::vars::vr_of("dp"),
+                crate::vars::vr_of("dt"),
+                crate::vars::vr_of("ax"),
+                crate::vars::vr_of("Fx"),
+            );
+            let mut out = Vec::new();
+            unsafe {
+                assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+                assert_eq!(
+                    fmi2SetReal(c, [dp, dt].as_ptr(), 2, [0.014, 1e-3].as_ptr()),
+                    FMI2_OK
+                );
+                assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+                for k in 0..5 {
+                    assert_eq!(fmi2SetReal(c, &vax, 1, &ax), FMI2_OK);
+                    assert_eq!(fmi2DoStep(c, k as f64 * 0.01, 0.01, 1), FMI2_OK);
+                    let mut fx = 0.0;
+                    assert_eq!(fmi2GetReal(c, &vfx, 1, &mut fx), FMI2_OK);
+                    out.push(fx.to_bits());
+                }
+                fmi2FreeInstance(c);
+            }
+            out
+        };
+        let (a, b) = (run(0.2), run(-0.4));
+        let ta = std::thread::spawn(move || run(0.2));
+        let tb = std::thread::spawn(move || run(-0.4));
+        assert_eq!(ta.join().unwrap(), a);
+        assert_eq!(tb.join().unwrap(), b);
+    }
 }
