@@ -141,7 +141,7 @@ pub struct Instance {
     strings: Vec<CString>,
 }
 
-/// Value of [`Instance::cookie`] for a live instance (catches some stale or foreign pointers).
+/// Value of the cookie field of a live [`Instance`] (catches some stale or foreign pointers).
 pub const COOKIE: u64 = 0x544c_445f_464d_5532; // "TLD_FMU2"
 
 impl Instance {
