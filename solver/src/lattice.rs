@@ -29,9 +29,10 @@ impl Lattice {
         let dx = t.length / nx as f64;
         let dz = t.depth / nz as f64;
         let layers = scene.walls.layers as i64;
-        let mut fluid = Vec::with_capacity((nx * nz) as usize);
+        let nfx = scene.initial.column_length.map_or(nx, |c| ((c / dx).round() as i64).clamp(1, nx));
+        let mut fluid = Vec::with_capacity((nfx * nz) as usize);
         for k in 0..nz {
-            for i in 0..nx {
+            for i in 0..nfx {
                 fluid.push([(i as f64 + 0.5) * dx, (k as f64 + 0.5) * dz]);
             }
         }

@@ -21,6 +21,6 @@ mod neighbours;
 mod solver;
 mod state;
 
-pub use scene::{DensityOption, ForceMethod, Scene, SceneErrors, SceneProblem, Screen};
+pub use scene::{DensityOption, ForceMethod, Initial, Scene, SceneErrors, SceneProblem, Screen};
 pub use solver::{BaseAccel, Force, Solver, StepError};
 pub use state::SolverState;

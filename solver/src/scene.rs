@@ -100,7 +100,7 @@ impl Default for Numerics {
             dp: 0.007,
             h_dp: 1.4,
             dt: 5.0e-4,
-            density: DensityOption::Summation,
+            density: DensityOption::Continuity,
             alpha: 0.01,
             eta_h: 0.001,
             free_surface: 0.9,
@@ -245,6 +245,15 @@ pub struct Excitation {
     pub duration: f64,
 }
 
+/// Initial condition: at rest, flat, hydrostatic (DESIGN §2); optionally a dam-break column.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Initial {
+    /// Fluid initially only in 0 <= x <= column_length (m), e.g. a dam-break column (V2);
+    /// `None` = the whole tank length.
+    pub column_length: Option<f64>,
+}
+
 /// A complete scene. All sections are optional in TOML.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -267,6 +276,8 @@ pub struct Scene {
     pub probes: Probes,
     /// Excitation for standalone runs (ignored by the FMU, whose inputs are ax, az).
     pub excitation: Excitation,
+    /// Initial condition.
+    pub initial: Initial,
 }
 
 /// One problem found in a scene: the field and the reason.
@@ -475,6 +486,13 @@ impl Scene {
         for (i, x) in self.probes.x.iter().enumerate() {
             if !(x.is_finite() && (0.0..=1.0).contains(x)) {
                 bad(&format!("probes.x[{i}]"), format!("probe at {x} L is outside the tank (need 0 <= x <= 1)"));
+            }
+        }
+        if let Some(c) = self.initial.column_length {
+            if !(c.is_finite() && c > 0.0 && c <= t.length) {
+                bad("initial.column_length", format!("must be in (0, tank.length = {}], got {c}", t.length));
+            } else if positive(dp) && c < 2.0 * dp {
+                bad("initial.column_length", format!("column {c} m is narrower than two particle spacings"));
             }
         }
         if !(self.excitation.duration.is_finite() && self.excitation.duration >= 0.0) {

@@ -485,7 +485,7 @@ impl Solver {
         self.screen_stage(dt);
         self.predict(dt, bx, bz);
         self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel, self.cfg.eta2);
-        self.walls_from_fluid(bx, bz);
+        self.walls_from_fluid(dt, bx, bz);
         self.pressure_update(dt);
         self.wall_pressure();
         self.correct(dt);
@@ -605,7 +605,14 @@ impl Solver {
 
     /// D11: free-slip dummy velocities from u* (support q <= q_b) and Adami pressure from P^n.
     /// Stores the kernel sum and body-force term per wall for the second pressure pass.
-    fn walls_from_fluid(&mut self, bx: f64, bz: f64) {
+    ///
+    /// The normal component is reflected about the uniform body-force increment dt (g - a):
+    /// `u_w = u~ - 2 ((u~ - dt b) . n) n`. A uniform field is divergence-free and its wall
+    /// condition is already carried by the body-force term of the Adami pressure (Neumann
+    /// condition); reflecting it as well made the discrete hydrostatic state inconsistent (a
+    /// spurious compression source at every wall each step: measured, the bottom pressure crept
+    /// up 10 % and the column rose ~1 dp in 4 s at rest).
+    fn walls_from_fluid(&mut self, dt: f64, bx: f64, bz: f64) {
         let c = &self.cfg;
         let (xs, zs, us, ws, p) = (&self.xs, &self.zs, &self.us, &self.ws, &self.p);
         let (wx, wz, wnx, wnz) = (&self.wx, &self.wz, &self.wnx, &self.wnz);
@@ -644,12 +651,14 @@ impl Solver {
                 }
                 if svw > 0.0 {
                     let (ux, uz) = (su / svw, sv / svw);
-                    let un = ux * wnx[k] + uz * wnz[k];
+                    let un = (ux - dt * bx) * wnx[k] + (uz - dt * bz) * wnz[k];
                     *wu = ux - 2.0 * un * wnx[k];
                     *ww = uz - 2.0 * un * wnz[k];
                 } else {
-                    *wu = 0.0;
-                    *ww = 0.0;
+                    // beyond the velocity support (or no fluid): the uniform body-force increment,
+                    // which keeps the discrete state at rest consistent (see above)
+                    *wu = dt * bx;
+                    *ww = dt * bz;
                 }
             });
     }
