@@ -36,6 +36,12 @@ enum Cmd {
         #[arg(long, default_value_t = 0.0)]
         snapshots: f64,
     },
+    /// Build the FMI 2.0 Co-Simulation FMU: writes target/fmu/TunedLiquidDamper.fmu (modelDescription.xml, binaries/linux64/TunedLiquidDamper.so, resources/, documentation/).
+    Fmu {
+        /// Output directory (default: target/fmu).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Benchmark T3 at defaults under resonant sine base motion X0/L = 0.005: prints wall-s per simulated s and particle-steps/s for 1 and 2 threads.
     Bench {
         /// Simulated seconds timed per case.
@@ -58,6 +64,10 @@ fn main() {
     let result = match cli.cmd {
         Cmd::Run { scene, duration, out, output_dt, snapshots } => {
             load_scene(&scene, Scene::default()).and_then(|s| run::run(&s, duration, &out, output_dt, snapshots))
+        }
+        Cmd::Fmu { out } => {
+            let out = out.unwrap_or_else(|| TunedLiquidDamper::package::target_dir().join("fmu"));
+            TunedLiquidDamper::package_fmu(&out).map(|p| println!("wrote {}", p.display()))
         }
         Cmd::Bench { duration, scene } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
             println!("T3 benchmark: {} fluid particles, dt = {} s, resonant X0/L = 0.005", tld_solver::Solver::new(&s).map_err(|e| e.to_string())?.n_fluid(), s.numerics.dt);
