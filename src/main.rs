@@ -2,8 +2,13 @@
 //! benchmarks, the FMU packager and the structure–TLD co-simulation demo.
 
 mod bench;
+mod cosim_cmd;
+mod demo;
+mod fmu_host;
 mod plot;
 mod run;
+mod study;
+mod sweep;
 mod table;
 
 use clap::{Parser, Subcommand};
@@ -42,6 +47,21 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Accuracy–cost study (DESIGN §7): dp x dt grid on T3 — (a) free-sloshing period vs eq. 2.24, (b) a resonant sweep point vs the finest run, (c) SDOF–TLD RMS displacement vs the finest run; appends to OUT/accuracy-cost.csv, writes a markdown table and a Pareto plot (error vs wall-s per simulated s).
+    Study {
+        /// Particle spacings (m), comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "0.014,0.01,0.007,0.005,0.0035")]
+        dp: Vec<f64>,
+        /// Time steps (s), comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "0.001,0.0005,0.00025")]
+        dt: Vec<f64>,
+        /// Output directory.
+        #[arg(long, default_value = "docs/accuracy-cost")]
+        out: PathBuf,
+        /// Only rebuild the table and plot from the existing CSV.
+        #[arg(long)]
+        report_only: bool,
+    },
     /// Benchmark T3 at defaults under resonant sine base motion X0/L = 0.005: prints wall-s per simulated s and particle-steps/s for 1 and 2 threads.
     Bench {
         /// Simulated seconds timed per case.
@@ -49,6 +69,91 @@ enum Cmd {
         duration: f64,
         /// Scene file (default: T3 with screens at 0.4 L and 0.6 L, the FMU default).
         scene: Option<PathBuf>,
+    },
+    /// Main job: package the FMU, couple the thesis's 'Random' SDOF structure (Table 3.1) to the T3 TLD through it under sigma_F = 165 N band-limited white noise; prints RMS/peak, zeta_eff (eq. 5.11), wall time; writes out/demo/history.csv, maf.csv, history.svg.
+    Demo {
+        /// Simulated duration in s (the solver costs ~1-2 wall-s per simulated s at T3 defaults).
+        #[arg(long, default_value_t = 120.0)]
+        duration: f64,
+        /// Communication step in s (default = SPH dt).
+        #[arg(long, default_value_t = 5e-4)]
+        step: f64,
+        /// Force RMS sigma_F in N.
+        #[arg(long, default_value_t = 165.0)]
+        sigma: f64,
+        /// Seed of the noise phases.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// FMU accuracy preset: draft, standard or fine (default: FMU defaults dp = 7 mm, dt = 5e-4 s).
+        #[arg(long)]
+        preset: Option<String>,
+        /// Seconds skipped by the statistics (default 15 % of the record).
+        #[arg(long)]
+        skip: Option<f64>,
+        /// Output directory.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+    /// Co-simulate any structure/excitation/TLD combination through the FMU from a TOML file ([structure], [excitation], [tld], duration, comm_step, out); see examples/cosim_*.toml.
+    Cosim {
+        /// Co-simulation scene (TOML).
+        scene: PathBuf,
+        /// Re-package the FMU even if target/fmu/TunedLiquidDamper.fmu exists.
+        #[arg(long)]
+        rebuild: bool,
+    },
+    /// Frequency sweep under sinusoidal base displacement X0 sin(beta w1 t) (thesis §2.4, eq. 2.24-2.27): writes sweep.csv, mech.csv and sweep.svg (SPH beside the mechanical model).
+    Sweep {
+        /// Scene file (TOML). Omit for T3 with screens at 0.4 L and 0.6 L.
+        scene: Option<PathBuf>,
+        /// Base displacement amplitude X0 in m.
+        #[arg(long)]
+        x0: f64,
+        /// Frequency ratios beta = w/w1: LO:HI:N, a comma list or one value.
+        #[arg(long, default_value = "0.8:1.2:41")]
+        beta: String,
+        /// Simulated seconds per frequency.
+        #[arg(long, default_value_t = 120.0)]
+        duration: f64,
+        /// Low-pass cut-off in Hz before peak picking (0 = none).
+        #[arg(long, default_value_t = 5.0)]
+        lowpass: f64,
+        /// Fraction of each run (at its end) averaged as steady state.
+        #[arg(long, default_value_t = 0.5)]
+        steady: f64,
+        /// Write histories/beta_*.csv (t, ax, Fx, Fs, eta, per-screen forces) per frequency.
+        #[arg(long)]
+        histories: bool,
+        /// Odd modes of the overlaid mechanical model (1 = equivalent mechanical model).
+        #[arg(long, default_value_t = 1)]
+        modes: usize,
+        /// Output directory.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+    },
+    /// Linear equivalent mechanical model (Tait 2008) response to X0 sin(beta w1 t): prints and writes mech.csv, mech.svg.
+    Mech {
+        /// Scene file (TOML). Omit for T3 with screens.
+        scene: Option<PathBuf>,
+        /// Base displacement amplitude X0 in m.
+        #[arg(long)]
+        x0: f64,
+        /// Frequency ratios: LO:HI:N, a comma list or one value.
+        #[arg(long, default_value = "0.8:1.2:41")]
+        beta: String,
+        /// Odd modes (1 = equivalent mechanical model).
+        #[arg(long, default_value_t = 1)]
+        modes: usize,
+        /// Output directory.
+        #[arg(long, default_value = "out/mech")]
+        out: PathBuf,
+    },
+    /// Normalised error (eq. 2.28) of sweep curve A against reference curve B (CSV from sweep or mech).
+    Compare {
+        /// Model curve (CSV).
+        a: PathBuf,
+        /// Reference curve (CSV).
+        b: PathBuf,
     },
 }
 
@@ -69,6 +174,13 @@ fn main() {
             let out = out.unwrap_or_else(|| TunedLiquidDamper::package::target_dir().join("fmu"));
             TunedLiquidDamper::package_fmu(&out).map(|p| println!("wrote {}", p.display()))
         }
+        Cmd::Study { dp, dt, out, report_only } => {
+            if report_only {
+                study::report(&out.join("accuracy-cost.csv"), &out)
+            } else {
+                study::accuracy(&dp, &dt, &out)
+            }
+        }
         Cmd::Bench { duration, scene } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
             println!("T3 benchmark: {} fluid particles, dt = {} s, resonant X0/L = 0.005", tld_solver::Solver::new(&s).map_err(|e| e.to_string())?.n_fluid(), s.numerics.dt);
             println!("{:>8} {:>22} {:>20}", "threads", "wall-s per simulated s", "particle-steps/s");
@@ -78,6 +190,16 @@ fn main() {
             }
             Ok(())
         }),
+        Cmd::Demo { duration, step, sigma, seed, preset, skip, out } => {
+            demo::demo(&demo::DemoOptions { duration, comm_step: step, sigma, seed, preset, skip, out })
+        }
+        Cmd::Cosim { scene, rebuild } => cosim_cmd::cosim(&scene, rebuild),
+        Cmd::Sweep { scene, x0, beta, duration, lowpass, steady, histories, modes, out } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
+            let point = sweep::PointOptions { x0, duration, lowpass: (lowpass > 0.0).then_some(lowpass), steady, ..Default::default() };
+            sweep::cmd_sweep(&s, sweep::SweepCmd { betas: sweep::parse_betas(&beta)?, point, out, histories, modes })
+        }),
+        Cmd::Mech { scene, x0, beta, modes, out } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| sweep::cmd_mech(&s, x0, &sweep::parse_betas(&beta)?, modes, &out)),
+        Cmd::Compare { a, b } => sweep::cmd_compare(&a, &b),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

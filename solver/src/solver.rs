@@ -418,24 +418,14 @@ impl Solver {
     pub fn elevation_at(&self, xp: f64) -> f64 {
         let k = &self.cfg.kernel;
         let reach = k.support();
-        let mut ztop = f64::MIN;
-        for (&x, &z) in self.x.iter().zip(&self.z) {
-            if (x - xp).abs() < reach {
-                ztop = ztop.max(z);
-            }
-        }
-        if ztop == f64::MIN {
+        // the particles of the probe's column, once
+        let column: Vec<(f64, f64)> =
+            self.x.iter().zip(&self.z).filter(|(&x, _)| (x - xp).abs() < reach).map(|(&x, &z)| (x - xp, z)).collect();
+        let Some(ztop) = column.iter().map(|c| c.1).reduce(f64::max) else {
             return -self.cfg.depth;
-        }
+        };
         let density = |zq: f64| -> f64 {
-            let mut s = 0.0;
-            for (&x, &z) in self.x.iter().zip(&self.z) {
-                let dx = x - xp;
-                if dx.abs() < reach {
-                    let dz = z - zq;
-                    s += k.w((dx * dx + dz * dz).sqrt());
-                }
-            }
+            let s: f64 = column.iter().map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt())).sum();
             s * self.cfg.m
         };
         let target = 0.5 * self.cfg.rho0;

@@ -1,0 +1,176 @@
+//! Hard cases stay numerically stable (issue 6, DESIGN promise 2): ceiling slams, breaking
+//! shallow water, large amplitude, parametric vertical excitation, dam break against the far wall,
+//! and an over-large dt that must be reported. Each run asserts a finite state, containment
+//! (reflection on: nobody outside; reflection off: the loss is measured and printed), bounded
+//! kinetic energy, the surface never above a lid, and a mean Fz equal to the weight.
+
+use std::f64::consts::PI;
+use tld_solver::{BaseAccel, Scene, Solver};
+
+fn omega1(sc: &Scene) -> f64 {
+    let (l, h) = (sc.tank.length, sc.tank.depth);
+    (PI * sc.liquid.g / l * (PI * h / l).tanh()).sqrt()
+}
+
+struct Report {
+    mean_fz: f64,
+    weight: f64,
+    ke_max: f64,
+    z_max: f64,
+    inside_min: f64,
+}
+
+/// Run `duration` s with base acceleration `accel`; returns the statistics every case checks.
+fn hard_run(sc: &Scene, duration: f64, accel: impl Fn(f64) -> BaseAccel) -> (Solver, Report) {
+    let mut s = Solver::new(sc).unwrap();
+    let dt = s.dt();
+    let weight = s.liquid_mass() * sc.liquid.g;
+    let (mut sfz, mut n, mut ke_max, mut z_max, mut inside_min) = (0.0, 0.0, 0.0f64, 0.0f64, 1.0f64);
+    while s.time() < duration - 0.5 * dt {
+        let a = accel(s.time());
+        s.step(dt, a).unwrap_or_else(|e| panic!("hard case failed: {e}"));
+        sfz += s.force().fz;
+        n += 1.0;
+        ke_max = ke_max.max(s.kinetic_energy());
+        z_max = z_max.max(s.positions().1.iter().copied().fold(0.0, f64::max));
+        inside_min = inside_min.min(s.fluid_inside());
+    }
+    (s, Report { mean_fz: sfz / n, weight, ke_max, z_max, inside_min })
+}
+
+/// The checks common to every hard case; `ke_bound` is the kinetic-energy ceiling in J (a
+/// multiple of the work scale m_w (a_max L)).
+fn check(name: &str, sc: &Scene, s: &Solver, r: &Report, ke_bound: f64) {
+    let (x, z) = s.positions();
+    println!(
+        "{name}: mean Fz = {:.2} N (weight {:.2} N), max KE = {:.3} J (bound {ke_bound:.2}), max z = {:.4} m, min fluid_inside = {:.4}, reflections = {}",
+        r.mean_fz, r.weight, r.ke_max, r.z_max, r.inside_min, s.reflections()
+    );
+    assert!(x.iter().chain(z).all(|v| v.is_finite()), "{name}: non-finite state");
+    assert!(r.ke_max < ke_bound, "{name}: kinetic energy {} exceeds {ke_bound}", r.ke_max);
+    if sc.containment.reflection {
+        assert_eq!(r.inside_min, 1.0, "{name}: particles left the tank despite reflection");
+    }
+    if sc.tank.ceiling {
+        assert!(r.z_max <= sc.tank.height, "{name}: surface above the lid");
+    }
+    assert!((r.mean_fz + r.weight).abs() < 0.02 * r.weight, "{name}: mean Fz {} vs weight {}", r.mean_fz, r.weight);
+}
+
+fn sine_displacement(x0: f64, w: f64) -> impl Fn(f64) -> BaseAccel {
+    move |t| BaseAccel { ax: -x0 * w * w * (w * t).sin(), az: 0.0 }
+}
+
+/// Ceiling impact: lid at G/h = 0.1 above the surface, resonant X0/L = 0.02.
+#[test]
+fn ceiling_slam() {
+    let mut sc = Scene::t3_with_screens();
+    sc.tank.ceiling = true;
+    sc.tank.height = 1.1 * sc.tank.depth;
+    sc.numerics.dp = 0.01;
+    sc.numerics.dt = 2.5e-4;
+    let w = omega1(&sc);
+    let x0 = 0.02 * sc.tank.length;
+    let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
+    let bound = 50.0 * s.liquid_mass() * x0 * w * w * sc.tank.length;
+    check("ceiling slam G/h = 0.1", &sc, &s, &r, bound);
+}
+
+/// Shallow breaking waves: h/L = 0.05, X0/L = 0.0207 at resonance.
+#[test]
+fn shallow_breaking_waves() {
+    let mut sc = Scene::default();
+    sc.tank.depth = 0.05 * sc.tank.length;
+    sc.numerics.dp = 0.006;
+    sc.numerics.dt = 2.5e-4;
+    let w = omega1(&sc);
+    let x0 = 0.0207 * sc.tank.length;
+    let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
+    let bound = 50.0 * s.liquid_mass() * x0 * w * w * sc.tank.length;
+    check("shallow h/L = 0.05, X0/L = 0.0207", &sc, &s, &r, bound);
+}
+
+/// Large amplitude: T3 with screens, X0/L = 0.031 at beta = 1.01.
+#[test]
+fn large_amplitude_t3() {
+    let mut sc = Scene::t3_with_screens();
+    sc.numerics.dp = 0.01;
+    sc.numerics.dt = 2.5e-4;
+    let w = 1.01 * omega1(&sc);
+    let x0 = 0.031 * sc.tank.length;
+    let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
+    let bound = 50.0 * s.liquid_mass() * x0 * w * w * sc.tank.length;
+    check("T3 X0/L = 0.031, beta = 1.01", &sc, &s, &r, bound);
+}
+
+/// Vertical-only parametric excitation az = A sin(2 w1 t) (first parametric resonance).
+#[test]
+fn vertical_parametric_excitation() {
+    let mut sc = Scene::default();
+    sc.numerics.dp = 0.01;
+    let w = omega1(&sc);
+    let amp = 0.3 * sc.liquid.g;
+    let (s, r) = hard_run(&sc, 12.0 * PI / w, move |t| BaseAccel { ax: 0.0, az: amp * (2.0 * w * t).sin() });
+    let bound = 10.0 * s.liquid_mass() * amp * sc.tank.depth;
+    check("parametric az = 0.3 g sin(2 w1 t)", &sc, &s, &r, bound);
+}
+
+/// Dam break against the far wall: a 0.3 m column collapsing in a 0.8 m tank, with and without
+/// reflection (the loss without it is measured and printed).
+#[test]
+fn dam_break_against_far_wall() {
+    for reflection in [true, false] {
+        let mut sc = Scene::default();
+        sc.tank.length = 0.8;
+        sc.tank.breadth = 1.0;
+        sc.tank.depth = 0.3;
+        sc.tank.height = 0.6;
+        sc.initial.column_length = Some(0.3);
+        sc.numerics.dp = 0.01;
+        sc.numerics.dt = 1.0e-4;
+        sc.containment.reflection = reflection;
+        sc.probes.x.clear();
+        let (s, r) = hard_run(&sc, 2.0, |_| BaseAccel::default());
+        // potential energy released bounds the kinetic energy
+        let bound = s.liquid_mass() * sc.liquid.g * sc.tank.depth;
+        let name = if reflection { "dam break (reflection)" } else { "dam break (no reflection)" };
+        let (x, z) = s.positions();
+        assert!(x.iter().chain(z).all(|v| v.is_finite()));
+        assert!(r.ke_max < bound, "{name}: KE {} above the released potential energy {bound}", r.ke_max);
+        println!("{name}: min fluid_inside = {:.4}, reflections = {}, max KE {:.2} J (bound {bound:.2})", r.inside_min, s.reflections(), r.ke_max);
+        if reflection {
+            assert_eq!(r.inside_min, 1.0);
+        }
+    }
+}
+
+/// An over-large dt is reported, not a blow-up: by scene validation before the run, and by the
+/// step guard when the motion outgrows the step.
+#[test]
+fn over_large_dt_is_reported() {
+    let mut sc = Scene::default();
+    sc.numerics.dt = 2.0e-3;
+    match Solver::new(&sc) {
+        Err(e) => assert!(e.to_string().contains("numerics.dt"), "{e}"),
+        Ok(_) => panic!("dt = 2 ms must be rejected for dp = 7 mm"),
+    }
+    let mut sc = Scene::default();
+    sc.numerics.dp = 0.014;
+    sc.numerics.dt = 1.2e-3;
+    let mut s = Solver::new(&sc).unwrap();
+    let w = omega1(&sc);
+    let x0 = 0.05 * sc.tank.length;
+    let mut error = None;
+    while s.time() < 20.0 {
+        let t = s.time();
+        if let Err(e) = s.step(1.2e-3, BaseAccel { ax: -x0 * w * w * (w * t).sin() * 4.0, az: 0.0 }) {
+            error = Some(e);
+            break;
+        }
+    }
+    let e = error.expect("the step guard must report the violation");
+    println!("guard: {e}");
+    assert!(e.message.contains("time-step limit") || e.message.contains("non-finite"), "{e}");
+    let (x, z) = s.positions();
+    assert!(x.iter().chain(z).all(|v| v.is_finite()), "the state must stay finite when the guard trips");
+}
