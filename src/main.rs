@@ -75,9 +75,9 @@ enum Cmd {
         /// Simulated duration in s (the solver costs ~1-2 wall-s per simulated s at T3 defaults).
         #[arg(long, default_value_t = 120.0)]
         duration: f64,
-        /// Communication step in s (default = SPH dt).
-        #[arg(long, default_value_t = 5e-4)]
-        step: f64,
+        /// Communication step in s (default = SPH dt: the preset's dt, else 5e-4 s).
+        #[arg(long)]
+        step: Option<f64>,
         /// Force RMS sigma_F in N.
         #[arg(long, default_value_t = 165.0)]
         sigma: f64,

@@ -1,0 +1,91 @@
+//! `tld demo`: the main job end to end (issue 5; DESIGN §5 V7; thesis chapter 3).
+//!
+//! Packages `target/fmu/TunedLiquidDamper.fmu`, then couples the thesis's 'Random' structure
+//! (Table 3.1: Ms = 4480 kg, Cs = 31 N s/m, Ks = 55 100 N/m, f_s = 0.558 Hz, ζ_s = 0.099 %) to the
+//! T3 TLD (the FMU defaults: L = b = 0.966 m, h = 0.119 m, screens at 0.4 L and 0.6 L, Cl = 2.16)
+//! under a band-limited white-noise force (0.2–1.2 Hz, σ_F = 165 N, fixed seed) through the FMU,
+//! with the staggered master of `tld_cosim::master` (communication step = SPH dt = 5e-4 s).
+//! Reports RMS/peak displacement and acceleration with the TLD and of the bare structure
+//! (analytic, `post::sdof_rms_flat`), ζ_eff (eq. 5.11) and the wall time; writes
+//! `out/demo/history.csv`, `out/demo/maf.csv` and `out/demo/history.svg` (time history + squared
+//! MAF eq. 3.17 with and without the TLD).
+
+use crate::cosim_cmd::{cost_estimate, print_report, run_case, write_outputs, Case, Kind};
+use crate::fmu_host::Param;
+use std::path::PathBuf;
+use tld_cosim::{BandLimitedNoise, Sdof};
+
+/// Options of `tld demo`.
+pub struct DemoOptions {
+    /// Simulated seconds.
+    pub duration: f64,
+    /// Communication step, s (`None`: the SPH dt — the preset's, else 5e-4 s).
+    pub comm_step: Option<f64>,
+    /// Force RMS σ_F, N.
+    pub sigma: f64,
+    /// Noise seed.
+    pub seed: u64,
+    /// FMU accuracy preset (`draft`, `standard`, `fine`), if any.
+    pub preset: Option<String>,
+    /// Seconds skipped by the statistics (default 15 % of the record).
+    pub skip: Option<f64>,
+    /// Output directory.
+    pub out: PathBuf,
+}
+
+/// Run the demo.
+pub fn demo(o: &DemoOptions) -> Result<(), String> {
+    let mut comm_step = 5e-4;
+    if let Some(p) = &o.preset {
+        comm_step = tld_solver::scene::preset(p)
+            .ok_or_else(|| format!("--preset {p}: expected draft, standard or fine"))?
+            .dt;
+    }
+    let comm_step = o.comm_step.unwrap_or(comm_step);
+    println!("packaging the FMU (cargo build --release -p tld-fmu) …");
+    let fmu =
+        TunedLiquidDamper::package_fmu(&TunedLiquidDamper::package::target_dir().join("fmu"))?;
+    println!("FMU: {}", fmu.display());
+    let (ms, cs, ks) = (4480.0, 31.0, 55100.0);
+    let noise = BandLimitedNoise::thesis(o.sigma, o.seed);
+    let structure = Sdof::new(ms, cs, ks).with_force(noise.clone());
+    let mut params = vec![];
+    if let Some(p) = &o.preset {
+        params.push(("preset".to_string(), Param::Str(p.clone())));
+    }
+    let (lo, hi) = cost_estimate(o.preset.as_deref());
+    println!(
+        "'Random' structure (Table 3.1) + T3 TLD (screens 0.4, 0.6; preset {}), σ_F = {} N white noise 0.2–1.2 Hz (seed {}), {} s simulated at step {:.1e} s",
+        o.preset.as_deref().unwrap_or("none: dp 7 mm, dt 5e-4 s"),
+        o.sigma,
+        o.seed,
+        o.duration,
+        comm_step
+    );
+    println!(
+        "expected wall time ≈ {:.0}–{:.0} s ({lo}–{hi} wall-s per simulated s)",
+        lo * o.duration,
+        hi * o.duration
+    );
+    let mut case = Case {
+        title: "tld demo: SDOF 'Random' + T3 TLD through the FMU".into(),
+        structure: Box::new(structure),
+        kind: Kind::Sdof {
+            ms,
+            cs,
+            ks,
+            noise: Some(noise),
+        },
+        params,
+        with_tld: true,
+        duration: o.duration,
+        comm_step,
+        record_dt: 0.01,
+        skip: o.skip.unwrap_or(0.15 * o.duration).min(0.9 * o.duration),
+        out: o.out.clone(),
+        progress: true,
+    };
+    let r = run_case(&mut case, &fmu)?;
+    print_report(&case, &r);
+    write_outputs(&case, &r)
+}
