@@ -1,0 +1,605 @@
+//! `tld sweep`, `tld mech`, `tld compare`: the frequency-sweep experiment of thesis §2.4 (DESIGN §5
+//! V5/V6, issue 4) and the linear equivalent mechanical model beside it (Tait 2008; DESIGN §3,
+//! thesis eq. 5.13–5.22, formulation-notes §8–9).
+//!
+//! **Excitation.** Base displacement `X(t) = X0 sin(ω t)` with `ω = β ω1` (eq. 2.24–2.26). The solver
+//! works in the tank frame, so the liquid feels `ax = −X0 ω² sin(ω t)`, which starts at zero: no
+//! acceleration jump. The liquid starts at rest *relative to the tank*; the initial base velocity
+//! `X0 ω` is a uniform (Galilean) translation of tank and liquid together and has no effect in the
+//! tank frame — so there is no velocity jump either (same as `tld_cosim::SineBase` with
+//! `ramp_cycles = 0`).
+//!
+//! **Sign convention** (DESIGN §2): `Fx` is the force of the liquid on the tank, x from the left
+//! wall to the right wall; a rigid liquid gives `Fx = −m_w ax`. The normalised water force is
+//! `Fx/(m_w ω² X0)` and the sloshing force (eq. 2.27) is the water force minus the rigid-liquid
+//! inertia, `F_s = Fx − (−m_w ax) = Fx + m_w ax`, normalised the same way.
+//!
+//! **Steady state.** Per-cycle maxima and minima (cycles counted from t = 0) of the wave height at
+//! `0.05 L` (D14 probe), the normalised water force and the sloshing force, averaged over the
+//! complete cycles of the last `steady` fraction of the run (`tld_cosim::post::sweep_point`),
+//! optionally after a zero-phase 2nd-order Butterworth low-pass (5 Hz in the thesis, §2.4).
+
+use crate::plot::{self, Panel, Series};
+use crate::table::Table;
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+use std::path::Path;
+use tld_cosim::mech::RectTank;
+use tld_cosim::post;
+use tld_solver::{BaseAccel, Scene, Solver};
+
+/// Column headers shared by the SPH sweep CSV and the mechanical-model CSV (so `tld compare` can
+/// pair them by name). Wave heights over the still depth h, forces over `m_w ω² X0` (eq. 2.27).
+pub const CURVE_COLUMNS: [&str; 8] = [
+    "beta [1]",
+    "omega [rad/s]",
+    "eta_max/h [1]",
+    "eta_min/h [1]",
+    "Fw_max/(mw w^2 X0) [1]",
+    "Fw_min/(mw w^2 X0) [1]",
+    "Fs_max/(mw w^2 X0) [1]",
+    "Fs_min/(mw w^2 X0) [1]",
+];
+
+/// Extra columns of the SPH sweep CSV after [`CURVE_COLUMNS`].
+pub const SWEEP_EXTRA: [&str; 4] = [
+    "fluid_inside_min [1]",
+    "cycles_averaged [1]",
+    "dp [m]",
+    "wall [s]",
+];
+
+/// Wave-height probe position of the sweep, as a fraction of L (thesis §2.4: 0.05 L).
+pub const PROBE_X: f64 = 0.05;
+
+/// Parse `--beta`: `LO:HI:N` (N points inclusive, as `numpy.linspace`), a comma list, or one value.
+pub fn parse_betas(s: &str) -> Result<Vec<f64>, String> {
+    let bad = || format!("--beta '{s}': expected LO:HI:N, a comma list or a number");
+    let p: Vec<&str> = s.split(':').collect();
+    let v = match p.as_slice() {
+        [lo, hi, n] => {
+            let (lo, hi): (f64, f64) = (
+                lo.trim().parse().map_err(|_| bad())?,
+                hi.trim().parse().map_err(|_| bad())?,
+            );
+            let n: usize = n.trim().parse().map_err(|_| bad())?;
+            match n {
+                0 => return Err(bad()),
+                1 => vec![lo],
+                _ => (0..n)
+                    .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
+                    .collect(),
+            }
+        }
+        [list] => list
+            .split(',')
+            .map(|x| x.trim().parse::<f64>().map_err(|_| bad()))
+            .collect::<Result<_, _>>()?,
+        _ => return Err(bad()),
+    };
+    if v.iter().any(|b| !(b.is_finite() && *b > 0.0)) {
+        return Err(format!("--beta '{s}': frequency ratios must be > 0"));
+    }
+    Ok(v)
+}
+
+/// The linear mechanical model of the scene's tank (DESIGN §3): dimensions, liquid, screen
+/// positions and Cl. The model takes one Cl for all screens: the mean of the scene's (they are equal
+/// in every Table 2.1 configuration).
+pub fn tank_model(scene: &Scene) -> RectTank {
+    let t = &scene.tank;
+    let cl = if scene.screens.is_empty() {
+        0.0
+    } else {
+        scene.screens.iter().map(|s| s.cl).sum::<f64>() / scene.screens.len() as f64
+    };
+    RectTank {
+        l: t.length,
+        b: t.breadth,
+        h: t.depth,
+        rho: scene.liquid.rho,
+        g: scene.liquid.g,
+        nu: scene.liquid.nu,
+        screens: scene.screens.iter().map(|s| s.x).collect(),
+        cl,
+        side_walls: false,
+    }
+}
+
+/// Linear natural frequency of the first sloshing mode, eq. 2.24: `ω1² = (π g/L) tanh(π h/L)`, rad/s.
+pub fn omega1(scene: &Scene) -> f64 {
+    tank_model(scene).omega(1)
+}
+
+/// Settings of one sweep frequency.
+#[derive(Clone, Debug)]
+pub struct PointOptions {
+    /// Base displacement amplitude X0, m.
+    pub x0: f64,
+    /// Simulated duration per frequency, s (thesis: 120 s).
+    pub duration: f64,
+    /// Low-pass cut-off applied to wave height and forces before peak picking, Hz (None = raw).
+    pub lowpass: Option<f64>,
+    /// Sampling interval of the recorded history, s.
+    pub output_dt: f64,
+    /// Fraction of the run (at its end) whose complete cycles are averaged.
+    pub steady: f64,
+    /// Keep the time history (t, ax, Fx, F_s, eta, per-screen forces) in the result.
+    pub keep_history: bool,
+}
+
+impl Default for PointOptions {
+    fn default() -> Self {
+        Self {
+            x0: 0.0025 * 0.966,
+            duration: 120.0,
+            lowpass: Some(5.0),
+            output_dt: 0.01,
+            steady: 0.5,
+            keep_history: false,
+        }
+    }
+}
+
+/// Result of one sweep frequency.
+pub struct PointResult {
+    /// Frequency ratio β = ω/ω1 (eq. 2.26).
+    pub beta: f64,
+    /// Excitation circular frequency ω, rad/s.
+    pub omega: f64,
+    /// Steady-state per-cycle peak averages (wave height in m, forces normalised by `m_w ω² X0`).
+    pub point: post::SweepPoint,
+    /// Still depth h, m (to normalise the wave heights).
+    pub depth: f64,
+    /// Smallest fraction of fluid particles inside the tank over the run (1 = none escaped).
+    pub fluid_inside_min: f64,
+    /// Number of complete cycles averaged.
+    pub cycles: usize,
+    /// Wall time of this frequency, s.
+    pub wall: f64,
+    /// The sampled history, if asked for: `t [s], ax [m/s2], Fx [N], Fs [N], eta [m]`, then one
+    /// `F_screen k [N]` column per screen (force of screen k on the tank, D12).
+    pub history: Option<Table>,
+}
+
+impl PointResult {
+    /// The [`CURVE_COLUMNS`] + [`SWEEP_EXTRA`] row of this point.
+    pub fn row(&self, dp: f64) -> Vec<f64> {
+        let p = &self.point;
+        vec![
+            self.beta,
+            self.omega,
+            p.eta_max / self.depth,
+            p.eta_min / self.depth,
+            p.force_max,
+            p.force_min,
+            p.slosh_max,
+            p.slosh_min,
+            self.fluid_inside_min,
+            self.cycles as f64,
+            dp,
+            self.wall,
+        ]
+    }
+}
+
+/// Simulate one frequency `ω = β ω1` of the sweep (module doc: excitation, sign, steady state) with
+/// its own [`Solver`]; `pb` advances by simulated milliseconds.
+pub fn run_point(
+    scene: &Scene,
+    beta: f64,
+    opt: &PointOptions,
+    pb: Option<&ProgressBar>,
+) -> Result<PointResult, String> {
+    let t_wall = std::time::Instant::now();
+    let mut s = Solver::new(scene).map_err(|e| e.to_string())?;
+    let omega = beta * omega1(scene);
+    let xp = PROBE_X * scene.tank.length;
+    let m_w = s.liquid_mass();
+    let dt = s.dt();
+    let per_out = (opt.output_dt / dt).round().max(1.0) as u64;
+    let nsteps = (opt.duration / dt).round() as u64;
+    let ns = s.n_screen().min(scene.screens.len());
+    let (mut t, mut ax, mut fx, mut eta) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut screens: Vec<Vec<f64>> = vec![Vec::new(); scene.screens.len()];
+    let mut inside_min: f64 = 1.0;
+    let mut last_pos = 0u64;
+    for k in 0..nsteps {
+        let a = BaseAccel {
+            ax: -opt.x0 * omega * omega * (omega * s.time()).sin(),
+            az: 0.0,
+        };
+        s.step(dt, a)
+            .map_err(|e| format!("beta = {beta:.4}, t = {:.3} s: {e}", s.time()))?;
+        if (k + 1) % per_out == 0 {
+            let time = s.time();
+            t.push(time);
+            // the acceleration at the sampled instant (the force is the response at the step's end)
+            ax.push(-opt.x0 * omega * omega * (omega * time).sin());
+            fx.push(s.force().fx);
+            eta.push(s.elevation_at(xp));
+            if opt.keep_history && ns > 0 {
+                for (col, f) in screens.iter_mut().zip(s.screen_forces()) {
+                    col.push(f);
+                }
+            }
+            inside_min = inside_min.min(s.fluid_inside());
+            if let Some(pb) = pb {
+                let pos = (time * 1000.0) as u64;
+                pb.inc(pos - last_pos);
+                last_pos = pos;
+            }
+        }
+    }
+    let fs = 1.0 / (per_out as f64 * dt);
+    let (eta_f, fx_f, ax_f) = match opt.lowpass {
+        Some(fc) if fc > 0.0 && fc < 0.5 * fs => (
+            post::lowpass(&eta, fs, fc),
+            post::lowpass(&fx, fs, fc),
+            post::lowpass(&ax, fs, fc),
+        ),
+        _ => (eta.clone(), fx.clone(), ax.clone()),
+    };
+    let period = 2.0 * PI / omega;
+    let cycles = ((opt.steady.clamp(0.0, 1.0) * opt.duration / period).floor() as usize).max(1);
+    let point = post::sweep_point(&t, &eta_f, &fx_f, &ax_f, m_w, opt.x0, omega, cycles);
+    let history = opt.keep_history.then(|| {
+        let mut header: Vec<String> = ["t [s]", "ax [m/s2]", "Fx [N]", "Fs [N]", "eta@0.05L [m]"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        header.extend((0..screens.len()).map(|k| format!("F_screen{} [N]", k + 1)));
+        let mut tab = Table {
+            header,
+            rows: Vec::with_capacity(t.len()),
+        };
+        for i in 0..t.len() {
+            let mut row = vec![t[i], ax[i], fx[i], fx[i] + m_w * ax[i], eta[i]];
+            row.extend(
+                screens
+                    .iter()
+                    .map(|c| c.get(i).copied().unwrap_or(f64::NAN)),
+            );
+            tab.push(row);
+        }
+        tab
+    });
+    Ok(PointResult {
+        beta,
+        omega,
+        point,
+        depth: scene.tank.depth,
+        fluid_inside_min: inside_min,
+        cycles,
+        wall: t_wall.elapsed().as_secs_f64(),
+        history,
+    })
+}
+
+/// Run every β in parallel (rayon `par_iter`, each frequency its own [`Solver`]; the solver's own
+/// rayon loops nest inside), with one progress bar over all simulated seconds. Results in β order.
+pub fn sweep(
+    scene: &Scene,
+    betas: &[f64],
+    opt: &PointOptions,
+    show_progress: bool,
+) -> Result<Vec<PointResult>, String> {
+    let pb = show_progress.then(|| {
+        crate::run::progress(
+            opt.duration * betas.len() as f64,
+            &format!("sweep {} frequencies", betas.len()),
+        )
+    });
+    let res: Result<Vec<_>, String> = betas
+        .par_iter()
+        .map(|&b| run_point(scene, b, opt, pb.as_ref()))
+        .collect();
+    if let Some(pb) = pb {
+        pb.finish_and_clear();
+    }
+    res
+}
+
+/// Mechanical-model wave height at `x` (m from the left wall): `η(x) = −Σ Γ_n X_n cos(k_n x)`
+/// over odd modes (formulation-notes §8.2; `η(L) = Σ Γ_n X_n`), with mode-1 damping `zeta1` (ζ_w +
+/// ζ_eq from the amplitude iteration) and ζ_w on higher modes.
+fn mech_eta(tank: &RectTank, a: f64, omega: f64, zeta1: f64, n_modes: usize, x: f64) -> f64 {
+    let mut eta = tld_cosim::Complex64::new(0.0, 0.0);
+    for i in 0..n_modes.max(1) {
+        let n = 2 * i + 1;
+        let (w, z) = (tank.omega(n), if n == 1 { zeta1 } else { tank.zeta_w(n) });
+        let xn = tld_cosim::Complex64::new(a * omega * omega, 0.0)
+            / tld_cosim::Complex64::new(w * w - omega * omega, 2.0 * z * w * omega);
+        eta -= xn * tank.participation(n) * (tank.k(n) * x).cos();
+    }
+    eta.norm()
+}
+
+/// The mechanical model's frequency response as a [`CURVE_COLUMNS`] table: base amplitude `x0`,
+/// `n_modes` odd modes (1 = the equivalent mechanical model of eq. 6.29), amplitude-dependent screen
+/// damping ζ_eq (formulation-notes §9.2). Linear, so every max is `+|amplitude|` and min `−|amplitude|`;
+/// wave height at [`PROBE_X`].
+pub fn mech_table(tank: &RectTank, x0: f64, betas: &[f64], n_modes: usize) -> Table {
+    let mut tab = Table::new(&CURVE_COLUMNS);
+    for fp in tank.sweep(x0, betas, n_modes, true) {
+        let beta = fp.omega / tank.omega(1);
+        let e = mech_eta(tank, x0, fp.omega, fp.zeta1, n_modes, PROBE_X * tank.l) / tank.h;
+        let (f, s) = (fp.force_norm(), fp.sloshing_norm());
+        tab.push(vec![beta, fp.omega, e, -e, f, -f, s, -s]);
+    }
+    tab
+}
+
+/// Dense β grid over the span of `betas` (for smooth model curves).
+pub fn dense_betas(betas: &[f64]) -> Vec<f64> {
+    let lo = betas.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = betas.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(hi > lo) {
+        return vec![lo];
+    }
+    (0..=400)
+        .map(|k| lo + (hi - lo) * k as f64 / 400.0)
+        .collect()
+}
+
+/// Plot a frequency response: wave height at 0.05 L, normalised water force, normalised sloshing
+/// force against β; SPH points (max and min) if given, mechanical-model lines.
+pub fn plot_curves(
+    path: &Path,
+    title: &str,
+    sph: Option<&Table>,
+    mech: &Table,
+) -> Result<(), String> {
+    let col = |t: &Table, k: usize| t.rows.iter().map(|r| (r[0], r[k])).collect::<Vec<_>>();
+    let titles = [
+        format!("{title}: wave height at 0.05 L"),
+        "Normalised water force Fw/(mw w^2 X0), eq. 2.27".to_string(),
+        "Normalised sloshing force Fs/(mw w^2 X0), Fs = Fx + mw ax (eq. 2.27)".to_string(),
+    ];
+    let ylabels = ["eta/h [1]", "Fw/(mw w^2 X0) [1]", "Fs/(mw w^2 X0) [1]"];
+    let mut panels = Vec::new();
+    for (p, k) in [2usize, 4, 6].iter().enumerate() {
+        let mut series = Vec::new();
+        if let Some(s) = sph {
+            series.push(Series {
+                label: "SPH max",
+                points: col(s, *k),
+                markers: true,
+            });
+            series.push(Series {
+                label: "SPH min",
+                points: col(s, k + 1),
+                markers: true,
+            });
+        }
+        series.push(Series {
+            label: "mech. model +",
+            points: col(mech, *k),
+            markers: false,
+        });
+        series.push(Series {
+            label: "mech. model -",
+            points: col(mech, k + 1),
+            markers: false,
+        });
+        panels.push(Panel {
+            title: &titles[p],
+            x_label: "beta = w/w1 [1]",
+            y_label: ylabels[p],
+            log_y: false,
+            series,
+        });
+    }
+    plot::write(path, &panels)
+}
+
+/// Read a CSV written by [`Table::write`] (one header line, numbers).
+pub fn read_table(path: &Path) -> Result<Table, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header: Vec<String> = lines
+        .next()
+        .ok_or_else(|| format!("{}: empty", path.display()))?
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .collect();
+    let mut tab = Table {
+        header,
+        rows: Vec::new(),
+    };
+    for (i, l) in lines.enumerate() {
+        let row: Vec<f64> = l
+            .split(',')
+            .map(|v| {
+                v.trim()
+                    .parse::<f64>()
+                    .map_err(|_| format!("{}: line {}: not a number: '{v}'", path.display(), i + 2))
+            })
+            .collect::<Result<_, _>>()?;
+        tab.rows.push(row);
+    }
+    Ok(tab)
+}
+
+/// Normalised error eq. 2.28, `E = sqrt(Σ (x_a − x_b)² / Σ x_b²)`, of every [`CURVE_COLUMNS`]
+/// response column present in both tables; `b` (the reference) is interpolated linearly to the β of
+/// `a` (points of `a` outside `b`'s β range are skipped). Returns (column, E, points used).
+pub fn compare(a: &Table, b: &Table) -> Result<Vec<(String, f64, usize)>, String> {
+    let find = |t: &Table, name: &str| t.header.iter().position(|h| h == name);
+    let (ia, ib) = (
+        find(a, CURVE_COLUMNS[0]).ok_or("first table has no 'beta [1]' column")?,
+        find(b, CURVE_COLUMNS[0]).ok_or("second table has no 'beta [1]' column")?,
+    );
+    let mut bb: Vec<&Vec<f64>> = b.rows.iter().collect();
+    bb.sort_by(|x, y| x[ib].total_cmp(&y[ib]));
+    let bx: Vec<f64> = bb.iter().map(|r| r[ib]).collect();
+    if bx.len() < 2 {
+        return Err("the reference table needs at least two frequencies".into());
+    }
+    let mut out = Vec::new();
+    for name in &CURVE_COLUMNS[2..] {
+        let (Some(ka), Some(kb)) = (find(a, name), find(b, name)) else {
+            continue;
+        };
+        let by: Vec<f64> = bb.iter().map(|r| r[kb]).collect();
+        let (mut xm, mut xe) = (Vec::new(), Vec::new());
+        for r in &a.rows {
+            if r[ia] >= bx[0] - 1e-12 && r[ia] <= bx[bx.len() - 1] + 1e-12 {
+                xm.push(r[ka]);
+                xe.push(post::interp(&bx, &by, r[ia]));
+            }
+        }
+        out.push((name.to_string(), post::normalised_error(&xm, &xe), xm.len()));
+    }
+    Ok(out)
+}
+
+/// Options of `tld sweep` beyond the per-point ones.
+pub struct SweepCmd {
+    /// Frequency ratios.
+    pub betas: Vec<f64>,
+    /// Per-point settings.
+    pub point: PointOptions,
+    /// Output directory.
+    pub out: std::path::PathBuf,
+    /// Write one time-history CSV per frequency.
+    pub histories: bool,
+    /// Modes of the overlaid mechanical model.
+    pub modes: usize,
+}
+
+/// `tld sweep`: run, write `sweep.csv`, `mech.csv`, `sweep.svg` (+ `histories/beta_*.csv`), print a
+/// summary and eq. 2.28 errors against the mechanical model.
+pub fn cmd_sweep(scene: &Scene, mut c: SweepCmd) -> Result<(), String> {
+    let scene = scene.resolved().map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+    c.point.keep_history = c.histories;
+    let t0 = std::time::Instant::now();
+    let res = sweep(&scene, &c.betas, &c.point, true)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let mut header: Vec<&str> = CURVE_COLUMNS.to_vec();
+    header.extend(SWEEP_EXTRA);
+    let mut tab = Table::new(&header);
+    for r in &res {
+        tab.push(r.row(scene.numerics.dp));
+    }
+    tab.write(&c.out.join("sweep.csv"))?;
+    if c.histories {
+        let dir = c.out.join("histories");
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        for r in &res {
+            if let Some(h) = &r.history {
+                h.write(&dir.join(format!("beta_{:.4}.csv", r.beta)))?;
+            }
+        }
+    }
+    let tank = tank_model(&scene);
+    let mech_pts = mech_table(&tank, c.point.x0, &c.betas, c.modes);
+    mech_pts.write(&c.out.join("mech.csv"))?;
+    let mech_dense = mech_table(&tank, c.point.x0, &dense_betas(&c.betas), c.modes);
+    let title = format!(
+        "SPH sweep X0/L = {:.4}, h/L = {:.3}, dp = {} m",
+        c.point.x0 / tank.l,
+        tank.h / tank.l,
+        scene.numerics.dp
+    );
+    plot_curves(&c.out.join("sweep.svg"), &title, Some(&tab), &mech_dense)?;
+    println!(
+        "{:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>8}",
+        "beta",
+        "eta_max/h",
+        "eta_min/h",
+        "Fw_max",
+        "Fw_min",
+        "Fs_max",
+        "Fs_min",
+        "inside",
+        "wall [s]"
+    );
+    for r in &tab.rows {
+        println!(
+            "{:>7.4} {:>9.4} {:>9.4} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>7.4} {:>8.1}",
+            r[0], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[11]
+        );
+    }
+    println!("{} frequencies x {} s, dp = {} m, dt = {} s: wall {:.1} s ({:.2} wall-s per simulated s overall)", res.len(), c.point.duration, scene.numerics.dp, scene.numerics.dt, wall, wall / (c.point.duration * res.len() as f64));
+    if c.betas.len() >= 2 {
+        for (name, e, n) in compare(&tab, &mech_pts)? {
+            println!("E (eq. 2.28) SPH vs mechanical model, {name}: {e:.4} ({n} points)");
+        }
+    }
+    println!("wrote {}/sweep.csv, mech.csv, sweep.svg", c.out.display());
+    Ok(())
+}
+
+/// `tld mech`: print and plot the mechanical model's response (`mech.csv`, `mech.svg` in `out`).
+pub fn cmd_mech(
+    scene: &Scene,
+    x0: f64,
+    betas: &[f64],
+    modes: usize,
+    out: &Path,
+) -> Result<(), String> {
+    let tank = tank_model(scene);
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    println!(
+        "mechanical model: L = {} m, h = {} m, b = {} m, m_w = {:.2} kg, m_eq = {:.2} kg, f1 = {:.4} Hz, zeta_w = {:.5}, screens {:?} Cl = {}, zeta_eq = {:.4} X [1/m]",
+        tank.l,
+        tank.h,
+        tank.b,
+        tank.water_mass(),
+        tank.m_eq(),
+        tank.omega(1) / (2.0 * PI),
+        tank.zeta_w(1),
+        tank.screens,
+        tank.cl,
+        tank.screen_coefficient()
+    );
+    let tab = mech_table(&tank, x0, betas, modes);
+    println!(
+        "{:>7} {:>10} {:>10} {:>10} {:>8}",
+        "beta", "eta/h", "Fw_norm", "Fs_norm", "zeta1"
+    );
+    for (r, fp) in tab.rows.iter().zip(tank.sweep(x0, betas, modes, true)) {
+        println!(
+            "{:>7.4} {:>10.4} {:>10.4} {:>10.4} {:>8.4}",
+            r[0], r[2], r[4], r[6], fp.zeta1
+        );
+    }
+    tab.write(&out.join("mech.csv"))?;
+    let title = format!(
+        "Mechanical model X0/L = {:.4}, h/L = {:.3}",
+        x0 / tank.l,
+        tank.h / tank.l
+    );
+    plot_curves(
+        &out.join("mech.svg"),
+        &title,
+        None,
+        &mech_table(&tank, x0, &dense_betas(betas), modes),
+    )?;
+    println!("wrote {}/mech.csv, mech.svg", out.display());
+    Ok(())
+}
+
+/// `tld compare A.csv B.csv`: eq. 2.28 error of A against the reference B per response column.
+pub fn cmd_compare(a: &Path, b: &Path) -> Result<(), String> {
+    let (ta, tb) = (read_table(a)?, read_table(b)?);
+    let res = compare(&ta, &tb)?;
+    if res.is_empty() {
+        return Err("no common response columns".into());
+    }
+    println!(
+        "normalised error E = sqrt(sum (a - b)^2 / sum b^2) (eq. 2.28), {} vs reference {}:",
+        a.display(),
+        b.display()
+    );
+    for (name, e, n) in res {
+        println!("{name:>26}: E = {e:.4} ({n} points)");
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

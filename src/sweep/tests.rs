@@ -1,0 +1,258 @@
+//! V5/V6 tests of the sweep (issue 4): short, coarse runs (dp = 0.01 m, dt = 1e-3 s, the `draft`
+//! preset). The Cl = 0 ≡ no-screen test lives in `solver/tests/validation.rs`.
+
+use super::*;
+
+/// T3 with screens at 0.4 L / 0.6 L (Cl = 2.16), draft resolution.
+fn t3_draft(shepard: bool) -> Scene {
+    let mut s = Scene::t3_with_screens();
+    s.numerics.dp = 0.01;
+    s.numerics.dt = 1.0e-3;
+    s.screen_options.shepard = shepard;
+    s
+}
+
+#[test]
+fn parse_betas_forms() {
+    assert_eq!(
+        parse_betas("0.8:1.2:5").unwrap(),
+        vec![0.8, 0.9, 1.0, 1.1, 1.2000000000000002]
+    );
+    assert_eq!(parse_betas("1.01").unwrap(), vec![1.01]);
+    assert_eq!(parse_betas("0.9, 1.1").unwrap(), vec![0.9, 1.1]);
+    assert!(parse_betas("0.8:1.2").is_err());
+    assert!(parse_betas("a:b:3").is_err());
+    assert!(parse_betas("-1").is_err());
+}
+
+/// eq. 2.28 of a curve against itself is 0, against a scaled copy the scale error.
+#[test]
+fn compare_curves() {
+    let tank = tank_model(&Scene::t3_with_screens());
+    let a = mech_table(
+        &tank,
+        0.005 * tank.l,
+        &parse_betas("0.8:1.2:21").unwrap(),
+        1,
+    );
+    let mut b = Table {
+        header: a.header.clone(),
+        rows: a.rows.clone(),
+    };
+    assert!(compare(&a, &a)
+        .unwrap()
+        .iter()
+        .all(|(_, e, n)| *e == 0.0 && *n == 21));
+    for r in &mut b.rows {
+        for v in &mut r[2..] {
+            *v *= 1.1;
+        }
+    }
+    for (name, e, _) in compare(&a, &b).unwrap() {
+        assert!((e - 0.1 / 1.1).abs() < 1e-9, "{name}: {e}");
+    }
+}
+
+/// Vertex (x, y) of the parabola through three points.
+fn vertex(p: [(f64, f64); 3]) -> (f64, f64) {
+    let [(x0, y0), (x1, y1), (x2, y2)] = p;
+    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
+    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+    let c = y0 - a * x0 * x0 - b * x0;
+    let xv = -b / (2.0 * a);
+    (xv, a * xv * xv + b * xv + c)
+}
+
+/// V5, small amplitude (T3, X0/L = 0.0025, screens 0.4/0.6, Cl = 2.16): SPH resonance frequency
+/// within 3 % and peak normalised sloshing force within 15 % of the equivalent mechanical model
+/// (eq. 6.29, ζ = ζ_w + ζ_eq(X)). SPH: β = 0.96, 1.00, 1.04, 30 s each (average over the last 40 %,
+/// ~5 cycles), peak and its β from the parabola through the three half peak-to-peak amplitudes.
+#[test]
+fn v5_small_amplitude_resonance_vs_mechanical_model() {
+    let scene = t3_draft(false);
+    let tank = tank_model(&scene);
+    let x0 = 0.0025 * tank.l;
+    let betas = [0.96, 1.0, 1.04];
+    let opt = PointOptions {
+        x0,
+        duration: 30.0,
+        lowpass: Some(5.0),
+        steady: 0.4,
+        ..Default::default()
+    };
+    let res = sweep(&scene, &betas, &opt, false).unwrap();
+    let amp: Vec<(f64, f64)> = res
+        .iter()
+        .map(|r| (r.beta, 0.5 * (r.point.slosh_max - r.point.slosh_min)))
+        .collect();
+    for r in &res {
+        println!(
+            "V5 SPH beta {:.3}: Fs/(mw w2 X0) {:+.3} / {:+.3}, eta/h {:+.4} / {:+.4}, wall {:.1} s",
+            r.beta,
+            r.point.slosh_max,
+            r.point.slosh_min,
+            r.point.eta_max / r.depth,
+            r.point.eta_min / r.depth,
+            r.wall
+        );
+    }
+    let (b_sph, f_sph) = vertex([amp[0], amp[1], amp[2]]);
+    let dense: Vec<f64> = (0..=2000).map(|k| 0.8 + 0.4 * k as f64 / 2000.0).collect();
+    let mech = tank.sweep(x0, &dense, 1, true);
+    let best = mech
+        .iter()
+        .max_by(|a, b| a.sloshing_norm().total_cmp(&b.sloshing_norm()))
+        .unwrap();
+    let (b_mech, f_mech) = (best.omega / tank.omega(1), best.sloshing_norm());
+    let mech_at: Vec<f64> = tank
+        .sweep(x0, &betas, 1, true)
+        .iter()
+        .map(|p| p.sloshing_norm())
+        .collect();
+    println!("V5 mechanical model at the SPH betas: {mech_at:.3?}");
+    println!("V5 resonance: SPH beta {b_sph:.4} (peak Fs {f_sph:.3}) vs mechanical model beta {b_mech:.4} (peak Fs {f_mech:.3}): frequency {:+.2} %, peak {:+.1} %", 100.0 * (b_sph / b_mech - 1.0), 100.0 * (f_sph / f_mech - 1.0));
+    assert!(res.iter().all(|r| r.fluid_inside_min == 1.0));
+    assert!(
+        (b_sph / b_mech - 1.0).abs() < 0.03,
+        "resonance beta SPH {b_sph:.4} vs mech {b_mech:.4}"
+    );
+    assert!(
+        (f_sph / f_mech - 1.0).abs() < 0.15,
+        "peak sloshing force SPH {f_sph:.3} vs mech {f_mech:.3}"
+    );
+}
+
+/// Free decay with screens: `(mean positive peak amplitudes a_k, per-cycle damping ζ_k, mean
+/// period)` of the antisymmetric wave height `(η(0.05 L) − η(0.95 L))/(2 cos(0.05π))` (the mode-1
+/// wall amplitude) after 3 resonant cycles of X0/L = 0.005.
+pub(super) fn free_decay(scene: &Scene) -> (Vec<f64>, Vec<f64>, f64) {
+    let mut s = Solver::new(scene).unwrap();
+    let w1 = omega1(scene);
+    let x0 = 0.005 * scene.tank.length;
+    let t_force = 3.0 * 2.0 * PI / w1;
+    let t_end = t_force + 7.0 * 2.0 * PI / w1;
+    let l = scene.tank.length;
+    let scale = 1.0 / (2.0 * (0.05 * PI).cos());
+    let dt = s.dt();
+    let mut rec = Vec::new();
+    while s.time() < t_end {
+        let t = s.time();
+        let ax = if t < t_force {
+            -x0 * w1 * w1 * (w1 * t).sin()
+        } else {
+            0.0
+        };
+        s.step(dt, BaseAccel { ax, az: 0.0 }).unwrap();
+        if s.time() > t_force + 0.25 * 2.0 * PI / w1 && s.steps() % 10 == 0 {
+            rec.push((
+                s.time(),
+                scale * (s.elevation_at(0.05 * l) - s.elevation_at(0.95 * l)),
+            ));
+        }
+    }
+    let y: Vec<f64> = post::lowpass(&rec.iter().map(|r| r.1).collect::<Vec<_>>(), 100.0, 3.0);
+    // positive peaks: maxima of y over each half-period-separated positive lobe
+    let mut peaks: Vec<(f64, f64)> = Vec::new();
+    for i in 1..y.len() - 1 {
+        if y[i] > 0.0
+            && y[i] >= y[i - 1]
+            && y[i] > y[i + 1]
+            && peaks
+                .last()
+                .is_none_or(|p| rec[i].0 - p.0 > 0.5 * 2.0 * PI / w1)
+        {
+            peaks.push((rec[i].0, y[i]));
+        }
+    }
+    let (mut amps, mut zetas) = (Vec::new(), Vec::new());
+    for w in peaks.windows(2) {
+        let delta = (w[0].1 / w[1].1).ln();
+        zetas.push(delta / (4.0 * PI * PI + delta * delta).sqrt());
+        amps.push(0.5 * (w[0].1 + w[1].1));
+    }
+    let period = (peaks[peaks.len() - 1].0 - peaks[0].0) / (peaks.len() - 1) as f64;
+    (amps, zetas, period)
+}
+
+/// Mean ratio of measured per-cycle damping to `ζ_w + ζ_eq(X)` (formulation-notes §9.2) with the
+/// mode-1 amplitude `X = a/Γ_1` of the cycle.
+pub(super) fn damping_ratio(tank: &RectTank, amps: &[f64], zetas: &[f64]) -> f64 {
+    let r: Vec<f64> = amps
+        .iter()
+        .zip(zetas)
+        .map(|(a, z)| z / (tank.zeta_w(1) + tank.zeta_eq_sin(a / tank.participation(1))))
+        .collect();
+    r.iter().sum::<f64>() / r.len() as f64
+}
+
+/// Mode-1 damping from a free decay with screens vs the ζ_eq the mechanical model predicts for the
+/// same amplitude (formulation-notes §6 consistency check): mean per-cycle ratio within a factor 1.5.
+/// Both screen-velocity forms (Shepard-normalised or not) are measured and printed (docs/screens.md);
+/// the default (not normalised) is asserted.
+#[test]
+fn v5_free_decay_damping_matches_zeta_eq() {
+    let tank = tank_model(&t3_draft(false));
+    let ((a0, z0, p0), (a1, z1, p1)) = rayon::join(
+        || free_decay(&t3_draft(false)),
+        || free_decay(&t3_draft(true)),
+    );
+    let t_lin = 2.0 * PI / tank.omega(1);
+    for (name, a, z, p) in [("plain", &a0, &z0, p0), ("shepard", &a1, &z1, p1)] {
+        let pred: Vec<f64> = a
+            .iter()
+            .map(|a| tank.zeta_w(1) + tank.zeta_eq_sin(a / tank.participation(1)))
+            .collect();
+        println!(
+            "decay {name}: amplitude [mm] {:.2?}",
+            a.iter().map(|v| 1e3 * v).collect::<Vec<_>>()
+        );
+        println!("decay {name}: zeta measured {z:.4?}");
+        println!("decay {name}: zeta_w + zeta_eq {pred:.4?}");
+        println!("decay {name}: mean ratio measured/predicted {:.3}, period {p:.4} s vs eq. 2.24 {t_lin:.4} s ({:+.2} %)", damping_ratio(&tank, a, z), 100.0 * (p / t_lin - 1.0));
+    }
+    let r = damping_ratio(&tank, &a0, &z0);
+    assert!(
+        r > 1.0 / 1.5 && r < 1.5,
+        "free-decay damping / zeta_eq = {r:.3}"
+    );
+}
+
+/// V6, larger amplitude (T3, X0/L = 0.016 and 0.031 at β = 1.01, thesis §2.4.2): the run is stable,
+/// no particle leaves the tank, and the wave at 0.05 L is a nonlinear standing wave: crests higher
+/// than the troughs are deep (eta_max > |eta_min|).
+#[test]
+fn v6_large_amplitude_nonlinear_and_contained() {
+    let scene = t3_draft(false);
+    let l = scene.tank.length;
+    let res: Vec<PointResult> = [0.016, 0.031]
+        .par_iter()
+        .map(|x0l| {
+            run_point(
+                &scene,
+                1.01,
+                &PointOptions {
+                    x0: x0l * l,
+                    duration: 20.0,
+                    lowpass: Some(5.0),
+                    steady: 0.5,
+                    ..Default::default()
+                },
+                None,
+            )
+            .unwrap()
+        })
+        .collect();
+    for (x0l, r) in [0.016, 0.031].iter().zip(&res) {
+        let p = &r.point;
+        println!("V6 X0/L = {x0l}: eta/h {:+.4} / {:+.4} (crest/trough {:.2}), Fw {:+.3} / {:+.3}, Fs {:+.3} / {:+.3}, fluid_inside_min {}, wall {:.1} s", p.eta_max / r.depth, p.eta_min / r.depth, p.eta_max / -p.eta_min, p.force_max, p.force_min, p.slosh_max, p.slosh_min, r.fluid_inside_min, r.wall);
+        assert_eq!(r.fluid_inside_min, 1.0, "particles escaped at X0/L = {x0l}");
+        assert!(p.eta_max.is_finite() && p.force_max.is_finite());
+        assert!(
+            p.eta_max > 1.1 * -p.eta_min,
+            "X0/L = {x0l}: crest {:.4} m not above trough depth {:.4} m",
+            p.eta_max,
+            -p.eta_min
+        );
+    }
+}
