@@ -1,0 +1,154 @@
+//! Structure–TLD co-simulation through the packaged FMU (issue 5; DESIGN §5 V7, V8), driven by the
+//! CLI's FMI importer `src/fmu_host.rs` and the staggered master of tld-cosim.
+//!
+//! Physics accuracy is not the point here (coarse particles keep each test well under a minute):
+//! the tests show the coupling works through the real `.fmu` — the TLD damps the SDOF, and the
+//! pendulum TMD–TLD with vertical input stays stable — and print the measured numbers.
+
+#[path = "../src/fmu_host.rs"]
+mod fmu_host;
+mod fmu_support;
+
+use fmu_host::{FmuTld, Param};
+use std::time::Instant;
+use tld_cosim::{
+    post, BandLimitedNoise, CoSimulation, PendulumKind, PendulumTmd, Sdof, SineBase, TldModel,
+};
+
+/// Coarse FMU parameters: draft preset overridden by dp = 14 mm (DESIGN §7: accuracy costs time).
+fn coarse() -> Vec<(&'static str, Param)> {
+    vec![("dp", Param::Real(0.014)), ("dt", Param::Real(1e-3))]
+}
+
+#[test]
+fn fmu_importer_reports_errors_with_the_fmu_log() {
+    let fmu = fmu_support::fmu();
+    let e = FmuTld::load(&fmu, "bad", &[("h", Param::Real(-1.0))], false)
+        .err()
+        .expect("negative depth must fail");
+    assert!(e.contains("fmi2Error") || e.contains("h"), "{e}");
+    println!("error for h = -1:\n{e}");
+    let e = FmuTld::load(&fmu, "bad", &[("nonsense", Param::Real(1.0))], false)
+        .err()
+        .expect("unknown variable");
+    assert!(e.contains("nonsense"), "{e}");
+    let mut t = FmuTld::load(&fmu, "ok", &coarse(), false).expect("load");
+    let o = t.initial_output().unwrap();
+    // Liquid at rest: Fx = 0, Fz = -rho g h L b (T3 defaults), within the SPH discretisation.
+    let mw = 1000.0 * 0.966 * 0.966 * 0.119;
+    assert!(o.fx.abs() < 1e-6 * mw * 9.81, "{o:?}");
+    assert!((o.fz + mw * 9.81).abs() < 0.1 * mw * 9.81, "{o:?}");
+    let e = t.step(1e-3, f64::NAN, 0.0).err().expect("NaN input");
+    println!("error for ax = NaN:\n{e}");
+    assert!(e.contains("ax"), "{e}");
+}
+
+/// V7 through the FMU: the T3 TLD on the 'Random' structure (Table 3.1, ζ_s = 0.099 %) under
+/// σ_F = 165 N band-limited white noise. Record: 40 s simulated at a 1 ms communication step,
+/// statistics over 10–40 s (the TLD-equipped system decays in ~1/(ζ ω) ≈ 6 s at ζ ≈ 5 %).
+#[test]
+fn sdof_tld_through_fmu_raises_effective_damping() {
+    let fmu = fmu_support::fmu();
+    let (ms, cs, ks) = (4480.0, 31.0, 55100.0);
+    let noise = BandLimitedNoise::thesis(165.0, 1);
+    let (duration, dt, skip) = (40.0, 1e-3, 10.0);
+    let tld = FmuTld::load(&fmu, "sdof", &coarse(), false).expect("load FMU");
+    let mut sim = CoSimulation::new(Sdof::new(ms, cs, ks).with_force(noise.clone()), tld, dt)
+        .with_record_every(10);
+    let t0 = Instant::now();
+    sim.run_until(duration, |_| {}).expect("co-simulation");
+    let wall = t0.elapsed().as_secs_f64();
+    let fluid = sim.tld.fluid_inside().unwrap();
+    let h = sim.history();
+    let fs = h.fs();
+    let sx = post::rms(&h.x(), fs, skip);
+    let sa = post::rms(&h.ax(), fs, skip);
+    let (bx, ba) = post::sdof_rms_flat(ms, cs, ks, noise.psd_level(), 0.2, 1.2);
+    let zeta_s = cs / (2.0 * (ks * ms).sqrt());
+    let zeta_eff = post::effective_damping(zeta_s, bx, sx);
+    println!(
+        "SDOF-TLD through the FMU (dp 14 mm, dt 1 ms, {duration} s, stats after {skip} s): wall {wall:.1} s ({:.2} wall-s/s); \
+         RMS X {sx:.4e} m (bare analytic {bx:.4e}), RMS a {sa:.4e} m/s2 (bare {ba:.4e}); zeta_eff = {:.2} % (zeta_s = {:.3} %); fluid_inside {fluid:.4}",
+        wall / duration,
+        100.0 * zeta_eff,
+        100.0 * zeta_s
+    );
+    assert!(sx.is_finite() && sx > 0.0);
+    assert!(zeta_eff > 0.01, "zeta_eff = {zeta_eff}");
+    assert!(sx < 0.5 * bx);
+    assert!(fluid > 0.99, "fluid_inside = {fluid}");
+}
+
+/// Table 6.1 System 2 (f_TMD = 0.60 Hz, ζ_TMD = 0.43 %, h = 113 mm, tank 0.889 m × 0.785 m, total
+/// mass 1251 kg) with damping elements at 25/50/75 % (loss coefficient: see examples/pendulum_tmd.rs).
+/// dp = 14 mm; dt = 0.5 ms (1 ms violates the D-step limit 0.1 h / u_max near resonance: splashes
+/// reach ~2 m/s at the walls).
+fn table61_params(cl: f64) -> Vec<(&'static str, Param)> {
+    let mut p = vec![("dp", Param::Real(0.014)), ("dt", Param::Real(5e-4))];
+    p.extend([
+        ("L", Param::Real(0.889)),
+        ("b", Param::Real(0.785)),
+        ("h", Param::Real(0.113)),
+        ("screens", Param::Str("0.25,0.5,0.75".into())),
+        ("Cl", Param::Real(cl)),
+    ]);
+    p
+}
+
+fn pendulum_point(kind: PendulumKind, beta: f64, duration: f64) -> (f64, f64, f64, f64, f64) {
+    let fmu = fmu_support::fmu();
+    let (f_tmd, zeta, x0, cl) = (0.60, 0.0043, 0.005, 0.166);
+    let m_w = 1000.0 * 0.889 * 0.785 * 0.113;
+    let pend = PendulumTmd::tuned(1251.0 - m_w, f_tmd, zeta, kind).with_base(SineBase::new(
+        x0,
+        beta * f_tmd,
+        2.0,
+    ));
+    let tld = FmuTld::load(&fmu, "pendulum", &table61_params(cl), false).expect("load FMU");
+    let mut sim = CoSimulation::new(pend, tld, 5e-4).with_record_every(20);
+    let t0 = Instant::now();
+    sim.run_until(duration, |_| {})
+        .expect("pendulum co-simulation stays stable");
+    let wall = t0.elapsed().as_secs_f64();
+    let fluid = sim.tld.fluid_inside().unwrap();
+    let h = sim.history();
+    let fs = h.fs();
+    let skip = duration / 2.0;
+    let eta = (0..3)
+        .map(|i| post::peak(&h.eta(i), fs, skip))
+        .fold(0.0, f64::max);
+    let x = post::peak(&h.x(), fs, skip);
+    let az = post::peak(&h.az(), fs, 0.0);
+    assert!(h.x().iter().all(|v| v.is_finite()) && x < 0.5, "X peak {x}");
+    assert!(fluid > 0.98, "fluid_inside {fluid}");
+    (x, eta, az, fluid, wall)
+}
+
+/// V8 through the FMU: a short sweep 0.8–1.2 f_TMD at X0 = 5 mm with the full pendulum (vertical
+/// input `az` active) runs stable (6 s per point after a 2-cycle ramp).
+#[test]
+fn pendulum_tmd_tld_sweep_through_fmu_is_stable() {
+    let dur = 6.0;
+    for beta in [0.8, 1.0, 1.2] {
+        let (x, eta, az, fluid, wall) = pendulum_point(PendulumKind::Full, beta, dur);
+        println!("beta {beta:.2} full: peak X {x:.4e} m, peak eta {eta:.4e} m, peak az {az:.3e} m/s2, fluid_inside {fluid:.4}, wall {wall:.1} s for {dur} s");
+        assert!(az > 0.0, "vertical input must be active");
+    }
+}
+
+/// Thesis §6.5: full (eq. 6.6) vs small-angle (eq. 6.33) pendulum at beta = 1 over a short record
+/// (10 s; peaks over the last 5 s — a transient, not the thesis's steady state): measured and printed.
+#[test]
+fn pendulum_full_vs_small_angle_wave_heights() {
+    let dur = 10.0;
+    let (xf, ef, azf, _, wf) = pendulum_point(PendulumKind::Full, 1.0, dur);
+    let (xs, es, azs, _, ws) = pendulum_point(PendulumKind::SmallAngle, 1.0, dur);
+    println!(
+        "beta 1.00 over {dur} s (peaks over the last {:.0} s): full peak X {xf:.4e} m, eta {ef:.4e} m, az {azf:.3e} m/s2 (wall {wf:.1} s); \
+         small-angle peak X {xs:.4e} m, eta {es:.4e} m, az {azs:.1e} (wall {ws:.1} s); small-angle / full wave height = {:.3} (thesis: ~0.75 at steady state)",
+        dur / 2.0,
+        es / ef
+    );
+    assert!(azf > 0.0 && azs == 0.0);
+    assert!(ef > 0.0 && es > 0.0);
+}
