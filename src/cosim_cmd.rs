@@ -10,6 +10,7 @@
 //! out = "out/cosim"         # output directory
 //! skip = 20.0               # s skipped by RMS/peak/MAF (thesis: 600 s of multi-hour records)
 //! record_dt = 0.01          # CSV sample interval, s
+//! # fmu = "path/to/TunedLiquidDamper.fmu"  # default: target/fmu/TunedLiquidDamper.fmu
 //! [structure]               # tld_cosim::config::StructureConfig
 //! kind = "sdof"
 //! ms = 4480.0
@@ -86,6 +87,9 @@ pub struct CosimScene {
     /// CSV/plot sample interval, s.
     #[serde(default = "d_record")]
     pub record_dt: f64,
+    /// The `.fmu` to load (default: `target/fmu/TunedLiquidDamper.fmu`, packaged if missing).
+    #[serde(default)]
+    pub fmu: Option<PathBuf>,
 }
 
 /// Convert the `[tld]` table into FMU parameters (`base` = directory of the scene file).
@@ -591,10 +595,10 @@ pub fn cosim(path: &Path, rebuild: bool) -> Result<(), String> {
         ("preset", Param::Str(s)) => Some(s.as_str()),
         _ => None,
     });
-    let fmu = if sc.tld.enabled {
-        ensure_fmu(rebuild)?
-    } else {
-        PathBuf::new()
+    let fmu = match (&sc.fmu, sc.tld.enabled) {
+        (_, false) => PathBuf::new(),
+        (Some(f), true) => base.join(f),
+        (None, true) => ensure_fmu(rebuild)?,
     };
     if sc.tld.enabled {
         let (lo, hi) = cost_estimate(preset);

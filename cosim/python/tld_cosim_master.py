@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-SQ = 1.0 / math.sqrt(2.0)
+SQ = math.sqrt(0.5)  # = Rust FRAC_1_SQRT_2 to the last bit (1/sqrt(2.0) is one ulp lower)
 
 
 def rk_gill_step(f, t, y, h):
