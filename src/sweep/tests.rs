@@ -16,7 +16,7 @@ fn t3_draft(shepard: bool) -> Scene {
 fn parse_betas_forms() {
     assert_eq!(
         parse_betas("0.8:1.2:5").unwrap(),
-        vec![0.8, 0.9, 1.0, 1.1, 1.2000000000000002]
+        vec![0.8, 0.9, 1.0, 1.1, 1.2]
     );
     assert_eq!(parse_betas("1.01").unwrap(), vec![1.01]);
     assert_eq!(parse_betas("0.9, 1.1").unwrap(), vec![0.9, 1.1]);
@@ -123,99 +123,102 @@ fn v5_small_amplitude_resonance_vs_mechanical_model() {
     );
 }
 
-/// Free decay with screens: `(mean positive peak amplitudes a_k, per-cycle damping ζ_k, mean
-/// period)` of the antisymmetric wave height `(η(0.05 L) − η(0.95 L))/(2 cos(0.05π))` (the mode-1
-/// wall amplitude) after 3 resonant cycles of X0/L = 0.005.
-pub(super) fn free_decay(scene: &Scene) -> (Vec<f64>, Vec<f64>, f64) {
+/// Free decay: `(per-cycle amplitudes a_k, mean period)` of the antisymmetric wave height
+/// `(η(0.05 L) − η(0.95 L))/(2 cos(0.05π))` (the mode-1 wall amplitude) after 3 resonant cycles of
+/// X0/L = 0.005. The period is the mean spacing of the up-crossings; `a_k` is the first-harmonic
+/// (Fourier) amplitude over the k-th period from the first up-crossing — robust to the probe noise
+/// that spoils single peaks at dp = 0.01 m.
+pub(super) fn free_decay(scene: &Scene) -> (Vec<f64>, f64) {
     let mut s = Solver::new(scene).unwrap();
     let w1 = omega1(scene);
     let x0 = 0.005 * scene.tank.length;
     let t_force = 3.0 * 2.0 * PI / w1;
-    let t_end = t_force + 7.0 * 2.0 * PI / w1;
+    let t_end = t_force + 7.5 * 2.0 * PI / w1;
     let l = scene.tank.length;
     let scale = 1.0 / (2.0 * (0.05 * PI).cos());
     let dt = s.dt();
     let mut rec = Vec::new();
     while s.time() < t_end {
         let t = s.time();
-        let ax = if t < t_force {
-            -x0 * w1 * w1 * (w1 * t).sin()
-        } else {
-            0.0
-        };
+        let ax = if t < t_force { -x0 * w1 * w1 * (w1 * t).sin() } else { 0.0 };
         s.step(dt, BaseAccel { ax, az: 0.0 }).unwrap();
         if s.time() > t_force + 0.25 * 2.0 * PI / w1 && s.steps() % 10 == 0 {
-            rec.push((
-                s.time(),
-                scale * (s.elevation_at(0.05 * l) - s.elevation_at(0.95 * l)),
-            ));
+            rec.push((s.time(), scale * (s.elevation_at(0.05 * l) - s.elevation_at(0.95 * l))));
         }
     }
-    let y: Vec<f64> = post::lowpass(&rec.iter().map(|r| r.1).collect::<Vec<_>>(), 100.0, 3.0);
-    // positive peaks: maxima of y over each half-period-separated positive lobe
-    let mut peaks: Vec<(f64, f64)> = Vec::new();
-    for i in 1..y.len() - 1 {
-        if y[i] > 0.0
-            && y[i] >= y[i - 1]
-            && y[i] > y[i + 1]
-            && peaks
-                .last()
-                .is_none_or(|p| rec[i].0 - p.0 > 0.5 * 2.0 * PI / w1)
-        {
-            peaks.push((rec[i].0, y[i]));
+    let fs = 1.0 / (10.0 * dt);
+    let y = post::lowpass(&rec.iter().map(|r| r.1).collect::<Vec<_>>(), fs, 3.0);
+    let ups: Vec<f64> = (1..y.len()).filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0).map(|i| rec[i - 1].0 + (rec[i].0 - rec[i - 1].0) * -y[i - 1] / (y[i] - y[i - 1])).collect();
+    let period = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
+    let w = 2.0 * PI / period;
+    let mut amps = Vec::new();
+    let mut k = 0.0;
+    loop {
+        let (ta, tb) = (ups[0] + k * period, ups[0] + (k + 1.0) * period);
+        if tb > rec[rec.len() - 1].0 {
+            break;
         }
+        let (mut c, mut sn, mut n) = (0.0, 0.0, 0.0);
+        for (r, yi) in rec.iter().zip(&y) {
+            if r.0 >= ta && r.0 < tb {
+                c += yi * (w * r.0).cos();
+                sn += yi * (w * r.0).sin();
+                n += 1.0;
+            }
+        }
+        amps.push(2.0 * (c * c + sn * sn).sqrt() / n);
+        k += 1.0;
     }
-    let (mut amps, mut zetas) = (Vec::new(), Vec::new());
-    for w in peaks.windows(2) {
-        let delta = (w[0].1 / w[1].1).ln();
-        zetas.push(delta / (4.0 * PI * PI + delta * delta).sqrt());
-        amps.push(0.5 * (w[0].1 + w[1].1));
-    }
-    let period = (peaks[peaks.len() - 1].0 - peaks[0].0) / (peaks.len() - 1) as f64;
-    (amps, zetas, period)
+    (amps, period)
 }
 
-/// Mean ratio of measured per-cycle damping to `ζ_w + ζ_eq(X)` (formulation-notes §9.2) with the
-/// mode-1 amplitude `X = a/Γ_1` of the cycle.
-pub(super) fn damping_ratio(tank: &RectTank, amps: &[f64], zetas: &[f64]) -> f64 {
-    let r: Vec<f64> = amps
-        .iter()
-        .zip(zetas)
-        .map(|(a, z)| z / (tank.zeta_w(1) + tank.zeta_eq_sin(a / tank.participation(1))))
-        .collect();
-    r.iter().sum::<f64>() / r.len() as f64
+/// Mean mode-1 damping ratio over a decay from `amps[0]` to `amps[N]` (N cycles):
+/// `ζ̄ = ln(a_0/a_N)/(2π N)`.
+pub(super) fn mean_zeta(amps: &[f64]) -> f64 {
+    let n = (amps.len() - 1) as f64;
+    (amps[0] / amps[amps.len() - 1]).ln() / (2.0 * PI * n)
+}
+
+/// The same mean damping predicted by the mechanical model: integrate `da/dt = −ζ(a) ω1 a` with
+/// `ζ(a) = ζ_w + ζ_eq(X = a/Γ_1)` (formulation-notes §9.2; ζ_eq only if `screens`) from `a0` over
+/// `n` periods.
+pub(super) fn mean_zeta_predicted(tank: &RectTank, a0: f64, n: usize, screens: bool) -> f64 {
+    let w = tank.omega(1);
+    let steps = 2000 * n;
+    let h = n as f64 * 2.0 * PI / w / steps as f64;
+    let mut a = a0;
+    for _ in 0..steps {
+        let z = tank.zeta_w(1) + if screens { tank.zeta_eq_sin(a / tank.participation(1)) } else { 0.0 };
+        a -= h * z * w * a;
+    }
+    (a0 / a).ln() / (2.0 * PI * n as f64)
 }
 
 /// Mode-1 damping from a free decay with screens vs the ζ_eq the mechanical model predicts for the
-/// same amplitude (formulation-notes §6 consistency check): mean per-cycle ratio within a factor 1.5.
-/// Both screen-velocity forms (Shepard-normalised or not) are measured and printed (docs/screens.md);
-/// the default (not normalised) is asserted.
+/// same amplitudes (formulation-notes §6 consistency check): the mean damping ratio
+/// `ln(a_0/a_N)/(2πN)` over the decay and the mechanical model's from the same `a_0`, within a factor
+/// 1.5. Both screen-velocity forms (Shepard-normalised or not) and the clean tank (SPH damping
+/// without screens) are measured and printed (docs/screens.md); the default (not normalised) is
+/// asserted.
 #[test]
 fn v5_free_decay_damping_matches_zeta_eq() {
     let tank = tank_model(&t3_draft(false));
-    let ((a0, z0, p0), (a1, z1, p1)) = rayon::join(
-        || free_decay(&t3_draft(false)),
-        || free_decay(&t3_draft(true)),
-    );
+    let mut clean = t3_draft(false);
+    clean.screens.clear();
+    let cases = [("plain", t3_draft(false)), ("shepard", t3_draft(true)), ("no screens", clean)];
+    let out: Vec<(Vec<f64>, f64)> = cases.par_iter().map(|(_, s)| free_decay(s)).collect();
     let t_lin = 2.0 * PI / tank.omega(1);
-    for (name, a, z, p) in [("plain", &a0, &z0, p0), ("shepard", &a1, &z1, p1)] {
-        let pred: Vec<f64> = a
-            .iter()
-            .map(|a| tank.zeta_w(1) + tank.zeta_eq_sin(a / tank.participation(1)))
-            .collect();
-        println!(
-            "decay {name}: amplitude [mm] {:.2?}",
-            a.iter().map(|v| 1e3 * v).collect::<Vec<_>>()
-        );
-        println!("decay {name}: zeta measured {z:.4?}");
-        println!("decay {name}: zeta_w + zeta_eq {pred:.4?}");
-        println!("decay {name}: mean ratio measured/predicted {:.3}, period {p:.4} s vs eq. 2.24 {t_lin:.4} s ({:+.2} %)", damping_ratio(&tank, a, z), 100.0 * (p / t_lin - 1.0));
+    let mut ratio = f64::NAN;
+    for ((name, sc), (a, p)) in cases.iter().zip(&out) {
+        let z = mean_zeta(a);
+        let zp = mean_zeta_predicted(&tank, a[0], a.len() - 1, !sc.screens.is_empty());
+        println!("decay {name}: per-cycle amplitude [mm] {:.2?}", a.iter().map(|v| 1e3 * v).collect::<Vec<_>>());
+        println!("decay {name}: mean zeta {z:.4} vs mechanical model {zp:.4} (ratio {:.3}); period {p:.4} s vs eq. 2.24 {t_lin:.4} s ({:+.2} %)", z / zp, 100.0 * (p / t_lin - 1.0));
+        if *name == "plain" {
+            ratio = z / zp;
+        }
     }
-    let r = damping_ratio(&tank, &a0, &z0);
-    assert!(
-        r > 1.0 / 1.5 && r < 1.5,
-        "free-decay damping / zeta_eq = {r:.3}"
-    );
+    assert!(ratio > 1.0 / 1.5 && ratio < 1.5, "free-decay damping / mechanical model = {ratio:.3}");
 }
 
 /// V6, larger amplitude (T3, X0/L = 0.016 and 0.031 at β = 1.01, thesis §2.4.2): the run is stable,
