@@ -385,10 +385,12 @@ impl Solver {
         self.reflections
     }
 
-    /// Fraction of fluid particles inside the tank box [0, L] x [0, H] (containment health).
+    /// Fraction of fluid particles inside the tank (containment health): 0 <= x <= L, z >= 0, and
+    /// z <= H under a lid (with an open top, spray above the wall height is still over the tank).
     pub fn fluid_inside(&self) -> f64 {
-        let (l, hh) = (self.cfg.length, self.cfg.height);
-        let inside = self.x.iter().zip(&self.z).filter(|(&x, &z)| (0.0..=l).contains(&x) && (0.0..=hh).contains(&z)).count();
+        let l = self.cfg.length;
+        let top = if self.cfg.ceiling { self.cfg.height } else { f64::INFINITY };
+        let inside = self.x.iter().zip(&self.z).filter(|(&x, &z)| (0.0..=l).contains(&x) && (0.0..=top).contains(&z)).count();
         inside as f64 / self.x.len() as f64
     }
 
@@ -645,10 +647,11 @@ impl Solver {
                     *wu = ux - 2.0 * un * wnx[k];
                     *ww = uz - 2.0 * un * wnz[k];
                 } else {
-                    // beyond the velocity support (or no fluid): the uniform body-force increment,
-                    // which keeps the discrete state at rest consistent (see above)
-                    *wu = dt * bx;
-                    *ww = dt * bz;
+                    // no fluid within the velocity support: u = 0 (D11). Measured alternatives
+                    // (the body-force increment, or the full-support average) made the column
+                    // compress slowly at rest (bottom pressure -3.8 % over 60 s); u = 0 holds it.
+                    *wu = 0.0;
+                    *ww = 0.0;
                 }
             });
     }

@@ -38,8 +38,7 @@ fn hard_run(sc: &Scene, duration: f64, accel: impl Fn(f64) -> BaseAccel) -> (Sol
     (s, Report { mean_fz: sfz / n, weight, ke_max, z_max, inside_min })
 }
 
-/// The checks common to every hard case; `ke_bound` is the kinetic-energy ceiling in J (a
-/// multiple of the work scale m_w (a_max L)).
+/// The checks common to every hard case; `ke_bound` is the kinetic-energy ceiling in J.
 fn check(name: &str, sc: &Scene, s: &Solver, r: &Report, ke_bound: f64) {
     let (x, z) = s.positions();
     println!(
@@ -57,6 +56,12 @@ fn check(name: &str, sc: &Scene, s: &Solver, r: &Report, ke_bound: f64) {
     assert!((r.mean_fz + r.weight).abs() < 0.02 * r.weight, "{name}: mean Fz {} vs weight {}", r.mean_fz, r.weight);
 }
 
+/// Kinetic energy of the whole liquid moving at the long-wave speed sqrt(g h), 1/2 m_w g h (J):
+/// resonant sloshing stays well below it, a blow-up far above.
+fn long_wave_energy(sc: &Scene, s: &Solver) -> f64 {
+    0.5 * s.liquid_mass() * sc.liquid.g * sc.tank.depth
+}
+
 fn sine_displacement(x0: f64, w: f64) -> impl Fn(f64) -> BaseAccel {
     move |t| BaseAccel { ax: -x0 * w * w * (w * t).sin(), az: 0.0 }
 }
@@ -72,7 +77,7 @@ fn ceiling_slam() {
     let w = omega1(&sc);
     let x0 = 0.02 * sc.tank.length;
     let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
-    let bound = 50.0 * s.liquid_mass() * x0 * w * w * sc.tank.length;
+    let bound = long_wave_energy(&sc, &s);
     check("ceiling slam G/h = 0.1", &sc, &s, &r, bound);
 }
 
@@ -86,7 +91,7 @@ fn shallow_breaking_waves() {
     let w = omega1(&sc);
     let x0 = 0.0207 * sc.tank.length;
     let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
-    let bound = 50.0 * s.liquid_mass() * x0 * w * w * sc.tank.length;
+    let bound = long_wave_energy(&sc, &s);
     check("shallow h/L = 0.05, X0/L = 0.0207", &sc, &s, &r, bound);
 }
 
@@ -99,7 +104,7 @@ fn large_amplitude_t3() {
     let w = 1.01 * omega1(&sc);
     let x0 = 0.031 * sc.tank.length;
     let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
-    let bound = 50.0 * s.liquid_mass() * x0 * w * w * sc.tank.length;
+    let bound = long_wave_energy(&sc, &s);
     check("T3 X0/L = 0.031, beta = 1.01", &sc, &s, &r, bound);
 }
 
@@ -111,7 +116,7 @@ fn vertical_parametric_excitation() {
     let w = omega1(&sc);
     let amp = 0.3 * sc.liquid.g;
     let (s, r) = hard_run(&sc, 12.0 * PI / w, move |t| BaseAccel { ax: 0.0, az: amp * (2.0 * w * t).sin() });
-    let bound = 10.0 * s.liquid_mass() * amp * sc.tank.depth;
+    let bound = long_wave_energy(&sc, &s);
     check("parametric az = 0.3 g sin(2 w1 t)", &sc, &s, &r, bound);
 }
 
