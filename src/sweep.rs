@@ -505,6 +505,7 @@ pub fn cmd_sweep(scene: &Scene, mut c: SweepCmd) -> Result<(), String> {
         scene.numerics.dp
     );
     plot_curves(&c.out.join("sweep.svg"), &title, Some(&tab), &mech_dense)?;
+    plot_curves(&c.out.join("sweep.png"), &title, Some(&tab), &mech_dense)?;
     println!(
         "{:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>8}",
         "beta",
@@ -529,7 +530,7 @@ pub fn cmd_sweep(scene: &Scene, mut c: SweepCmd) -> Result<(), String> {
             println!("E (eq. 2.28) SPH vs mechanical model, {name}: {e:.4} ({n} points)");
         }
     }
-    println!("wrote {}/sweep.csv, mech.csv, sweep.svg", c.out.display());
+    println!("wrote {}/sweep.csv, mech.csv, sweep.svg, sweep.png", c.out.display());
     Ok(())
 }
 
@@ -573,13 +574,10 @@ pub fn cmd_mech(
         x0 / tank.l,
         tank.h / tank.l
     );
-    plot_curves(
-        &out.join("mech.svg"),
-        &title,
-        None,
-        &mech_table(&tank, x0, &dense_betas(betas), modes),
-    )?;
-    println!("wrote {}/mech.csv, mech.svg", out.display());
+    let dense = mech_table(&tank, x0, &dense_betas(betas), modes);
+    plot_curves(&out.join("mech.svg"), &title, None, &dense)?;
+    plot_curves(&out.join("mech.png"), &title, None, &dense)?;
+    println!("wrote {}/mech.csv, mech.svg, mech.png", out.display());
     Ok(())
 }
 

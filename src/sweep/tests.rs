@@ -66,14 +66,15 @@ fn vertex(p: [(f64, f64); 3]) -> (f64, f64) {
 
 /// V5, small amplitude (T3, X0/L = 0.0025, screens 0.4/0.6, Cl = 2.16): SPH resonance frequency
 /// within 3 % and peak normalised sloshing force within 15 % of the equivalent mechanical model
-/// (eq. 6.29, ζ = ζ_w + ζ_eq(X)). SPH: β = 0.96, 1.00, 1.04, 30 s each (average over the last 40 %,
+/// (eq. 6.29, ζ = ζ_w + ζ_eq(X)). SPH: β = 0.98, 1.02, 1.06 (bracketing both peaks: a first run
+/// with 0.96/1.00/1.04 put the SPH vertex at the edge, β = 1.039), 30 s each (average over the last 40 %,
 /// ~5 cycles), peak and its β from the parabola through the three half peak-to-peak amplitudes.
 #[test]
 fn v5_small_amplitude_resonance_vs_mechanical_model() {
     let scene = t3_draft(false);
     let tank = tank_model(&scene);
     let x0 = 0.0025 * tank.l;
-    let betas = [0.96, 1.0, 1.04];
+    let betas = [0.98, 1.02, 1.06];
     let opt = PointOptions {
         x0,
         duration: 30.0,
