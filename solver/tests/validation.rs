@@ -185,7 +185,7 @@ fn free_sloshing_period(l: f64, h: f64, dp: f64, cycles: f64) -> (f64, f64) {
 
 /// V3: free-sloshing period within 2 % of eq. 2.24 for h/L = 0.123 and 0.25.
 #[test]
-#[ignore = "known bias under investigation: the SPH period is 2.6 % (h/L = 0.123) and 4.0 % (h/L = 0.25) short of eq. 2.24, independent of dp and dt"]
+#[ignore = "known bias under investigation: the SPH period is 3.6 % (h/L = 0.123) and 4.2 % (h/L = 0.25) short of eq. 2.24, nearly independent of dp and dt"]
 fn v3_free_sloshing_frequency() {
     let mut errs = Vec::new();
     for (l, h, dp) in [(0.966, 0.119, 0.01), (0.4, 0.1, 0.01)] {
