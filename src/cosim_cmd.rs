@@ -627,3 +627,22 @@ pub fn cosim(path: &Path, rebuild: bool) -> Result<(), String> {
     print_report(&case, &r);
     write_outputs(&case, &r)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shipped example scenes parse and build their structures (no FMU run).
+    #[test]
+    fn example_scenes_parse() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        for name in ["cosim_sdof_random.toml", "cosim_pendulum.toml"] {
+            let p = root.join(name);
+            let sc: CosimScene = toml::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap_or_else(|e| panic!("{name}: {e}"));
+            build_structure(&sc.structure, &sc.excitation).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let params = fmu_params(&sc.tld, &root).unwrap();
+            assert!(!params.is_empty());
+            assert!(sc.duration > 0.0);
+        }
+    }
+}
