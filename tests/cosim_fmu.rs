@@ -38,7 +38,7 @@ fn fmu_importer_reports_errors_with_the_fmu_log() {
     let mw = 1000.0 * 0.966 * 0.966 * 0.119;
     assert!(o.fx.abs() < 1e-6 * mw * 9.81, "{o:?}");
     assert!((o.fz + mw * 9.81).abs() < 0.1 * mw * 9.81, "{o:?}");
-    let e = t.step(1e-3, f64::NAN, 0.0).err().expect("NaN input");
+    let e = t.step(1e-3, f64::NAN, 0.0).expect_err("NaN input");
     println!("error for ax = NaN:\n{e}");
     assert!(e.contains("ax"), "{e}");
 }
