@@ -335,7 +335,7 @@ pub fn mech_table(tank: &RectTank, x0: f64, betas: &[f64], n_modes: usize) -> Ta
 pub fn dense_betas(betas: &[f64]) -> Vec<f64> {
     let lo = betas.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = betas.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return vec![lo];
     }
     (0..=400)

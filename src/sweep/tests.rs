@@ -143,7 +143,7 @@ pub(super) fn free_decay(scene: &Scene) -> (Vec<f64>, f64) {
         let t = s.time();
         let ax = if t < t_force { -x0 * w1 * w1 * (w1 * t).sin() } else { 0.0 };
         s.step(dt, BaseAccel { ax, az: 0.0 }).unwrap();
-        if s.time() > t_force + 0.25 * 2.0 * PI / w1 && s.steps() % 10 == 0 {
+        if s.time() > t_force + 0.25 * 2.0 * PI / w1 && s.steps().is_multiple_of(10) {
             rec.push((s.time(), scale * (s.elevation_at(0.05 * l) - s.elevation_at(0.95 * l))));
         }
     }
