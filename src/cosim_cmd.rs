@@ -197,6 +197,8 @@ pub struct Report {
     pub eta_peak: f64,
     /// `fluid_inside` at the end (1 = no particle lost).
     pub fluid_inside: f64,
+    /// Communication steps redone as sub-steps after a rollback (see `FmuTld::step`).
+    pub retried: u64,
     /// The recorded history.
     pub history: TimeHistory,
 }
@@ -239,7 +241,7 @@ fn run_loop<T: TldModel>(case: &mut Case, tld: T) -> Result<(TimeHistory, T, f64
 
 /// Run a case (through the FMU at `fmu` unless `with_tld` is false) and compute the report.
 pub fn run_case(case: &mut Case, fmu: &Path) -> Result<Report, String> {
-    let (h, wall, fluid) = if case.with_tld {
+    let (h, wall, fluid, retried) = if case.with_tld {
         let params: Vec<(&str, Param)> = case
             .params
             .iter()
@@ -248,10 +250,10 @@ pub fn run_case(case: &mut Case, fmu: &Path) -> Result<Report, String> {
         let tld = FmuTld::load(fmu, "tld", &params, false)?;
         let (h, tld, wall) = run_loop(case, tld)?;
         let fluid = tld.fluid_inside()?;
-        (h, wall, fluid)
+        (h, wall, fluid, tld.retried_steps())
     } else {
         let (h, _, wall) = run_loop(case, NoTld)?;
-        (h, wall, 1.0)
+        (h, wall, 1.0, 0)
     };
     let fs = h.fs();
     let skip = case.skip;
@@ -270,6 +272,7 @@ pub fn run_case(case: &mut Case, fmu: &Path) -> Result<Report, String> {
             .map(|i| post::peak(&h.eta(i), fs, skip))
             .fold(0.0, f64::max),
         fluid_inside: fluid,
+        retried,
         ..Default::default()
     };
     if let Kind::Sdof { ms, cs, ks, noise } = &case.kind {
@@ -397,6 +400,9 @@ pub fn print_report(case: &Case, r: &Report) {
     if case.with_tld {
         println!("wave height eta_left RMS / peak [m]  {:.4e} / {:.4e}; max |eta| over the probes {:.4e} m", r.eta_left_rms, r.eta_left_peak, r.eta_peak);
         println!("fluid_inside at the end: {:.4}", r.fluid_inside);
+        if r.retried > 0 {
+            println!("{} communication step(s) failed the FMU's time-step limit and were redone as sub-steps after a rollback", r.retried);
+        }
     }
 }
 
@@ -638,8 +644,10 @@ mod tests {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
         for name in ["cosim_sdof_random.toml", "cosim_pendulum.toml"] {
             let p = root.join(name);
-            let sc: CosimScene = toml::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap_or_else(|e| panic!("{name}: {e}"));
-            build_structure(&sc.structure, &sc.excitation).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let sc: CosimScene = toml::from_str(&std::fs::read_to_string(&p).unwrap())
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            build_structure(&sc.structure, &sc.excitation)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
             let params = fmu_params(&sc.tld, &root).unwrap();
             assert!(!params.is_empty());
             assert!(sc.duration > 0.0);

@@ -172,6 +172,8 @@ type SetBooleanFn = unsafe extern "C" fn(
     usize,
     *const Fmi2Boolean,
 ) -> Fmi2Status;
+type GetStateFn = unsafe extern "C" fn(Fmi2Component, *mut Fmi2FmuState) -> Fmi2Status;
+type SetStateFn = unsafe extern "C" fn(Fmi2Component, Fmi2FmuState) -> Fmi2Status;
 type SetStringFn = unsafe extern "C" fn(
     Fmi2Component,
     *const Fmi2ValueReference,
@@ -191,6 +193,9 @@ struct Api {
     set_real: SetRealFn,
     set_boolean: SetBooleanFn,
     set_string: SetStringFn,
+    get_state: GetStateFn,
+    set_state: SetStateFn,
+    free_state: GetStateFn,
 }
 
 /// Log lines received from the FMU (the logger's component environment points at one of these).
@@ -265,6 +270,13 @@ pub struct FmuTld {
     vr_fluid: Option<u32>,
     dir: PathBuf,
     terminated: bool,
+    checkpoint: Fmi2FmuState,
+    checkpoint_t: f64,
+    since: Vec<(f64, f64, f64)>,
+    /// Communication steps between FMU-state checkpoints for the rollback of a failed step
+    /// (0 = no rollback: a failed doStep is an error). Default 4000.
+    pub checkpoint_every: usize,
+    retried: u64,
     // Declared last: dropped after the instance is freed.
     _lib: libloading::Library,
 }
@@ -341,6 +353,9 @@ impl FmuTld {
             set_real: sym!("fmi2SetReal", SetRealFn),
             set_boolean: sym!("fmi2SetBoolean", SetBooleanFn),
             set_string: sym!("fmi2SetString", SetStringFn),
+            get_state: sym!("fmi2GetFMUstate", GetStateFn),
+            set_state: sym!("fmi2SetFMUstate", SetStateFn),
+            free_state: sym!("fmi2FreeFMUstate", GetStateFn),
         };
         let vr = |name: &str| {
             md.variable(name)
@@ -422,6 +437,11 @@ impl FmuTld {
             vr_fluid,
             dir: dir.to_path_buf(),
             terminated: true, // nothing to terminate before initialisation
+            checkpoint: std::ptr::null_mut(),
+            checkpoint_t: 0.0,
+            since: Vec::new(),
+            checkpoint_every: 4000,
+            retried: 0,
             _lib: lib,
         };
         for (name, value) in params {
@@ -538,20 +558,93 @@ impl FmuTld {
     }
 }
 
-impl TldModel for FmuTld {
-    /// `fmi2SetReal(ax, az)`, `fmi2DoStep(t, dt)`, `fmi2GetReal(Fx, Fz, eta_*)` (DESIGN §2).
-    fn step(&mut self, dt: f64, ax: f64, az: f64) -> Result<TldOutput, String> {
+impl FmuTld {
+    /// Steps that failed (e.g. the D-step limit `dt <= 0.1 h / u_max` of a splash) and were redone
+    /// after a rollback as 2, 4 or 8 equal sub-steps with the input held (see [`TldModel::step`]).
+    pub fn retried_steps(&self) -> u64 {
+        self.retried
+    }
+
+    fn raw_step(&mut self, h: f64, ax: f64, az: f64) -> Result<(), String> {
         let u = [ax, az];
         // SAFETY: two value references, two values.
         let s = unsafe { (self.api.set_real)(self.comp, self.vr_in.as_ptr(), 2, u.as_ptr()) };
         self.check("fmi2SetReal(ax, az)", s)?;
         // SAFETY: valid component.
-        let s = unsafe { (self.api.do_step)(self.comp, self.t, dt, FMI2_TRUE) };
-        self.check(&format!("fmi2DoStep(t = {}, h = {dt})", self.t), s)?;
+        let s = unsafe { (self.api.do_step)(self.comp, self.t, h, FMI2_TRUE) };
+        self.check(&format!("fmi2DoStep(t = {}, h = {h})", self.t), s)?;
         // Same accumulation as the Python FmuTld (t += dt) so both masters pass identical times.
-        self.t += dt;
+        self.t += h;
         self.steps += 1;
-        self.outputs()
+        Ok(())
+    }
+
+    fn take_checkpoint(&mut self) -> Result<(), String> {
+        // SAFETY: valid component; the FMU allocates (or overwrites) the state.
+        let s = unsafe { (self.api.get_state)(self.comp, &mut self.checkpoint) };
+        self.check("fmi2GetFMUstate", s)?;
+        self.checkpoint_t = self.t;
+        self.since.clear();
+        Ok(())
+    }
+
+    /// Back to the checkpoint, then replay the recorded steps (deterministic: same outputs).
+    fn rollback(&mut self) -> Result<(), String> {
+        // SAFETY: a state created by this instance.
+        let s = unsafe { (self.api.set_state)(self.comp, self.checkpoint) };
+        self.check("fmi2SetFMUstate", s)?;
+        self.t = self.checkpoint_t;
+        let replay = std::mem::take(&mut self.since);
+        for &(h, ax, az) in &replay {
+            self.raw_step(h, ax, az)
+                .map_err(|e| format!("replay after rollback: {e}"))?;
+        }
+        self.since = replay;
+        Ok(())
+    }
+}
+
+impl TldModel for FmuTld {
+    /// `fmi2SetReal(ax, az)`, `fmi2DoStep(t, dt)`, `fmi2GetReal(Fx, Fz, eta_*)` (DESIGN §2).
+    ///
+    /// Rollback: every [`FmuTld::checkpoint_every`] steps the FMU state is saved
+    /// (`fmi2GetFMUstate`). When a doStep fails, the instance is set back to the checkpoint
+    /// (`fmi2SetFMUstate`), the steps since are replayed with their recorded inputs, and the failed
+    /// step is redone as 2, 4, then 8 equal sub-steps with the same held input (the FMU's internal
+    /// SPH step then is at most dt/n). If that fails too, the error (with the FMU's log) is returned.
+    fn step(&mut self, dt: f64, ax: f64, az: f64) -> Result<TldOutput, String> {
+        if self.checkpoint_every > 0
+            && (self.checkpoint.is_null() || self.since.len() >= self.checkpoint_every)
+        {
+            self.take_checkpoint()?;
+        }
+        let first = match self.raw_step(dt, ax, az) {
+            Ok(()) => {
+                if self.checkpoint_every > 0 {
+                    self.since.push((dt, ax, az));
+                }
+                return self.outputs();
+            }
+            Err(e) => e,
+        };
+        if self.checkpoint_every == 0 || !(ax.is_finite() && az.is_finite()) {
+            return Err(first);
+        }
+        for n in [2usize, 4, 8] {
+            self.rollback()
+                .map_err(|e| format!("{first}\n(rollback failed: {e})"))?;
+            let h = dt / n as f64;
+            let ok = (0..n).try_for_each(|_| self.raw_step(h, ax, az));
+            if ok.is_ok() {
+                self.since.extend(std::iter::repeat_n((h, ax, az), n));
+                self.retried += 1;
+                let _ = self.take_log();
+                return self.outputs();
+            }
+        }
+        Err(format!(
+            "{first}\n(also failed as 2, 4 and 8 sub-steps after a rollback)"
+        ))
     }
 
     fn initial_output(&mut self) -> Result<TldOutput, String> {
@@ -563,6 +656,9 @@ impl Drop for FmuTld {
     fn drop(&mut self) {
         // SAFETY: valid component; freed exactly once; the logger's sink outlives the call.
         unsafe {
+            if !self.checkpoint.is_null() {
+                (self.api.free_state)(self.comp, &mut self.checkpoint);
+            }
             if !self.terminated {
                 (self.api.terminate)(self.comp);
             }
