@@ -529,8 +529,18 @@ pub fn write_outputs(case: &Case, r: &Report) -> Result<(), String> {
                     markers: false,
                 },
                 Series {
-                    label: "bare structure (analytic)",
-                    points: f.iter().copied().zip(bare).collect(),
+                    label: "bare structure (analytic, fine grid)",
+                    points: (0..=4000)
+                        .map(|i| {
+                            let fq = 0.2 + 1.0 * i as f64 / 4000.0;
+                            (
+                                fq,
+                                ks * ks
+                                    * post::sdof_frf(ms, cs, ks, 2.0 * std::f64::consts::PI * fq)
+                                        .norm_sqr(),
+                            )
+                        })
+                        .collect(),
                     markers: false,
                 },
             ],
