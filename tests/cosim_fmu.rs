@@ -168,6 +168,13 @@ fn pendulum_point(kind: PendulumKind, beta: f64, duration: f64) -> (f64, f64, f6
     let az = post::peak(&h.az(), fs, 0.0);
     assert!(h.x().iter().all(|v| v.is_finite()) && x < 0.5, "X peak {x}");
     assert!(fluid > 0.98, "fluid_inside {fluid}");
+    // Per-cycle wave amplitude at the left probe over the last 3 full cycles (less splash-sensitive
+    // than the peak).
+    let (emax, emin) = post::cycle_peaks(&h.t, &h.eta(0), 1.0 / (beta * 0.60), 3);
+    println!(
+        "  {kind:?} beta {beta:.2}: eta_left per-cycle amplitude over the last 3 cycles {:.4e} m",
+        0.5 * (emax - emin)
+    );
     (x, eta, az, fluid, wall)
 }
 
