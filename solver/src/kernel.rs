@@ -14,7 +14,11 @@ pub struct Wendland {
 impl Wendland {
     /// Kernel of smoothing length `h`.
     pub fn new(h: f64) -> Self {
-        Self { h, alpha: 7.0 / (4.0 * PI * h * h), inv_h: 1.0 / h }
+        Self {
+            h,
+            alpha: 7.0 / (4.0 * PI * h * h),
+            inv_h: 1.0 / h,
+        }
     }
 
     /// Support radius 2h.
@@ -51,7 +55,10 @@ impl Wendland {
         let q = r * self.inv_h;
         let t = 1.0 - 0.5 * q;
         let t3 = t * t * t;
-        (self.alpha * t3 * t * (2.0 * q + 1.0), -5.0 * self.alpha * t3 * self.inv_h * self.inv_h)
+        (
+            self.alpha * t3 * t * (2.0 * q + 1.0),
+            -5.0 * self.alpha * t3 * self.inv_h * self.inv_h,
+        )
     }
 
     /// Sum of W over a full square lattice of spacing `dp` (self term included), times dp^2:
@@ -79,7 +86,10 @@ mod tests {
         // integral of W over the plane = 1 (radial quadrature)
         let n = 20000;
         let dr = 2.8 / n as f64;
-        let s: f64 = (0..n).map(|i| (i as f64 + 0.5) * dr).map(|r| 2.0 * PI * r * k.w(r) * dr).sum();
+        let s: f64 = (0..n)
+            .map(|i| (i as f64 + 0.5) * dr)
+            .map(|r| 2.0 * PI * r * k.w(r) * dr)
+            .sum();
         assert!((s - 1.0).abs() < 1e-6, "{s}");
         let ls = Wendland::new(1.4 * 0.01).lattice_sum(0.01);
         assert!((ls - 1.00665).abs() < 5e-5, "{ls}");
@@ -92,7 +102,11 @@ mod tests {
             let fd = (k.w(r + 1e-7) - k.w(r - 1e-7)) / 2e-7;
             let (w, g) = k.w_and_grad(r);
             assert!((w - k.w(r)).abs() < 1e-12);
-            assert!((g * r - fd).abs() < 1e-5 * fd.abs().max(1.0), "{r}: {} vs {fd}", g * r);
+            assert!(
+                (g * r - fd).abs() < 1e-5 * fd.abs().max(1.0),
+                "{r}: {} vs {fd}",
+                g * r
+            );
         }
     }
 }

@@ -29,7 +29,10 @@ impl Lattice {
         let dx = t.length / nx as f64;
         let dz = t.depth / nz as f64;
         let layers = scene.walls.layers as i64;
-        let nfx = scene.initial.column_length.map_or(nx, |c| ((c / dx).round() as i64).clamp(1, nx));
+        let nfx = scene
+            .initial
+            .column_length
+            .map_or(nx, |c| ((c / dx).round() as i64).clamp(1, nx));
         let mut fluid = Vec::with_capacity((nfx * nz) as usize);
         for k in 0..nz {
             for i in 0..nfx {
@@ -81,7 +84,13 @@ impl Lattice {
                 [n[0] / l, n[1] / l]
             })
             .collect();
-        Lattice { dx, dz, fluid, wall, normal }
+        Lattice {
+            dx,
+            dz,
+            fluid,
+            wall,
+            normal,
+        }
     }
 }
 

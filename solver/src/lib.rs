@@ -14,10 +14,10 @@
 //! ```
 
 pub mod kernel;
-pub mod scene;
-pub mod signal;
 mod lattice;
 mod neighbours;
+pub mod scene;
+pub mod signal;
 mod solver;
 mod state;
 

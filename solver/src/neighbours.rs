@@ -123,13 +123,17 @@ impl Grid {
 
     #[inline]
     fn coords(&self, x: f64, z: f64) -> (i64, i64) {
-        (((x - self.x0) * self.inv).floor() as i64, ((z - self.z0) * self.inv).floor() as i64)
+        (
+            ((x - self.x0) * self.inv).floor() as i64,
+            ((z - self.z0) * self.inv).floor() as i64,
+        )
     }
 
     #[inline]
     fn cell_of(&self, x: f64, z: f64) -> usize {
         let (i, k) = self.coords(x, z);
-        (k.clamp(0, self.nz as i64 - 1) as usize) * self.nx + i.clamp(0, self.nx as i64 - 1) as usize
+        (k.clamp(0, self.nz as i64 - 1) as usize) * self.nx
+            + i.clamp(0, self.nx as i64 - 1) as usize
     }
 
     /// Visit the particles of the 3x3 cells around (x, z) as (index, x, z), row by row.
@@ -143,7 +147,10 @@ impl Grid {
             if i1 < i0 as i64 {
                 continue;
             }
-            let (a, b) = (self.start[row + i0] as usize, self.start[row + i1 as usize + 1] as usize);
+            let (a, b) = (
+                self.start[row + i0] as usize,
+                self.start[row + i1 as usize + 1] as usize,
+            );
             for k in a..b {
                 visit(self.idx[k] as usize, self.sx[k], self.sz[k]);
             }
@@ -183,7 +190,13 @@ struct Cand {
 
 impl Cand {
     fn new(n: usize, cap: usize) -> Cand {
-        Cand { cap, count: vec![0; n], scratch: vec![0; n * cap], off: vec![0; n + 1], j: Vec::new() }
+        Cand {
+            cap,
+            count: vec![0; n],
+            scratch: vec![0; n * cap],
+            off: vec![0; n + 1],
+            j: Vec::new(),
+        }
     }
     #[inline]
     fn of(&self, i: usize) -> &[u32] {
@@ -193,7 +206,9 @@ impl Cand {
         self.j.clear();
         for i in 0..self.count.len() {
             self.off[i] = self.j.len() as u32;
-            self.j.extend_from_slice(&self.scratch[i * self.cap..i * self.cap + self.count[i] as usize]);
+            self.j.extend_from_slice(
+                &self.scratch[i * self.cap..i * self.cap + self.count[i] as usize],
+            );
         }
         self.off[self.count.len()] = self.j.len() as u32;
     }
@@ -204,8 +219,12 @@ fn gather(cand: &mut Cand, px: &[f64], pz: &[f64], grid: &Grid, rc: f64, skip_se
     let rc2 = rc * rc;
     let cap = cand.cap;
     let overflow = std::sync::atomic::AtomicBool::new(false);
-    cand.scratch.par_chunks_mut(cap).zip(cand.count.par_iter_mut()).enumerate().with_min_len(64).for_each(
-        |(i, (slots, count))| {
+    cand.scratch
+        .par_chunks_mut(cap)
+        .zip(cand.count.par_iter_mut())
+        .enumerate()
+        .with_min_len(64)
+        .for_each(|(i, (slots, count))| {
             let (xi, zi) = (px[i], pz[i]);
             let mut n = 0usize;
             grid.for_near(xi, zi, |j, xj, zj| {
@@ -222,8 +241,7 @@ fn gather(cand: &mut Cand, px: &[f64], pz: &[f64], grid: &Grid, rc: f64, skip_se
                 overflow.store(true, std::sync::atomic::Ordering::Relaxed);
             }
             *count = n.min(cap) as u32;
-        },
-    );
+        });
     let ok = !overflow.into_inner();
     if ok {
         cand.compress();
@@ -233,7 +251,16 @@ fn gather(cand: &mut Cand, px: &[f64], pz: &[f64], grid: &Grid, rc: f64, skip_se
 
 /// Keep the candidates within the kernel support and store their pair quantities.
 #[allow(clippy::too_many_arguments)]
-fn refresh(list: &mut List, cand: &Cand, px: &[f64], pz: &[f64], qx: &[f64], qz: &[f64], kernel: &Wendland, eta2: f64) {
+fn refresh(
+    list: &mut List,
+    cand: &Cand,
+    px: &[f64],
+    pz: &[f64],
+    qx: &[f64],
+    qz: &[f64],
+    kernel: &Wendland,
+    eta2: f64,
+) {
     let n = cand.count.len();
     if list.off.len() != n + 1 || list.off != cand.off {
         list.off.clone_from(&cand.off);
@@ -243,27 +270,36 @@ fn refresh(list: &mut List, cand: &Cand, px: &[f64], pz: &[f64], qx: &[f64], qz:
     let r2max = kernel.support() * kernel.support();
     let slots = SharedMut(list.nb.as_mut_ptr());
     let off = &list.off;
-    list.count.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, count)| {
-        let slots = slots;
-        let (xi, zi) = (px[i], pz[i]);
-        let base = off[i] as usize;
-        let mut k = 0usize;
-        for &j in cand.of(i) {
-            let ju = j as usize;
-            let dx = xi - qx[ju];
-            let dz = zi - qz[ju];
-            let r2 = dx * dx + dz * dz;
-            if r2 < r2max {
-                let (w, f) = kernel.w_and_grad(r2.sqrt());
-                let nb = Nb { j, w: w as f32, f: f as f32, c: (-r2 * f / (r2 + eta2)) as f32 };
-                // SAFETY: slots base..base + cand.of(i).len() belong to particle i alone, and
-                // k < cand.of(i).len() <= list.nb.len() - base.
-                unsafe { slots.0.add(base + k).write(nb) };
-                k += 1;
+    list.count
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(64)
+        .for_each(|(i, count)| {
+            let slots = slots;
+            let (xi, zi) = (px[i], pz[i]);
+            let base = off[i] as usize;
+            let mut k = 0usize;
+            for &j in cand.of(i) {
+                let ju = j as usize;
+                let dx = xi - qx[ju];
+                let dz = zi - qz[ju];
+                let r2 = dx * dx + dz * dz;
+                if r2 < r2max {
+                    let (w, f) = kernel.w_and_grad(r2.sqrt());
+                    let nb = Nb {
+                        j,
+                        w: w as f32,
+                        f: f as f32,
+                        c: (-r2 * f / (r2 + eta2)) as f32,
+                    };
+                    // SAFETY: slots base..base + cand.of(i).len() belong to particle i alone, and
+                    // k < cand.of(i).len() <= list.nb.len() - base.
+                    unsafe { slots.0.add(base + k).write(nb) };
+                    k += 1;
+                }
             }
-        }
-        *count = k as u32;
-    });
+            *count = k as u32;
+        });
 }
 
 /// Verlet skin as a fraction of the smoothing length.
@@ -297,7 +333,14 @@ impl Neighbours {
     }
 
     /// Rebuild the candidate lists at (xc, zc) (used after a state restore).
-    pub fn rebuild_candidates(&mut self, xc: &[f64], zc: &[f64], wx: &[f64], wz: &[f64], kernel: &Wendland) {
+    pub fn rebuild_candidates(
+        &mut self,
+        xc: &[f64],
+        zc: &[f64],
+        wx: &[f64],
+        wz: &[f64],
+        kernel: &Wendland,
+    ) {
         self.xc.copy_from_slice(xc);
         self.zc.copy_from_slice(zc);
         let rc = kernel.support() * (1.0 + 0.5 * SKIN_H);
@@ -318,13 +361,25 @@ impl Neighbours {
 
     /// Lists at fluid positions (x, z); walls (wx, wz) are fixed. Candidates are rebuilt only when
     /// a particle has moved more than skin/2 since their build.
-    pub fn build(&mut self, x: &[f64], z: &[f64], wx: &[f64], wz: &[f64], kernel: &Wendland, eta2: f64) {
+    pub fn build(
+        &mut self,
+        x: &[f64],
+        z: &[f64],
+        wx: &[f64],
+        wz: &[f64],
+        kernel: &Wendland,
+        eta2: f64,
+    ) {
         let half_skin = 0.5 * SKIN_H * kernel.h;
         let lim2 = half_skin * half_skin;
-        let moved = x.iter().zip(z).zip(self.xc.iter().zip(&self.zc)).any(|((x, z), (xc, zc))| {
-            let (dx, dz) = (x - xc, z - zc);
-            !(dx * dx + dz * dz <= lim2)
-        });
+        let moved = x
+            .iter()
+            .zip(z)
+            .zip(self.xc.iter().zip(&self.zc))
+            .any(|((x, z), (xc, zc))| {
+                let (dx, dz) = (x - xc, z - zc);
+                !(dx * dx + dz * dz <= lim2)
+            });
         if moved {
             self.rebuild_candidates(x, z, wx, wz, kernel);
         }

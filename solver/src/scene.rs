@@ -25,7 +25,13 @@ pub struct Tank {
 
 impl Default for Tank {
     fn default() -> Self {
-        Self { length: 0.966, breadth: 0.966, depth: 0.119, height: 0.42, ceiling: false }
+        Self {
+            length: 0.966,
+            breadth: 0.966,
+            depth: 0.119,
+            height: 0.42,
+            ceiling: false,
+        }
     }
 }
 
@@ -43,7 +49,11 @@ pub struct Liquid {
 
 impl Default for Liquid {
     fn default() -> Self {
-        Self { rho: 1000.0, nu: 1.0e-6, g: 9.81 }
+        Self {
+            rho: 1000.0,
+            nu: 1.0e-6,
+            g: 9.81,
+        }
     }
 }
 
@@ -138,7 +148,11 @@ pub struct Containment {
 
 impl Default for Containment {
     fn default() -> Self {
-        Self { wall_velocity_q: 1.0, reflection: true, buffer_zone: false }
+        Self {
+            wall_velocity_q: 1.0,
+            reflection: true,
+            buffer_zone: false,
+        }
     }
 }
 
@@ -158,7 +172,12 @@ pub struct Screen {
 
 impl Default for Screen {
     fn default() -> Self {
-        Self { x: 0.5, cl: 2.16, cm: 0.0, area: 0.0 }
+        Self {
+            x: 0.5,
+            cl: 2.16,
+            cm: 0.0,
+            area: 0.0,
+        }
     }
 }
 
@@ -174,7 +193,10 @@ pub struct ScreenOptions {
 
 impl Default for ScreenOptions {
     fn default() -> Self {
-        Self { h_factor: 3.0, shepard: false }
+        Self {
+            h_factor: 3.0,
+            shepard: false,
+        }
     }
 }
 
@@ -188,7 +210,9 @@ pub struct Probes {
 
 impl Default for Probes {
     fn default() -> Self {
-        Self { x: vec![0.05, 0.5, 0.95] }
+        Self {
+            x: vec![0.05, 0.5, 0.95],
+        }
     }
 }
 
@@ -295,7 +319,12 @@ pub struct SceneErrors(pub Vec<SceneProblem>);
 
 impl fmt::Display for SceneErrors {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "invalid scene ({} problem{}):", self.0.len(), if self.0.len() == 1 { "" } else { "s" })?;
+        write!(
+            f,
+            "invalid scene ({} problem{}):",
+            self.0.len(),
+            if self.0.len() == 1 { "" } else { "s" }
+        )?;
         for p in &self.0 {
             write!(f, "\n  {}: {}", p.field, p.reason)?;
         }
@@ -318,9 +347,21 @@ pub struct Preset {
 
 /// The named presets (DESIGN §7). Their measured cost and error are in `docs/accuracy-cost.md`.
 pub const PRESETS: [Preset; 3] = [
-    Preset { name: "draft", dp: 0.010, dt: 1.0e-3 },
-    Preset { name: "standard", dp: 0.007, dt: 5.0e-4 },
-    Preset { name: "fine", dp: 0.005, dt: 2.5e-4 },
+    Preset {
+        name: "draft",
+        dp: 0.010,
+        dt: 1.0e-3,
+    },
+    Preset {
+        name: "standard",
+        dp: 0.007,
+        dt: 5.0e-4,
+    },
+    Preset {
+        name: "fine",
+        dp: 0.005,
+        dt: 2.5e-4,
+    },
 ];
 
 /// Look a preset up by name.
@@ -336,7 +377,8 @@ impl Scene {
 
     /// Read and parse a scene file.
     pub fn from_file(path: &std::path::Path) -> Result<Scene, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read scene {}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read scene {}: {e}", path.display()))?;
         Scene::from_toml(&text).map_err(|e| format!("scene {}: {e}", path.display()))
     }
 
@@ -348,7 +390,16 @@ impl Scene {
     /// The T3 tank of the thesis with screens at 0.4 L and 0.6 L (Cl = 2.16): the FMU default.
     pub fn t3_with_screens() -> Scene {
         let mut s = Scene::default();
-        s.screens = vec![Screen { x: 0.4, ..Screen::default() }, Screen { x: 0.6, ..Screen::default() }];
+        s.screens = vec![
+            Screen {
+                x: 0.4,
+                ..Screen::default()
+            },
+            Screen {
+                x: 0.6,
+                ..Screen::default()
+            },
+        ];
         s
     }
 
@@ -380,7 +431,12 @@ impl Scene {
     /// Check every field; returns all problems at once.
     pub fn validate(&self) -> Result<(), SceneErrors> {
         let mut v = Vec::new();
-        let mut bad = |field: &str, reason: String| v.push(SceneProblem { field: field.into(), reason });
+        let mut bad = |field: &str, reason: String| {
+            v.push(SceneProblem {
+                field: field.into(),
+                reason,
+            })
+        };
         let positive = |x: f64| x.is_finite() && x > 0.0;
         let t = &self.tank;
         for (name, val) in [
@@ -399,21 +455,42 @@ impl Scene {
             }
         }
         if !(self.liquid.nu.is_finite() && self.liquid.nu >= 0.0) {
-            bad("liquid.nu", format!("must be finite and >= 0, got {}", self.liquid.nu));
+            bad(
+                "liquid.nu",
+                format!("must be finite and >= 0, got {}", self.liquid.nu),
+            );
         }
         if !(self.liquid.g.is_finite() && self.liquid.g >= 0.0) {
-            bad("liquid.g", format!("must be finite and >= 0, got {}", self.liquid.g));
+            bad(
+                "liquid.g",
+                format!("must be finite and >= 0, got {}", self.liquid.g),
+            );
         }
         if let Some(name) = &self.numerics.preset {
             if preset(name).is_none() {
-                bad("numerics.preset", format!("unknown preset '{name}' (known: draft, standard, fine)"));
+                bad(
+                    "numerics.preset",
+                    format!("unknown preset '{name}' (known: draft, standard, fine)"),
+                );
             }
         }
         if positive(t.depth) && positive(t.height) {
             if t.ceiling && t.depth >= t.height {
-                bad("tank.depth", format!("depth {} m must be below the lid at tank.height = {} m", t.depth, t.height));
+                bad(
+                    "tank.depth",
+                    format!(
+                        "depth {} m must be below the lid at tank.height = {} m",
+                        t.depth, t.height
+                    ),
+                );
             } else if t.depth > t.height {
-                bad("tank.depth", format!("depth {} m exceeds the wall height tank.height = {} m", t.depth, t.height));
+                bad(
+                    "tank.depth",
+                    format!(
+                        "depth {} m exceeds the wall height tank.height = {} m",
+                        t.depth, t.height
+                    ),
+                );
             }
         }
         let dp = self.numerics.dp;
@@ -421,34 +498,87 @@ impl Scene {
             bad("numerics.dp", format!("dp = {dp} m is too coarse for the depth {} m: need dp <= h/4 (at least 4 layers)", t.depth));
         }
         if positive(dp) && positive(t.length) && dp > t.length / 8.0 {
-            bad("numerics.dp", format!("dp = {dp} m is too coarse for the length {} m: need dp <= L/8", t.length));
+            bad(
+                "numerics.dp",
+                format!(
+                    "dp = {dp} m is too coarse for the length {} m: need dp <= L/8",
+                    t.length
+                ),
+            );
         }
-        if positive(dp) && t.ceiling && positive(t.height) && positive(t.depth) && t.height - t.depth < dp {
-            bad("tank.height", format!("freeboard H - h = {} m is less than one particle spacing dp = {dp} m", t.height - t.depth));
+        if positive(dp)
+            && t.ceiling
+            && positive(t.height)
+            && positive(t.depth)
+            && t.height - t.depth < dp
+        {
+            bad(
+                "tank.height",
+                format!(
+                    "freeboard H - h = {} m is less than one particle spacing dp = {dp} m",
+                    t.height - t.depth
+                ),
+            );
         }
         let hdp = self.numerics.h_dp;
         if positive(hdp) && !(1.0..=2.0).contains(&hdp) {
-            bad("numerics.h_dp", format!("h/dp = {hdp} outside the supported range [1.0, 2.0]"));
+            bad(
+                "numerics.h_dp",
+                format!("h/dp = {hdp} outside the supported range [1.0, 2.0]"),
+            );
         }
         if self.walls.layers < 3 {
-            bad("walls.layers", format!("need at least 3 wall layers to cover the kernel support, got {}", self.walls.layers));
+            bad(
+                "walls.layers",
+                format!(
+                    "need at least 3 wall layers to cover the kernel support, got {}",
+                    self.walls.layers
+                ),
+            );
         }
         if positive(hdp) && self.walls.layers >= 3 && (self.walls.layers as f64) < 2.0 * hdp {
-            bad("walls.layers", format!("{} layers do not cover the kernel support 2h = {:.2} dp", self.walls.layers, 2.0 * hdp));
+            bad(
+                "walls.layers",
+                format!(
+                    "{} layers do not cover the kernel support 2h = {:.2} dp",
+                    self.walls.layers,
+                    2.0 * hdp
+                ),
+            );
         }
         let n = &self.numerics;
         if !(n.alpha.is_finite() && (0.0..=1.0).contains(&n.alpha)) {
-            bad("numerics.alpha", format!("must be in [0, 1], got {}", n.alpha));
+            bad(
+                "numerics.alpha",
+                format!("must be in [0, 1], got {}", n.alpha),
+            );
         }
         if !(n.eta_h.is_finite() && n.eta_h > 0.0 && n.eta_h < 1.0) {
-            bad("numerics.eta_h", format!("must be in (0, 1), got {}", n.eta_h));
+            bad(
+                "numerics.eta_h",
+                format!("must be in (0, 1), got {}", n.eta_h),
+            );
         }
         if !(n.free_surface.is_finite() && n.free_surface > 0.0 && n.free_surface < 1.0) {
-            bad("numerics.free_surface", format!("must be in (0, 1), got {}", n.free_surface));
+            bad(
+                "numerics.free_surface",
+                format!("must be in (0, 1), got {}", n.free_surface),
+            );
         }
         let h = self.smoothing_length();
-        if positive(n.dt) && positive(h) && self.liquid.nu > 0.0 && n.dt > 0.125 * h * h / self.liquid.nu {
-            bad("numerics.dt", format!("dt = {} s exceeds the viscous limit 0.125 h^2/nu = {:.3e} s", n.dt, 0.125 * h * h / self.liquid.nu));
+        if positive(n.dt)
+            && positive(h)
+            && self.liquid.nu > 0.0
+            && n.dt > 0.125 * h * h / self.liquid.nu
+        {
+            bad(
+                "numerics.dt",
+                format!(
+                    "dt = {} s exceeds the viscous limit 0.125 h^2/nu = {:.3e} s",
+                    n.dt,
+                    0.125 * h * h / self.liquid.nu
+                ),
+            );
         }
         if positive(n.dt) && positive(h) && positive(t.depth) && positive(n.cfl) {
             // Long-wave speed sqrt(g h) is the velocity scale every sloshing case reaches.
@@ -463,20 +593,35 @@ impl Scene {
         }
         let q = self.containment.wall_velocity_q;
         if !(q.is_finite() && q > 0.0 && q <= 2.0) {
-            bad("containment.wall_velocity_q", format!("must be in (0, 2], got {q}"));
+            bad(
+                "containment.wall_velocity_q",
+                format!("must be in (0, 2], got {q}"),
+            );
         }
         for (i, s) in self.screens.iter().enumerate() {
             if !(s.x.is_finite() && s.x > 0.0 && s.x < 1.0) {
-                bad(&format!("screens[{i}].x"), format!("screen at {} L is outside the tank (need 0 < x < 1)", s.x));
+                bad(
+                    &format!("screens[{i}].x"),
+                    format!("screen at {} L is outside the tank (need 0 < x < 1)", s.x),
+                );
             }
             if !(s.cl.is_finite() && s.cl >= 0.0) {
-                bad(&format!("screens[{i}].cl"), format!("must be finite and >= 0, got {}", s.cl));
+                bad(
+                    &format!("screens[{i}].cl"),
+                    format!("must be finite and >= 0, got {}", s.cl),
+                );
             }
             if !s.cm.is_finite() {
-                bad(&format!("screens[{i}].cm"), format!("must be finite, got {}", s.cm));
+                bad(
+                    &format!("screens[{i}].cm"),
+                    format!("must be finite, got {}", s.cm),
+                );
             }
             if !(s.area.is_finite() && s.area >= 0.0) {
-                bad(&format!("screens[{i}].area"), format!("must be finite and >= 0, got {}", s.area));
+                bad(
+                    &format!("screens[{i}].area"),
+                    format!("must be finite and >= 0, got {}", s.area),
+                );
             }
         }
         let hf = self.screen_options.h_factor;
@@ -485,20 +630,35 @@ impl Scene {
         }
         for (i, x) in self.probes.x.iter().enumerate() {
             if !(x.is_finite() && (0.0..=1.0).contains(x)) {
-                bad(&format!("probes.x[{i}]"), format!("probe at {x} L is outside the tank (need 0 <= x <= 1)"));
+                bad(
+                    &format!("probes.x[{i}]"),
+                    format!("probe at {x} L is outside the tank (need 0 <= x <= 1)"),
+                );
             }
         }
         if let Some(c) = self.initial.column_length {
             if !(c.is_finite() && c > 0.0 && c <= t.length) {
-                bad("initial.column_length", format!("must be in (0, tank.length = {}], got {c}", t.length));
+                bad(
+                    "initial.column_length",
+                    format!("must be in (0, tank.length = {}], got {c}", t.length),
+                );
             } else if positive(dp) && c < 2.0 * dp {
-                bad("initial.column_length", format!("column {c} m is narrower than two particle spacings"));
+                bad(
+                    "initial.column_length",
+                    format!("column {c} m is narrower than two particle spacings"),
+                );
             }
         }
         if !(self.excitation.duration.is_finite() && self.excitation.duration >= 0.0) {
-            bad("excitation.duration", format!("must be finite and >= 0, got {}", self.excitation.duration));
+            bad(
+                "excitation.duration",
+                format!("must be finite and >= 0, got {}", self.excitation.duration),
+            );
         }
-        for (name, sig) in [("excitation.ax", &self.excitation.ax), ("excitation.az", &self.excitation.az)] {
+        for (name, sig) in [
+            ("excitation.ax", &self.excitation.ax),
+            ("excitation.az", &self.excitation.az),
+        ] {
             if let Err(reason) = sig.check() {
                 bad(name, reason);
             }
@@ -513,10 +673,19 @@ impl Scene {
 
 impl Signal {
     fn check(&self) -> Result<(), String> {
-        let fin = |x: f64, n: &str| if x.is_finite() { Ok(()) } else { Err(format!("{n} must be finite, got {x}")) };
+        let fin = |x: f64, n: &str| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("{n} must be finite, got {x}"))
+            }
+        };
         match self {
             Signal::Zero | Signal::Csv { .. } => Ok(()),
-            Signal::SineAcceleration { amplitude, frequency } => {
+            Signal::SineAcceleration {
+                amplitude,
+                frequency,
+            } => {
                 fin(*amplitude, "amplitude")?;
                 fin(*frequency, "frequency")
             }
@@ -524,7 +693,10 @@ impl Signal {
                 fin(*x0, "x0")?;
                 fin(*frequency, "frequency")
             }
-            Signal::Pulse { amplitude, duration } => {
+            Signal::Pulse {
+                amplitude,
+                duration,
+            } => {
                 fin(*amplitude, "amplitude")?;
                 if duration.is_finite() && *duration > 0.0 {
                     Ok(())
@@ -553,7 +725,10 @@ mod tests {
         s.tank.ceiling = true;
         s.tank.depth = 0.5;
         s.numerics.dp = -1.0;
-        s.screens.push(Screen { x: 1.5, ..Screen::default() });
+        s.screens.push(Screen {
+            x: 1.5,
+            ..Screen::default()
+        });
         s.probes.x.push(2.0);
         let e = s.validate().unwrap_err();
         let fields: Vec<_> = e.0.iter().map(|p| p.field.as_str()).collect();

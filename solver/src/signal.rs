@@ -31,16 +31,30 @@ impl SignalFn {
     pub fn new(sig: &Signal) -> Result<SignalFn, String> {
         Ok(match sig {
             Signal::Zero => SignalFn::Zero,
-            Signal::SineAcceleration { amplitude, frequency } => {
-                SignalFn::Sine { amplitude: *amplitude, omega: 2.0 * PI * frequency }
-            }
+            Signal::SineAcceleration {
+                amplitude,
+                frequency,
+            } => SignalFn::Sine {
+                amplitude: *amplitude,
+                omega: 2.0 * PI * frequency,
+            },
             Signal::SineDisplacement { x0, frequency } => {
                 let w = 2.0 * PI * frequency;
-                SignalFn::Sine { amplitude: -x0 * w * w, omega: w }
+                SignalFn::Sine {
+                    amplitude: -x0 * w * w,
+                    omega: w,
+                }
             }
-            Signal::Pulse { amplitude, duration } => SignalFn::Pulse { amplitude: *amplitude, duration: *duration },
+            Signal::Pulse {
+                amplitude,
+                duration,
+            } => SignalFn::Pulse {
+                amplitude: *amplitude,
+                duration: *duration,
+            },
             Signal::Csv { path } => {
-                let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read signal table {path}: {e}"))?;
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| format!("cannot read signal table {path}: {e}"))?;
                 let mut rows = Vec::new();
                 for (ln, line) in text.lines().enumerate() {
                     let cols: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -49,12 +63,16 @@ impl SignalFn {
                     }
                     match (cols[0].parse::<f64>(), cols[1].parse::<f64>()) {
                         (Ok(t), Ok(a)) if t.is_finite() && a.is_finite() => rows.push((t, a)),
-                        (Ok(_), Ok(_)) => return Err(format!("{path}:{}: non-finite value", ln + 1)),
+                        (Ok(_), Ok(_)) => {
+                            return Err(format!("{path}:{}: non-finite value", ln + 1))
+                        }
                         _ => continue,
                     }
                 }
                 if rows.len() < 2 || rows.windows(2).any(|w| w[1].0 <= w[0].0) {
-                    return Err(format!("{path}: need >= 2 rows (t, a) with strictly increasing t"));
+                    return Err(format!(
+                        "{path}: need >= 2 rows (t, a) with strictly increasing t"
+                    ));
                 }
                 SignalFn::Table(rows)
             }
@@ -66,7 +84,10 @@ impl SignalFn {
         match self {
             SignalFn::Zero => 0.0,
             SignalFn::Sine { amplitude, omega } => amplitude * (omega * t).sin(),
-            SignalFn::Pulse { amplitude, duration } => {
+            SignalFn::Pulse {
+                amplitude,
+                duration,
+            } => {
                 if t >= 0.0 && t <= *duration {
                     amplitude * (PI * t / duration).sin()
                 } else {

@@ -38,14 +38,19 @@ pub struct Force {
     pub fz: f64,
 }
 
-/// Why a step failed: numerical blow-up or a time-step limit violation (DESIGN §3).
+/// Why a step failed: bad input, numerical blow-up or a time-step limit violation (DESIGN §3).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepError {
     /// Simulated time at the start of the failed step (s).
     pub time: f64,
     /// What happened, where and why.
     pub message: String,
+    /// True when the step broke the limit dt <= cfl h / u_max (a smaller step may succeed).
+    pub time_step_limit: bool,
 }
+
+/// How many times [`Solver::advance`] may halve its internal step when the time-step limit trips.
+pub const MAX_REFINEMENTS: u32 = 3;
 
 impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -143,6 +148,9 @@ pub struct Solver {
     pub(crate) force_momentum: Force,
     pub(crate) force_walls: Force,
     pub(crate) reflections: u64,
+    pub(crate) refinements: u64,
+    /// Reused snapshot of the state at the start of `advance` (step refinement).
+    snapshot: Option<crate::state::SolverState>,
     // scratch
     us: Vec<f64>,
     ws: Vec<f64>,
@@ -214,7 +222,11 @@ impl Solver {
             Screens {
                 kernel: Wendland::new(hs),
                 shepard: scene.screen_options.shepard,
-                x: scene.screens.iter().map(|s| s.x * scene.tank.length).collect(),
+                x: scene
+                    .screens
+                    .iter()
+                    .map(|s| s.x * scene.tank.length)
+                    .collect(),
                 cl: scene.screens.iter().map(|s| s.cl).collect(),
                 cm: scene.screens.iter().map(|s| s.cm).collect(),
                 area: scene.screens.iter().map(|s| s.area).collect(),
@@ -234,7 +246,12 @@ impl Solver {
         let nl = Neighbours::new(nf, nw, &wx, &wz, &kernel);
         let mut s = Solver {
             screens,
-            probes: scene.probes.x.iter().map(|f| f * scene.tank.length).collect(),
+            probes: scene
+                .probes
+                .x
+                .iter()
+                .map(|f| f * scene.tank.length)
+                .collect(),
             xs: x.clone(),
             zs: z.clone(),
             u: vec![0.0; nf],
@@ -247,6 +264,8 @@ impl Solver {
             force_momentum: Force::default(),
             force_walls: Force::default(),
             reflections: 0,
+            refinements: 0,
+            snapshot: None,
             us: vec![0.0; nf],
             ws: vec![0.0; nf],
             p_new: vec![0.0; nf],
@@ -267,7 +286,10 @@ impl Solver {
             cfg,
         };
         let weight = -s.total_mass() * s.cfg.g * s.cfg.breadth;
-        s.force_momentum = Force { fx: 0.0, fz: weight };
+        s.force_momentum = Force {
+            fx: 0.0,
+            fz: weight,
+        };
         s.force_walls = s.force_momentum;
         let (xc, zc) = (s.x.clone(), s.z.clone());
         s.rebuild_neighbours(&xc, &zc);
@@ -275,6 +297,10 @@ impl Solver {
     }
 
     /// Candidate-list build positions (state: a restore rebuilds identical lists from them).
+    pub(crate) fn nl_candidate_positions(&self) -> (&[f64], &[f64]) {
+        self.nl.candidate_positions()
+    }
+
     pub(crate) fn candidate_positions(&self) -> (Vec<f64>, Vec<f64>) {
         let (x, z) = self.nl.candidate_positions();
         (x.to_vec(), z.to_vec())
@@ -283,8 +309,16 @@ impl Solver {
     /// Rebuild the candidate lists at (xc, zc) and the neighbour lists at the stored intermediate
     /// positions (after a state restore).
     pub(crate) fn rebuild_neighbours(&mut self, xc: &[f64], zc: &[f64]) {
-        self.nl.rebuild_candidates(xc, zc, &self.wx, &self.wz, &self.cfg.kernel);
-        self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel, self.cfg.eta2);
+        self.nl
+            .rebuild_candidates(xc, zc, &self.wx, &self.wz, &self.cfg.kernel);
+        self.nl.build(
+            &self.xs,
+            &self.zs,
+            &self.wx,
+            &self.wz,
+            &self.cfg.kernel,
+            self.cfg.eta2,
+        );
     }
 
     /// Simulated time (s).
@@ -377,7 +411,9 @@ impl Solver {
 
     /// Horizontal force of each screen on the tank in the last step (N, times b).
     pub fn screen_forces(&self) -> Vec<f64> {
-        self.screens.as_ref().map_or(Vec::new(), |s| s.force.iter().map(|f| f * self.cfg.breadth).collect())
+        self.screens.as_ref().map_or(Vec::new(), |s| {
+            s.force.iter().map(|f| f * self.cfg.breadth).collect()
+        })
     }
 
     /// Number of particle reflections (D15) so far.
@@ -389,8 +425,17 @@ impl Solver {
     /// z <= H under a lid (with an open top, spray above the wall height is still over the tank).
     pub fn fluid_inside(&self) -> f64 {
         let l = self.cfg.length;
-        let top = if self.cfg.ceiling { self.cfg.height } else { f64::INFINITY };
-        let inside = self.x.iter().zip(&self.z).filter(|(&x, &z)| (0.0..=l).contains(&x) && (0.0..=top).contains(&z)).count();
+        let top = if self.cfg.ceiling {
+            self.cfg.height
+        } else {
+            f64::INFINITY
+        };
+        let inside = self
+            .x
+            .iter()
+            .zip(&self.z)
+            .filter(|(&x, &z)| (0.0..=l).contains(&x) && (0.0..=top).contains(&z))
+            .count();
         inside as f64 / self.x.len() as f64
     }
 
@@ -402,7 +447,12 @@ impl Solver {
 
     /// Maximum particle speed relative to the tank (m/s).
     pub fn max_speed(&self) -> f64 {
-        self.u.iter().zip(&self.w).map(|(u, w)| u * u + w * w).fold(0.0, f64::max).sqrt()
+        self.u
+            .iter()
+            .zip(&self.w)
+            .map(|(u, w)| u * u + w * w)
+            .fold(0.0, f64::max)
+            .sqrt()
     }
 
     /// Probe positions (m).
@@ -412,7 +462,10 @@ impl Solver {
 
     /// Free-surface elevation above the still level at each probe (D14), m.
     pub fn probe_elevations(&self) -> Vec<f64> {
-        self.probes.iter().map(|&xp| self.elevation_at(xp)).collect()
+        self.probes
+            .iter()
+            .map(|&xp| self.elevation_at(xp))
+            .collect()
     }
 
     /// Free-surface elevation at x = xp (D14): the highest z where sum_j m W(xp, z) >= 0.5 rho0,
@@ -421,13 +474,21 @@ impl Solver {
         let k = &self.cfg.kernel;
         let reach = k.support();
         // the particles of the probe's column, once
-        let column: Vec<(f64, f64)> =
-            self.x.iter().zip(&self.z).filter(|(&x, _)| (x - xp).abs() < reach).map(|(&x, &z)| (x - xp, z)).collect();
+        let column: Vec<(f64, f64)> = self
+            .x
+            .iter()
+            .zip(&self.z)
+            .filter(|(&x, _)| (x - xp).abs() < reach)
+            .map(|(&x, &z)| (x - xp, z))
+            .collect();
         let Some(ztop) = column.iter().map(|c| c.1).reduce(f64::max) else {
             return -self.cfg.depth;
         };
         let density = |zq: f64| -> f64 {
-            let s: f64 = column.iter().map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt())).sum();
+            let s: f64 = column
+                .iter()
+                .map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
+                .sum();
             s * self.cfg.m
         };
         let target = 0.5 * self.cfg.rho0;
@@ -449,26 +510,64 @@ impl Solver {
 
     /// Advance by `duration` seconds with the acceleration held, in the smallest number of equal
     /// internal steps of at most dt (a relative tolerance of 1e-9 absorbs floating noise).
+    ///
+    /// When a step breaks the time-step limit (DESIGN §3: dt <= cfl h / u_max, e.g. a splash at
+    /// resonance) the whole call is restarted from its initial state with the internal step
+    /// halved, up to [`MAX_REFINEMENTS`] times; [`Solver::refinements`] counts these events. The
+    /// limit is never exceeded silently: if the finest step still breaks it, the error is returned.
     pub fn advance(&mut self, duration: f64, a: BaseAccel) -> Result<(), StepError> {
         if !(duration.is_finite() && duration > 0.0) {
-            return Err(StepError { time: self.time, message: format!("step size must be finite and > 0, got {duration}") });
+            return Err(StepError {
+                time: self.time,
+                message: format!("step size must be finite and > 0, got {duration}"),
+                time_step_limit: false,
+            });
         }
-        let n = ((duration / self.cfg.dt_max) * (1.0 - 1e-9)).ceil().max(1.0) as u64;
-        let dt = duration / n as f64;
+        let base = ((duration / self.cfg.dt_max) * (1.0 - 1e-9))
+            .ceil()
+            .max(1.0) as u64;
+        let mut snapshot = self.snapshot.take().unwrap_or_else(|| self.state());
+        self.state_into(&mut snapshot);
         let t0 = self.time;
-        for k in 0..n {
-            self.step(dt, a)?;
-            self.time = t0 + (k + 1) as f64 * dt;
+        let mut result: Result<(), StepError> = Ok(());
+        for refine in 0..=MAX_REFINEMENTS {
+            let n = base << refine;
+            let dt = duration / n as f64;
+            result = (0..n).try_for_each(|k| {
+                self.step(dt, a)?;
+                self.time = t0 + (k + 1) as f64 * dt;
+                Ok(())
+            });
+            match &result {
+                Err(e) if e.time_step_limit && refine < MAX_REFINEMENTS => {
+                    self.set_state(&snapshot).expect("snapshot of this solver");
+                    self.refinements += 1;
+                }
+                _ => break,
+            }
         }
-        Ok(())
+        self.snapshot = Some(snapshot);
+        result
+    }
+
+    /// Number of times [`Solver::advance`] halved its internal step to respect the time-step limit.
+    pub fn refinements(&self) -> u64 {
+        self.refinements
     }
 
     /// One internal step of size dt (at most the scene's dt) with base acceleration a.
     pub fn step(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
         let t = self.time;
-        let fail = |message: String| StepError { time: t, message };
+        let fail = |message: String| StepError {
+            time: t,
+            message,
+            time_step_limit: false,
+        };
         if !(a.ax.is_finite() && a.az.is_finite()) {
-            return Err(fail(format!("non-finite base acceleration ax = {}, az = {}", a.ax, a.az)));
+            return Err(fail(format!(
+                "non-finite base acceleration ax = {}, az = {}",
+                a.ax, a.az
+            )));
         }
         if !(dt.is_finite() && dt > 0.0) {
             return Err(fail(format!("time step must be finite and > 0, got {dt}")));
@@ -476,12 +575,23 @@ impl Solver {
         let (bx, bz) = (-a.ax, -self.cfg.g - a.az); // body force per unit mass in the tank frame (D5)
         self.screen_stage(dt);
         self.predict(dt, bx, bz);
-        self.nl.build(&self.xs, &self.zs, &self.wx, &self.wz, &self.cfg.kernel, self.cfg.eta2);
+        self.nl.build(
+            &self.xs,
+            &self.zs,
+            &self.wx,
+            &self.wz,
+            &self.cfg.kernel,
+            self.cfg.eta2,
+        );
         self.walls_from_fluid(dt, bx, bz);
         self.pressure_update(dt);
         self.wall_pressure();
         self.correct(dt);
-        self.finish(dt, a).map_err(fail)?;
+        self.finish(dt, a).map_err(|(limit, message)| StepError {
+            time: t,
+            message,
+            time_step_limit: limit,
+        })?;
         self.time += dt;
         self.steps += 1;
         Ok(())
@@ -489,7 +599,9 @@ impl Solver {
 
     /// D12: screen ghost velocities, Morison forces, reaction distributed to the fluid.
     fn screen_stage(&mut self, dt: f64) {
-        let Some(s) = self.screens.as_mut() else { return };
+        let Some(s) = self.screens.as_mut() else {
+            return;
+        };
         let m = self.cfg.m;
         let vol = m / self.cfg.rho0;
         let rho0 = self.cfg.rho0;
@@ -530,13 +642,22 @@ impl Solver {
             let mut total = 0.0;
             for g in 0..s.ng {
                 let ug = if s.shepard {
-                    if s.svw[g] > 0.5 * self.cfg.lattice_sum { s.u[g] / s.svw[g] } else { 0.0 }
+                    if s.svw[g] > 0.5 * self.cfg.lattice_sum {
+                        s.u[g] / s.svw[g]
+                    } else {
+                        0.0
+                    }
                 } else {
                     s.u[g]
                 };
-                let acc = if s.have_prev { (ug - s.u_prev[k * s.ng + g]) / dt } else { 0.0 };
+                let acc = if s.have_prev {
+                    (ug - s.u_prev[k * s.ng + g]) / dt
+                } else {
+                    0.0
+                };
                 s.u_prev[k * s.ng + g] = ug;
-                let f = (0.5 * s.cl[k] * rho0 * ug.abs() * ug + s.cm[k] * rho0 * s.area[k] * acc) * s.dzg;
+                let f = (0.5 * s.cl[k] * rho0 * ug.abs() * ug + s.cm[k] * rho0 * s.area[k] * acc)
+                    * s.dzg;
                 s.fg[g] = f;
                 total += f;
             }
@@ -703,9 +824,17 @@ impl Solver {
                     DensityOption::Continuity => c.rho0 * (1.0 - dt * div),
                 };
                 let interior = rho_num >= c.interior_rho;
-                let drho = if interior { ((c.rho0 - rho_star) / c.rho0).clamp(-c.drift_cap, c.drift_cap) } else { 0.0 };
+                let drho = if interior {
+                    ((c.rho0 - rho_star) / c.rho0).clamp(-c.drift_cap, c.drift_cap)
+                } else {
+                    0.0
+                };
                 let src = c.alpha * drho * inv_dt2 + (1.0 - c.alpha) * div * inv_dt;
-                *pn = if rho_num < c.rho_fs || sc <= 0.0 { 0.0 } else { ((scp - src) / sc).max(0.0) };
+                *pn = if rho_num < c.rho_fs || sc <= 0.0 {
+                    0.0
+                } else {
+                    ((scp - src) / sc).max(0.0)
+                };
             });
         std::mem::swap(&mut self.p, &mut self.p_new);
     }
@@ -714,14 +843,18 @@ impl Solver {
     fn wall_pressure(&mut self) {
         let (p, wf) = (&self.p, &self.nl.wf);
         let (wsum, wbody) = (&self.wsum, &self.wbody);
-        self.wp.par_iter_mut().enumerate().with_min_len(128).for_each(|(k, wp)| {
-            if wsum[k] > 0.0 {
-                let spw: f64 = wf.of(k).iter().map(|nb| p[nb.j as usize] * nb.w()).sum();
-                *wp = ((spw + wbody[k]) / wsum[k]).max(0.0);
-            } else {
-                *wp = 0.0;
-            }
-        });
+        self.wp
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(128)
+            .for_each(|(k, wp)| {
+                if wsum[k] > 0.0 {
+                    let spw: f64 = wf.of(k).iter().map(|nb| p[nb.j as usize] * nb.w()).sum();
+                    *wp = ((spw + wbody[k]) / wsum[k]).max(0.0);
+                } else {
+                    *wp = 0.0;
+                }
+            });
     }
 
     /// D10 velocity correction with the symmetric pressure gradient (D3); per-particle force of
@@ -769,7 +902,7 @@ impl Solver {
     }
 
     /// D10 position update, D15 reflection, D13 forces, stability guard.
-    fn finish(&mut self, dt: f64, a: BaseAccel) -> Result<(), String> {
+    fn finish(&mut self, dt: f64, a: BaseAccel) -> Result<(), (bool, String)> {
         let c = &self.cfg;
         let (l, hh) = (c.length, c.height);
         let (mut dpx, mut dpz) = (0.0, 0.0);
@@ -781,8 +914,9 @@ impl Solver {
             let mut zn = self.z[i] + 0.5 * dt * (self.w[i] + wn);
             let (mut un, mut wn) = (un, wn);
             if !(xn.is_finite() && zn.is_finite() && un.is_finite() && wn.is_finite()) {
-                return Err(format!(
-                    "non-finite state of fluid particle {i} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged"
+                return Err((
+                    false,
+                    format!("non-finite state of fluid particle {i} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged"),
                 ));
             }
             if c.reflection {
@@ -823,22 +957,27 @@ impl Solver {
         }
         let mass = self.total_mass();
         let b = c.breadth;
-        self.force_momentum =
-            Force { fx: -b * (c.m * dpx / dt + mass * a.ax), fz: -b * (c.m * dpz / dt + mass * (a.az + c.g)) };
+        self.force_momentum = Force {
+            fx: -b * (c.m * dpx / dt + mass * a.ax),
+            fz: -b * (c.m * dpz / dt + mass * (a.az + c.g)),
+        };
         let (mut fx, fz) = (self.fwx.iter().sum::<f64>(), self.fwz.iter().sum::<f64>());
         if let Some(s) = &self.screens {
             fx += s.force.iter().sum::<f64>();
         }
-        self.force_walls = Force { fx: b * fx, fz: b * fz };
+        self.force_walls = Force {
+            fx: b * fx,
+            fz: b * fz,
+        };
         let umax = umax2.sqrt();
         if umax > 0.0 && dt > c.cfl * c.h / umax {
-            return Err(format!(
+            return Err((true, format!(
                 "time-step limit violated: dt = {dt:.3e} s > {} h / u_max = {:.3e} s; fluid particle {worst} at (x, z) = ({:.4}, {:.4}) m moves at {umax:.3} m/s. Reduce dt or the excitation.",
                 c.cfl,
                 c.cfl * c.h / umax,
                 self.x[worst],
                 self.z[worst]
-            ));
+            )));
         }
         Ok(())
     }

@@ -25,7 +25,12 @@ const MAGIC: &[u8; 8] = b"TLDSTAT2";
 impl Solver {
     /// Capture the dynamic state.
     pub fn state(&self) -> SolverState {
-        let f = [self.force_momentum.fx, self.force_momentum.fz, self.force_walls.fx, self.force_walls.fz];
+        let f = [
+            self.force_momentum.fx,
+            self.force_momentum.fz,
+            self.force_walls.fx,
+            self.force_walls.fz,
+        ];
         SolverState {
             time: self.time,
             steps: self.steps,
@@ -43,7 +48,36 @@ impl Solver {
                 self.candidate_positions().0,
                 self.candidate_positions().1,
             ],
-            screen_prev: self.screens.as_ref().map_or(Vec::new(), |s| s.u_prev.clone()),
+            screen_prev: self
+                .screens
+                .as_ref()
+                .map_or(Vec::new(), |s| s.u_prev.clone()),
+        }
+    }
+
+    /// Capture the dynamic state into `st`, reusing its buffers (no allocation once sized).
+    pub(crate) fn state_into(&self, st: &mut SolverState) {
+        st.time = self.time;
+        st.steps = self.steps;
+        st.reflections = self.reflections;
+        st.have_prev = self.screens.as_ref().is_some_and(|s| s.have_prev);
+        st.forces = [
+            self.force_momentum.fx,
+            self.force_momentum.fz,
+            self.force_walls.fx,
+            self.force_walls.fz,
+        ];
+        let (xc, zc) = self.nl_candidate_positions();
+        let srcs: [&[f64]; 9] = [
+            &self.x, &self.z, &self.u, &self.w, &self.p, &self.xs, &self.zs, xc, zc,
+        ];
+        for (dst, src) in st.arrays.iter_mut().zip(srcs) {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        match &self.screens {
+            Some(s) => st.screen_prev.clone_from(&s.u_prev),
+            None => st.screen_prev.clear(),
         }
     }
 
@@ -51,17 +85,29 @@ impl Solver {
     pub fn set_state(&mut self, st: &SolverState) -> Result<(), String> {
         let n = self.x.len();
         if st.arrays.iter().any(|a| a.len() != n) {
-            return Err(format!("state holds {} particles, this solver has {n}", st.arrays[0].len()));
+            return Err(format!(
+                "state holds {} particles, this solver has {n}",
+                st.arrays[0].len()
+            ));
         }
         let ns = self.screens.as_ref().map_or(0, |s| s.u_prev.len());
         if st.screen_prev.len() != ns {
-            return Err(format!("state holds {} screen ghosts, this solver has {ns}", st.screen_prev.len()));
+            return Err(format!(
+                "state holds {} screen ghosts, this solver has {ns}",
+                st.screen_prev.len()
+            ));
         }
         self.time = st.time;
         self.steps = st.steps;
         self.reflections = st.reflections;
-        self.force_momentum = Force { fx: st.forces[0], fz: st.forces[1] };
-        self.force_walls = Force { fx: st.forces[2], fz: st.forces[3] };
+        self.force_momentum = Force {
+            fx: st.forces[0],
+            fz: st.forces[1],
+        };
+        self.force_walls = Force {
+            fx: st.forces[2],
+            fz: st.forces[3],
+        };
         let [x, z, u, w, p, xs, zs, xc, zc] = &st.arrays;
         self.x.copy_from_slice(x);
         self.z.copy_from_slice(z);
@@ -90,11 +136,22 @@ impl SolverState {
         let n = self.arrays[0].len();
         let mut out = Vec::with_capacity(64 + 8 * (9 * n + self.screen_prev.len()));
         out.extend_from_slice(MAGIC);
-        for v in [n as u64, self.screen_prev.len() as u64, self.steps, self.reflections, self.have_prev as u64] {
+        for v in [
+            n as u64,
+            self.screen_prev.len() as u64,
+            self.steps,
+            self.reflections,
+            self.have_prev as u64,
+        ] {
             out.extend_from_slice(&v.to_le_bytes());
         }
         out.extend_from_slice(&self.time.to_le_bytes());
-        for v in self.forces.iter().chain(self.arrays.iter().flatten()).chain(&self.screen_prev) {
+        for v in self
+            .forces
+            .iter()
+            .chain(self.arrays.iter().flatten())
+            .chain(&self.screen_prev)
+        {
             out.extend_from_slice(&v.to_le_bytes());
         }
         out
@@ -109,14 +166,42 @@ impl SolverState {
         let (n, ns) = (word(0) as usize, word(1) as usize);
         let expect = 56 + 8 * (4 + 9 * n + ns);
         if bytes.len() != expect {
-            return Err(format!("state size {} bytes, expected {expect} for {n} particles", bytes.len()));
+            return Err(format!(
+                "state size {} bytes, expected {expect} for {n} particles",
+                bytes.len()
+            ));
         }
-        let mut vals = bytes[48..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap()));
+        let mut vals = bytes[48..]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()));
         let time = vals.next().unwrap();
-        let forces = [vals.next().unwrap(), vals.next().unwrap(), vals.next().unwrap(), vals.next().unwrap()];
+        let forces = [
+            vals.next().unwrap(),
+            vals.next().unwrap(),
+            vals.next().unwrap(),
+            vals.next().unwrap(),
+        ];
         let mut take = |k: usize| -> Vec<f64> { (&mut vals).take(k).collect() };
-        let arrays = [take(n), take(n), take(n), take(n), take(n), take(n), take(n), take(n), take(n)];
+        let arrays = [
+            take(n),
+            take(n),
+            take(n),
+            take(n),
+            take(n),
+            take(n),
+            take(n),
+            take(n),
+            take(n),
+        ];
         let screen_prev = take(ns);
-        Ok(SolverState { time, steps: word(2), reflections: word(3), have_prev: word(4) != 0, forces, arrays, screen_prev })
+        Ok(SolverState {
+            time,
+            steps: word(2),
+            reflections: word(3),
+            have_prev: word(4) != 0,
+            forces,
+            arrays,
+            screen_prev,
+        })
     }
 }

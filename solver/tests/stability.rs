@@ -25,17 +25,28 @@ fn hard_run(sc: &Scene, duration: f64, accel: impl Fn(f64) -> BaseAccel) -> (Sol
     let mut s = Solver::new(sc).unwrap();
     let dt = s.dt();
     let weight = s.liquid_mass() * sc.liquid.g;
-    let (mut sfz, mut n, mut ke_max, mut z_max, mut inside_min) = (0.0, 0.0, 0.0f64, 0.0f64, 1.0f64);
+    let (mut sfz, mut n, mut ke_max, mut z_max, mut inside_min) =
+        (0.0, 0.0, 0.0f64, 0.0f64, 1.0f64);
     while s.time() < duration - 0.5 * dt {
         let a = accel(s.time());
-        s.step(dt, a).unwrap_or_else(|e| panic!("hard case failed: {e}"));
+        s.step(dt, a)
+            .unwrap_or_else(|e| panic!("hard case failed: {e}"));
         sfz += s.force().fz;
         n += 1.0;
         ke_max = ke_max.max(s.kinetic_energy());
         z_max = z_max.max(s.positions().1.iter().copied().fold(0.0, f64::max));
         inside_min = inside_min.min(s.fluid_inside());
     }
-    (s, Report { mean_fz: sfz / n, weight, ke_max, z_max, inside_min })
+    (
+        s,
+        Report {
+            mean_fz: sfz / n,
+            weight,
+            ke_max,
+            z_max,
+            inside_min,
+        },
+    )
 }
 
 /// The checks common to every hard case; `ke_bound` is the kinetic-energy ceiling in J.
@@ -45,15 +56,30 @@ fn check(name: &str, sc: &Scene, s: &Solver, r: &Report, ke_bound: f64) {
         "{name}: mean Fz = {:.2} N (weight {:.2} N), max KE = {:.3} J (bound {ke_bound:.2}), max z = {:.4} m, min fluid_inside = {:.4}, reflections = {}",
         r.mean_fz, r.weight, r.ke_max, r.z_max, r.inside_min, s.reflections()
     );
-    assert!(x.iter().chain(z).all(|v| v.is_finite()), "{name}: non-finite state");
-    assert!(r.ke_max < ke_bound, "{name}: kinetic energy {} exceeds {ke_bound}", r.ke_max);
+    assert!(
+        x.iter().chain(z).all(|v| v.is_finite()),
+        "{name}: non-finite state"
+    );
+    assert!(
+        r.ke_max < ke_bound,
+        "{name}: kinetic energy {} exceeds {ke_bound}",
+        r.ke_max
+    );
     if sc.containment.reflection {
-        assert_eq!(r.inside_min, 1.0, "{name}: particles left the tank despite reflection");
+        assert_eq!(
+            r.inside_min, 1.0,
+            "{name}: particles left the tank despite reflection"
+        );
     }
     if sc.tank.ceiling {
         assert!(r.z_max <= sc.tank.height, "{name}: surface above the lid");
     }
-    assert!((r.mean_fz + r.weight).abs() < 0.02 * r.weight, "{name}: mean Fz {} vs weight {}", r.mean_fz, r.weight);
+    assert!(
+        (r.mean_fz + r.weight).abs() < 0.02 * r.weight,
+        "{name}: mean Fz {} vs weight {}",
+        r.mean_fz,
+        r.weight
+    );
 }
 
 /// Kinetic energy of the whole liquid moving at the long-wave speed sqrt(g h), 1/2 m_w g h (J):
@@ -63,7 +89,10 @@ fn long_wave_energy(sc: &Scene, s: &Solver) -> f64 {
 }
 
 fn sine_displacement(x0: f64, w: f64) -> impl Fn(f64) -> BaseAccel {
-    move |t| BaseAccel { ax: -x0 * w * w * (w * t).sin(), az: 0.0 }
+    move |t| BaseAccel {
+        ax: -x0 * w * w * (w * t).sin(),
+        az: 0.0,
+    }
 }
 
 /// Ceiling impact: lid at G/h = 0.1 above the surface, resonant X0/L = 0.02.
@@ -115,7 +144,10 @@ fn vertical_parametric_excitation() {
     sc.numerics.dp = 0.01;
     let w = omega1(&sc);
     let amp = 0.3 * sc.liquid.g;
-    let (s, r) = hard_run(&sc, 12.0 * PI / w, move |t| BaseAccel { ax: 0.0, az: amp * (2.0 * w * t).sin() });
+    let (s, r) = hard_run(&sc, 12.0 * PI / w, move |t| BaseAccel {
+        ax: 0.0,
+        az: amp * (2.0 * w * t).sin(),
+    });
     let bound = long_wave_energy(&sc, &s);
     check("parametric az = 0.3 g sin(2 w1 t)", &sc, &s, &r, bound);
 }
@@ -138,11 +170,24 @@ fn dam_break_against_far_wall() {
         let (s, r) = hard_run(&sc, 2.0, |_| BaseAccel::default());
         // potential energy released bounds the kinetic energy
         let bound = s.liquid_mass() * sc.liquid.g * sc.tank.depth;
-        let name = if reflection { "dam break (reflection)" } else { "dam break (no reflection)" };
+        let name = if reflection {
+            "dam break (reflection)"
+        } else {
+            "dam break (no reflection)"
+        };
         let (x, z) = s.positions();
         assert!(x.iter().chain(z).all(|v| v.is_finite()));
-        assert!(r.ke_max < bound, "{name}: KE {} above the released potential energy {bound}", r.ke_max);
-        println!("{name}: min fluid_inside = {:.4}, reflections = {}, max KE {:.2} J (bound {bound:.2})", r.inside_min, s.reflections(), r.ke_max);
+        assert!(
+            r.ke_max < bound,
+            "{name}: KE {} above the released potential energy {bound}",
+            r.ke_max
+        );
+        println!(
+            "{name}: min fluid_inside = {:.4}, reflections = {}, max KE {:.2} J (bound {bound:.2})",
+            r.inside_min,
+            s.reflections(),
+            r.ke_max
+        );
         if reflection {
             assert_eq!(r.inside_min, 1.0);
         }
@@ -168,14 +213,60 @@ fn over_large_dt_is_reported() {
     let mut error = None;
     while s.time() < 20.0 {
         let t = s.time();
-        if let Err(e) = s.step(1.2e-3, BaseAccel { ax: -x0 * w * w * (w * t).sin() * 4.0, az: 0.0 }) {
+        if let Err(e) = s.step(
+            1.2e-3,
+            BaseAccel {
+                ax: -x0 * w * w * (w * t).sin() * 4.0,
+                az: 0.0,
+            },
+        ) {
             error = Some(e);
             break;
         }
     }
     let e = error.expect("the step guard must report the violation");
     println!("guard: {e}");
-    assert!(e.message.contains("time-step limit") || e.message.contains("non-finite"), "{e}");
+    assert!(
+        e.message.contains("time-step limit") || e.message.contains("non-finite"),
+        "{e}"
+    );
     let (x, z) = s.positions();
-    assert!(x.iter().chain(z).all(|v| v.is_finite()), "the state must stay finite when the guard trips");
+    assert!(
+        x.iter().chain(z).all(|v| v.is_finite()),
+        "the state must stay finite when the guard trips"
+    );
+}
+
+/// `advance` (the FMU's doStep) halves its internal step when a splash breaks the time-step
+/// limit instead of failing: the run that trips the guard with fixed steps goes through.
+#[test]
+fn advance_refines_the_step_at_the_limit() {
+    let mut sc = Scene::default();
+    sc.numerics.dp = 0.014;
+    sc.numerics.dt = 1.2e-3;
+    let mut s = Solver::new(&sc).unwrap();
+    let w = omega1(&sc);
+    let x0 = 0.05 * sc.tank.length;
+    while s.time() < 2.0 {
+        let t = s.time();
+        s.advance(
+            1.2e-3,
+            BaseAccel {
+                ax: -x0 * w * w * (w * t).sin() * 4.0,
+                az: 0.0,
+            },
+        )
+        .unwrap_or_else(|e| panic!("advance must refine instead of failing: {e}"));
+    }
+    println!(
+        "refinements: {} (time-step limit events absorbed by halving the step)",
+        s.refinements()
+    );
+    assert!(
+        s.refinements() > 0,
+        "the case was chosen to trip the limit at the full step"
+    );
+    let (x, z) = s.positions();
+    assert!(x.iter().chain(z).all(|v| v.is_finite()));
+    assert_eq!(s.fluid_inside(), 1.0);
 }
