@@ -10,7 +10,12 @@ fn omega1(l: f64, h: f64, g: f64) -> f64 {
 }
 
 /// Advance in steps of `dt` to `t_end`, calling `each(solver)` after every step.
-fn run_to(s: &mut Solver, t_end: f64, accel: impl Fn(f64) -> BaseAccel, mut each: impl FnMut(&Solver)) {
+fn run_to(
+    s: &mut Solver,
+    t_end: f64,
+    accel: impl Fn(f64) -> BaseAccel,
+    mut each: impl FnMut(&Solver),
+) {
     let dt = s.dt();
     while s.time() < t_end - 0.5 * dt {
         let a = accel(s.time());
@@ -60,14 +65,23 @@ fn v1_hydrostatic_tank(h_dp: f64) {
         run_to(&mut s, 10.0, rest, |_| {});
         let (x, z) = s.positions();
         let (rho, g, h) = (sc.liquid.rho, sc.liquid.g, sc.tank.depth);
-        let err: f64 = z.iter().zip(s.pressures()).map(|(z, p)| (p - rho * g * (h - z)).abs()).sum::<f64>()
+        let err: f64 = z
+            .iter()
+            .zip(s.pressures())
+            .map(|(z, p)| (p - rho * g * (h - z)).abs())
+            .sum::<f64>()
             / (z.len() as f64 * rho * g * h);
-        let d: Vec<f64> = (0..x.len()).map(|i| ((x[i] - x0[i]).powi(2) + (z[i] - z0[i]).powi(2)).sqrt()).collect();
+        let d: Vec<f64> = (0..x.len())
+            .map(|i| ((x[i] - x0[i]).powi(2) + (z[i] - z0[i]).powi(2)).sqrt())
+            .collect();
         let max = d.iter().copied().fold(0.0, f64::max);
         let mean = d.iter().sum::<f64>() / d.len() as f64;
         println!("V1 h/dp = {h_dp}: mean |P - rho g (h - y)| / (rho g h) = {err:.4}, displacement mean {:.3} dp, max {:.3} dp", mean / 0.01, max / 0.01);
         assert!(err < 0.03, "h/dp = {h_dp}: pressure error {err}");
-        assert!(mean < 0.5 * 0.01, "h/dp = {h_dp}: mean displacement {mean} m");
+        assert!(
+            mean < 0.5 * 0.01,
+            "h/dp = {h_dp}: mean displacement {mean} m"
+        );
         assert_eq!(s.fluid_inside(), 1.0);
     }
 }
@@ -89,7 +103,9 @@ fn reference(name: &str) -> Vec<(f64, f64)> {
 }
 
 fn interp(table: &[(f64, f64)], x: f64) -> f64 {
-    let k = table.partition_point(|p| p.0 <= x).clamp(1, table.len() - 1);
+    let k = table
+        .partition_point(|p| p.0 <= x)
+        .clamp(1, table.len() - 1);
     let (a, b) = (table[k - 1], table[k]);
     a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
 }
@@ -120,14 +136,28 @@ fn v2_dam_break_surge_front() {
         run_to(&mut s, t_of(big_t), rest, |_| {});
         let (x, z) = s.positions();
         // front: the furthest fluid particle near the floor (as PySPH's dam-break post-processing)
-        let front = x.iter().zip(z).filter(|(_, z)| **z < 3.0 * 0.005).map(|(x, _)| *x).fold(0.0, f64::max);
+        let front = x
+            .iter()
+            .zip(z)
+            .filter(|(_, z)| **z < 3.0 * 0.005)
+            .map(|(x, _)| *x)
+            .fold(0.0, f64::max);
         let zf = front / a;
         let zref = interp(&front_ref, big_t);
         let rel = (zf - zref).abs() / zref;
-        println!("V2 T = {big_t:.2}: Z = {zf:.3} (M&M {zref:.3}, {:.1} %)", 100.0 * rel);
+        println!(
+            "V2 T = {big_t:.2}: Z = {zf:.3} (M&M {zref:.3}, {:.1} %)",
+            100.0 * rel
+        );
         worst = worst.max(rel);
         checked += 1;
-        let top = x.iter().zip(z).filter(|(x, _)| **x < 0.01).map(|(_, z)| *z).fold(0.0, f64::max) + 0.0025;
+        let top = x
+            .iter()
+            .zip(z)
+            .filter(|(x, _)| **x < 0.01)
+            .map(|(_, z)| *z)
+            .fold(0.0, f64::max)
+            + 0.0025;
         let tau = s.time() * (g / a).sqrt();
         column.push((tau, top / (2.0 * a), interp(&column_ref, tau.max(0.56))));
     }
@@ -137,9 +167,15 @@ fn v2_dam_break_surge_front() {
         println!("V2 tau = {tau:.2}: residual column H = {hh:.3} (M&M {href:.3})");
     }
     // residual column height decreases monotonically and follows the measured trend
-    assert!(column.windows(2).all(|w| w[1].1 <= w[0].1 + 0.02), "residual column must fall: {column:?}");
+    assert!(
+        column.windows(2).all(|w| w[1].1 <= w[0].1 + 0.02),
+        "residual column must fall: {column:?}"
+    );
     let last = column.last().unwrap();
-    assert!(column.iter().all(|c| (c.1 - c.2).abs() < 0.05), "residual column vs M&M: {column:?}");
+    assert!(
+        column.iter().all(|c| (c.1 - c.2).abs() < 0.05),
+        "residual column vs M&M: {column:?}"
+    );
 }
 
 /// Period of the first mode after a half-sine pulse: up-crossings of eta(0.05 L) - eta(0.95 L),
@@ -159,7 +195,14 @@ fn free_sloshing_period(l: f64, h: f64, dp: f64, cycles: f64) -> (f64, f64) {
     let tp = 2.0 * t_lin;
     let t0 = 1.0;
     let amp = 0.004 * sc.liquid.g;
-    let pulse = move |t: f64| BaseAccel { ax: if t > t0 && t < t0 + tp { amp * (w1 * (t - t0)).sin() } else { 0.0 }, az: 0.0 };
+    let pulse = move |t: f64| BaseAccel {
+        ax: if t > t0 && t < t0 + tp {
+            amp * (w1 * (t - t0)).sin()
+        } else {
+            0.0
+        },
+        az: 0.0,
+    };
     let mut s = Solver::new(&sc).unwrap();
     let mut eta = Vec::new();
     let mut k = 0;
@@ -174,12 +217,24 @@ fn free_sloshing_period(l: f64, h: f64, dp: f64, cycles: f64) -> (f64, f64) {
     // periodogram peak of the (mean-removed) signal on a fine frequency grid around w1
     let mean = eta.iter().map(|e| e.1).sum::<f64>() / eta.len() as f64;
     let power = |w: f64| {
-        let (c, s) = eta.iter().fold((0.0, 0.0), |(c, s), e| (c + (e.1 - mean) * (w * e.0).cos(), s + (e.1 - mean) * (w * e.0).sin()));
+        let (c, s) = eta.iter().fold((0.0, 0.0), |(c, s), e| {
+            (
+                c + (e.1 - mean) * (w * e.0).cos(),
+                s + (e.1 - mean) * (w * e.0).sin(),
+            )
+        });
         c * c + s * s
     };
-    let best = (0..=1200).map(|k| w1 * (0.7 + 0.0005 * k as f64)).max_by(|a, b| power(*a).partial_cmp(&power(*b)).unwrap()).unwrap();
+    let best = (0..=1200)
+        .map(|k| w1 * (0.7 + 0.0005 * k as f64))
+        .max_by(|a, b| power(*a).partial_cmp(&power(*b)).unwrap())
+        .unwrap();
     let amplitude = eta.iter().map(|e| (e.1 - mean).abs()).fold(0.0, f64::max) / 2.0;
-    println!("V3 h/L = {:.3}: dp = {dp} m, wall amplitude {:.1} mm", h / l, 1e3 * amplitude);
+    println!(
+        "V3 h/L = {:.3}: dp = {dp} m, wall amplitude {:.1} mm",
+        h / l,
+        1e3 * amplitude
+    );
     (2.0 * PI / best, t_lin)
 }
 
@@ -191,11 +246,19 @@ fn v3_free_sloshing_frequency() {
     for (l, h, dp) in [(0.966, 0.119, 0.01), (0.4, 0.1, 0.01)] {
         let (period, theory) = free_sloshing_period(l, h, dp, 6.0);
         let err = (period - theory) / theory;
-        println!("V3 h/L = {:.3}: period {period:.4} s vs eq. 2.24 {theory:.4} s ({:+.2} %)", h / l, 100.0 * err);
+        println!(
+            "V3 h/L = {:.3}: period {period:.4} s vs eq. 2.24 {theory:.4} s ({:+.2} %)",
+            h / l,
+            100.0 * err
+        );
         errs.push((h / l, err));
     }
     for (hl, err) in errs {
-        assert!(err.abs() < 0.02, "h/L = {hl}: period error {:.2} %", 100.0 * err);
+        assert!(
+            err.abs() < 0.02,
+            "h/L = {hl}: period error {:.2} %",
+            100.0 * err
+        );
     }
 }
 
@@ -230,7 +293,10 @@ fn v4_weight_and_rigid_liquid_limit() {
     let mut s = Solver::new(&sc).unwrap();
     let period = 2.0 * PI / w;
     let (mut sxy, mut sxx) = (0.0, 0.0);
-    let accel = move |t: f64| BaseAccel { ax: amp * (w * t).sin(), az: 0.0 };
+    let accel = move |t: f64| BaseAccel {
+        ax: amp * (w * t).sin(),
+        az: 0.0,
+    };
     run_to(&mut s, 2.0 * period, accel, |s| {
         let t = s.time();
         if t > period {
@@ -260,11 +326,22 @@ fn lid_resonant_containment() {
     let mut s = Solver::new(&sc).unwrap();
     let hh = sc.tank.height;
     let mut zmax: f64 = 0.0;
-    run_to(&mut s, 30.0, |t| BaseAccel { ax: -x0 * w1 * w1 * (w1 * t).sin(), az: 0.0 }, |s| {
-        zmax = zmax.max(s.positions().1.iter().copied().fold(0.0, f64::max));
-    });
+    run_to(
+        &mut s,
+        30.0,
+        |t| BaseAccel {
+            ax: -x0 * w1 * w1 * (w1 * t).sin(),
+            az: 0.0,
+        },
+        |s| {
+            zmax = zmax.max(s.positions().1.iter().copied().fold(0.0, f64::max));
+        },
+    );
     let (x, z) = s.positions();
-    println!("Lid: highest particle {zmax:.4} m (lid at {hh:.4} m), reflections {}", s.reflections());
+    println!(
+        "Lid: highest particle {zmax:.4} m (lid at {hh:.4} m), reflections {}",
+        s.reflections()
+    );
     assert!(zmax <= hh, "a particle reached {zmax} above the lid {hh}");
     assert!(x.iter().chain(z).all(|v| v.is_finite()));
     assert!(x.iter().all(|x| (0.0..=l).contains(x)) && z.iter().all(|z| *z >= 0.0));
@@ -286,7 +363,10 @@ fn density_option_drift() {
         let l = sc.tank.length;
         let bottom = |s: &Solver| {
             let (wx, wz, wp) = s.walls();
-            let v: Vec<f64> = (0..wx.len()).filter(|&k| wz[k] < 0.0 && wz[k] > -0.01 && wx[k] > 0.0 && wx[k] < l).map(|k| wp[k]).collect();
+            let v: Vec<f64> = (0..wx.len())
+                .filter(|&k| wz[k] < 0.0 && wz[k] > -0.01 && wx[k] > 0.0 && wx[k] < l)
+                .map(|k| wp[k])
+                .collect();
             v.iter().sum::<f64>() / v.len() as f64
         };
         let (mut early, mut late, mut late2, mut ne, mut nl) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -308,9 +388,19 @@ fn density_option_drift() {
     }
     // Both drift far less than 1 %; the default is chosen for its pressure noise (README, D6).
     let default = Scene::default().numerics.density;
-    let (d_default, d_other) = if default == DensityOption::Summation { (drift[0], drift[1]) } else { (drift[1], drift[0]) };
-    assert!(d_default.0 < 0.005 && d_other.0 < 0.01, "drift too large: {drift:?}");
-    assert!(d_default.1 < d_other.1, "the default ({default:?}) must be the quieter option: {drift:?}");
+    let (d_default, d_other) = if default == DensityOption::Summation {
+        (drift[0], drift[1])
+    } else {
+        (drift[1], drift[0])
+    };
+    assert!(
+        d_default.0 < 0.005 && d_other.0 < 0.01,
+        "drift too large: {drift:?}"
+    );
+    assert!(
+        d_default.1 < d_other.1,
+        "the default ({default:?}) must be the quieter option: {drift:?}"
+    );
 }
 
 /// A screen with Cl = 0 gives results identical to no screen; a screen-free scene has no ghosts.
@@ -320,12 +410,20 @@ fn zero_loss_screen_equals_no_screen() {
     base.numerics.dp = 0.014;
     base.numerics.dt = 1.0e-3;
     let mut with = base.clone();
-    with.screens = vec![Screen { x: 0.5, cl: 0.0, cm: 0.0, area: 0.0 }];
+    with.screens = vec![Screen {
+        x: 0.5,
+        cl: 0.0,
+        cm: 0.0,
+        area: 0.0,
+    }];
     let mut a = Solver::new(&base).unwrap();
     let mut b = Solver::new(&with).unwrap();
     assert_eq!(a.n_screen(), 0);
     assert!(b.n_screen() > 0);
-    let acc = |t: f64| BaseAccel { ax: 0.5 * (3.4 * t).sin(), az: 0.0 };
+    let acc = |t: f64| BaseAccel {
+        ax: 0.5 * (3.4 * t).sin(),
+        az: 0.0,
+    };
     run_to(&mut a, 1.0, acc, |_| {});
     run_to(&mut b, 1.0, acc, |_| {});
     assert_eq!(a.positions(), b.positions());
@@ -339,7 +437,10 @@ fn reproducible_and_state_replay() {
     let mut sc = Scene::t3_with_screens();
     sc.numerics.dp = 0.014;
     sc.numerics.dt = 1.0e-3;
-    let acc = |t: f64| BaseAccel { ax: 0.8 * (3.4 * t).sin(), az: 0.1 * (6.8 * t).sin() };
+    let acc = |t: f64| BaseAccel {
+        ax: 0.8 * (3.4 * t).sin(),
+        az: 0.1 * (6.8 * t).sin(),
+    };
     let mut a = Solver::new(&sc).unwrap();
     run_to(&mut a, 0.5, acc, |_| {});
     let st = a.state();
@@ -350,7 +451,8 @@ fn reproducible_and_state_replay() {
     assert_eq!(a.positions(), b.positions());
     assert_eq!(a.force(), b.force());
     let mut c = Solver::new(&sc).unwrap();
-    c.set_state(&tld_solver::SolverState::from_bytes(&bytes).unwrap()).unwrap();
+    c.set_state(&tld_solver::SolverState::from_bytes(&bytes).unwrap())
+        .unwrap();
     run_to(&mut c, 1.0, acc, |_| {});
     assert_eq!(a.positions(), c.positions());
     assert_eq!(a.force(), c.force());
@@ -368,17 +470,30 @@ fn tank_force_methods_agree() {
     let x0 = 0.005 * l;
     let mut s = Solver::new(&sc).unwrap();
     let (mut fm, mut fw) = (Vec::new(), Vec::new());
-    run_to(&mut s, 6.0, |t| BaseAccel { ax: -x0 * w1 * w1 * (w1 * t).sin(), az: 0.0 }, |s| {
-        fm.push(s.force_momentum().fx);
-        fw.push(s.force_walls().fx);
-    });
+    run_to(
+        &mut s,
+        6.0,
+        |t| BaseAccel {
+            ax: -x0 * w1 * w1 * (w1 * t).sin(),
+            az: 0.0,
+        },
+        |s| {
+            fm.push(s.force_momentum().fx);
+            fw.push(s.force_walls().fx);
+        },
+    );
     // moving average over 0.1 s (200 steps), compared on the last 3 s
-    let smooth = |v: &[f64]| -> Vec<f64> { v.windows(200).map(|w| w.iter().sum::<f64>() / 200.0).collect() };
+    let smooth = |v: &[f64]| -> Vec<f64> {
+        v.windows(200)
+            .map(|w| w.iter().sum::<f64>() / 200.0)
+            .collect()
+    };
     let (a, b) = (smooth(&fm), smooth(&fw));
     let n = a.len();
     let tail = n / 2..n;
     let rms = (tail.clone().map(|k| a[k] * a[k]).sum::<f64>() / tail.len() as f64).sqrt();
-    let diff = (tail.clone().map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() / tail.len() as f64).sqrt();
+    let diff =
+        (tail.clone().map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() / tail.len() as f64).sqrt();
     println!("D13: filtered Fx rms {rms:.3} N, rms difference walls vs momentum {diff:.4} N");
     assert!(rms > 1.0, "sloshing force too small to compare: {rms}");
     assert!(diff < 0.03 * rms, "D13 methods differ: {diff} vs rms {rms}");
@@ -392,7 +507,15 @@ fn stability_guard_reports() {
     sc.numerics.dp = 0.014;
     sc.numerics.dt = 1.0e-3;
     let mut s = Solver::new(&sc).unwrap();
-    let e = s.step(1.0e-3, BaseAccel { ax: f64::NAN, az: 0.0 }).unwrap_err();
+    let e = s
+        .step(
+            1.0e-3,
+            BaseAccel {
+                ax: f64::NAN,
+                az: 0.0,
+            },
+        )
+        .unwrap_err();
     assert!(e.message.contains("non-finite"), "{e}");
     // a huge acceleration drives the particles far beyond 0.1 h / dt within a few steps
     let mut err = None;
@@ -403,7 +526,10 @@ fn stability_guard_reports() {
         }
     }
     let e = err.expect("the time-step guard must trip");
-    assert!(e.message.contains("time-step limit") || e.message.contains("non-finite"), "{e}");
+    assert!(
+        e.message.contains("time-step limit") || e.message.contains("non-finite"),
+        "{e}"
+    );
     println!("guard: {e}");
     let mut bad = Scene::default();
     bad.numerics.dt = 0.01;
