@@ -69,6 +69,9 @@ enum Cmd {
         duration: f64,
         /// Scene file (default: T3 with screens at 0.4 L and 0.6 L, the FMU default).
         scene: Option<PathBuf>,
+        /// Instead: the cost of each effect on/off (DESIGN §4), wall-s per simulated s, 2 threads.
+        #[arg(long)]
+        effects: bool,
     },
     /// Main job: package the FMU, couple the thesis's 'Random' SDOF structure (Table 3.1) to the T3 TLD through it under sigma_F = 165 N band-limited white noise; prints RMS/peak, zeta_eff (eq. 5.11), wall time; writes out/demo/history.csv, maf.csv, history.svg.
     Demo {
@@ -181,7 +184,11 @@ fn main() {
                 study::accuracy(&dp, &dt, &out)
             }
         }
-        Cmd::Bench { duration, scene } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
+        Cmd::Bench { duration, effects: true, .. } => {
+            println!("{:<80} {:>8}", "T3 effect (resonant X0/L = 0.005, 2 threads)", "wall-s/s");
+            bench::effects(duration).map(|_| ())
+        }
+        Cmd::Bench { duration, scene, .. } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
             println!("T3 benchmark: {} fluid particles, dt = {} s, resonant X0/L = 0.005", tld_solver::Solver::new(&s).map_err(|e| e.to_string())?.n_fluid(), s.numerics.dt);
             println!("{:>8} {:>22} {:>20}", "threads", "wall-s per simulated s", "particle-steps/s");
             for threads in [1, 2] {
