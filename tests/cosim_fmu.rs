@@ -57,7 +57,7 @@ fn failed_steps_are_rolled_back_and_substepped() {
     // Square wave ±4 m/s², 0.8 s half period: violent run-up at the walls. Both instances run until
     // 50 steps after the strict one failed.
     let ax = |k: usize| {
-        if ((k as f64 * h) / 0.8) as usize % 2 == 0 {
+        if (((k as f64 * h) / 0.8) as usize).is_multiple_of(2) {
             4.0
         } else {
             -4.0
