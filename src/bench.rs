@@ -20,12 +20,21 @@ pub fn measure(scene: &Scene, duration: f64, x0_l: f64) -> Result<BenchResult, S
 
 /// As [`measure`], with a vertical acceleration `az_amp` sin(2 w1 t) (m/s2) and, if
 /// `read_probes`, the wave heights read after every step (an FMU host reading eta each step).
-pub fn measure_with(scene: &Scene, duration: f64, x0_l: f64, az_amp: f64, read_probes: bool) -> Result<BenchResult, String> {
+pub fn measure_with(
+    scene: &Scene,
+    duration: f64,
+    x0_l: f64,
+    az_amp: f64,
+    read_probes: bool,
+) -> Result<BenchResult, String> {
     let mut s = Solver::new(scene).map_err(|e| e.to_string())?;
     let t = &scene.tank;
     let w1 = (PI * scene.liquid.g / t.length * (PI * t.depth / t.length).tanh()).sqrt();
     let x0 = x0_l * t.length;
-    let accel = |time: f64| BaseAccel { ax: -x0 * w1 * w1 * (w1 * time).sin(), az: az_amp * (2.0 * w1 * time).sin() };
+    let accel = |time: f64| BaseAccel {
+        ax: -x0 * w1 * w1 * (w1 * time).sin(),
+        az: az_amp * (2.0 * w1 * time).sin(),
+    };
     let dt = s.dt();
     while s.time() < 0.2 {
         let a = accel(s.time());
@@ -44,12 +53,19 @@ pub fn measure_with(scene: &Scene, duration: f64, x0_l: f64, az_amp: f64, read_p
     std::hint::black_box(sink);
     let wall = t0.elapsed().as_secs_f64();
     let steps = (s.steps() - n0) as f64;
-    Ok(BenchResult { wall_per_sim: wall / (s.time() - tsim0), particle_steps_per_s: steps * s.n_fluid() as f64 / wall })
+    Ok(BenchResult {
+        wall_per_sim: wall / (s.time() - tsim0),
+        particle_steps_per_s: steps * s.n_fluid() as f64 / wall,
+    })
 }
 
 /// Run `f` inside a rayon pool of `threads` threads.
 pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool").install(f)
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+        .install(f)
 }
 
 /// The cost of each effect (DESIGN §4): wall-s per simulated s of T3 with the effect on and off,
@@ -73,11 +89,26 @@ pub fn effects(duration: f64) -> Result<Vec<(String, f64)>, String> {
     let mut no_probes = base.clone();
     no_probes.probes.x.clear();
     let cases: Vec<(&str, Scene, f64, bool)> = vec![
-        ("clean tank (no screens, open top, nu = 1e-6, reflection, q_b = 1, probes not read)", base.clone(), 0.0, false),
+        (
+            "clean tank (no screens, open top, nu = 1e-6, reflection, q_b = 1, probes not read)",
+            base.clone(),
+            0.0,
+            false,
+        ),
         ("+ 2 screens (Cl = 2.16)", with_screens, 0.0, false),
-        ("+ 2 screens with Cl = 0 (present, zero)", zero_screens, 0.0, false),
+        (
+            "+ 2 screens with Cl = 0 (present, zero)",
+            zero_screens,
+            0.0,
+            false,
+        ),
         ("+ lid (G/h = 0.2)", lid, 0.0, false),
-        ("+ vertical excitation az = 0.1 g sin(2 w1 t)", base.clone(), 0.981, false),
+        (
+            "+ vertical excitation az = 0.1 g sin(2 w1 t)",
+            base.clone(),
+            0.981,
+            false,
+        ),
         ("nu = 0 (viscous sum off)", inviscid, 0.0, false),
         ("+ 3 probes read every step", base.clone(), 0.0, true),
         ("no probes at all", no_probes, 0.0, false),

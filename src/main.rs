@@ -50,7 +50,11 @@ enum Cmd {
     /// Accuracy–cost study (DESIGN §7): dp x dt grid on T3 — (a) free-sloshing period vs eq. 2.24, (b) a resonant sweep point vs the finest run, (c) SDOF–TLD RMS displacement vs the finest run; appends to OUT/accuracy-cost.csv, writes a markdown table and a Pareto plot (error vs wall-s per simulated s).
     Study {
         /// Particle spacings (m), comma separated.
-        #[arg(long, value_delimiter = ',', default_value = "0.014,0.01,0.007,0.005,0.0035")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "0.014,0.01,0.007,0.005,0.0035"
+        )]
         dp: Vec<f64>,
         /// Time steps (s), comma separated.
         #[arg(long, value_delimiter = ',', default_value = "0.001,0.0005,0.00025")]
@@ -170,42 +174,119 @@ fn load_scene(path: &Option<PathBuf>, default: Scene) -> Result<Scene, String> {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.cmd {
-        Cmd::Run { scene, duration, out, output_dt, snapshots } => {
-            load_scene(&scene, Scene::default()).and_then(|s| run::run(&s, duration, &out, output_dt, snapshots))
-        }
+        Cmd::Run {
+            scene,
+            duration,
+            out,
+            output_dt,
+            snapshots,
+        } => load_scene(&scene, Scene::default())
+            .and_then(|s| run::run(&s, duration, &out, output_dt, snapshots)),
         Cmd::Fmu { out } => {
             let out = out.unwrap_or_else(|| TunedLiquidDamper::package::target_dir().join("fmu"));
             TunedLiquidDamper::package_fmu(&out).map(|p| println!("wrote {}", p.display()))
         }
-        Cmd::Study { dp, dt, out, report_only } => {
+        Cmd::Study {
+            dp,
+            dt,
+            out,
+            report_only,
+        } => {
             if report_only {
                 study::report(&out.join("accuracy-cost.csv"), &out)
             } else {
                 study::accuracy(&dp, &dt, &out)
             }
         }
-        Cmd::Bench { duration, effects: true, .. } => {
-            println!("{:<80} {:>8}", "T3 effect (resonant X0/L = 0.005, 2 threads)", "wall-s/s");
+        Cmd::Bench {
+            duration,
+            effects: true,
+            ..
+        } => {
+            println!(
+                "{:<80} {:>8}",
+                "T3 effect (resonant X0/L = 0.005, 2 threads)", "wall-s/s"
+            );
             bench::effects(duration).map(|_| ())
         }
-        Cmd::Bench { duration, scene, .. } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
-            println!("T3 benchmark: {} fluid particles, dt = {} s, resonant X0/L = 0.005", tld_solver::Solver::new(&s).map_err(|e| e.to_string())?.n_fluid(), s.numerics.dt);
-            println!("{:>8} {:>22} {:>20}", "threads", "wall-s per simulated s", "particle-steps/s");
+        Cmd::Bench {
+            duration, scene, ..
+        } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
+            println!(
+                "T3 benchmark: {} fluid particles, dt = {} s, resonant X0/L = 0.005",
+                tld_solver::Solver::new(&s)
+                    .map_err(|e| e.to_string())?
+                    .n_fluid(),
+                s.numerics.dt
+            );
+            println!(
+                "{:>8} {:>22} {:>20}",
+                "threads", "wall-s per simulated s", "particle-steps/s"
+            );
             for threads in [1, 2] {
                 let r = bench::with_threads(threads, || bench::measure(&s, duration, 0.005))?;
-                println!("{threads:>8} {:>22.3} {:>20.3e}", r.wall_per_sim, r.particle_steps_per_s);
+                println!(
+                    "{threads:>8} {:>22.3} {:>20.3e}",
+                    r.wall_per_sim, r.particle_steps_per_s
+                );
             }
             Ok(())
         }),
-        Cmd::Demo { duration, step, sigma, seed, preset, skip, out } => {
-            demo::demo(&demo::DemoOptions { duration, comm_step: step, sigma, seed, preset, skip, out })
-        }
-        Cmd::Cosim { scene, rebuild } => cosim_cmd::cosim(&scene, rebuild),
-        Cmd::Sweep { scene, x0, beta, duration, lowpass, steady, histories, modes, out } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
-            let point = sweep::PointOptions { x0, duration, lowpass: (lowpass > 0.0).then_some(lowpass), steady, ..Default::default() };
-            sweep::cmd_sweep(&s, sweep::SweepCmd { betas: sweep::parse_betas(&beta)?, point, out, histories, modes })
+        Cmd::Demo {
+            duration,
+            step,
+            sigma,
+            seed,
+            preset,
+            skip,
+            out,
+        } => demo::demo(&demo::DemoOptions {
+            duration,
+            comm_step: step,
+            sigma,
+            seed,
+            preset,
+            skip,
+            out,
         }),
-        Cmd::Mech { scene, x0, beta, modes, out } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| sweep::cmd_mech(&s, x0, &sweep::parse_betas(&beta)?, modes, &out)),
+        Cmd::Cosim { scene, rebuild } => cosim_cmd::cosim(&scene, rebuild),
+        Cmd::Sweep {
+            scene,
+            x0,
+            beta,
+            duration,
+            lowpass,
+            steady,
+            histories,
+            modes,
+            out,
+        } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
+            let point = sweep::PointOptions {
+                x0,
+                duration,
+                lowpass: (lowpass > 0.0).then_some(lowpass),
+                steady,
+                ..Default::default()
+            };
+            sweep::cmd_sweep(
+                &s,
+                sweep::SweepCmd {
+                    betas: sweep::parse_betas(&beta)?,
+                    point,
+                    out,
+                    histories,
+                    modes,
+                },
+            )
+        }),
+        Cmd::Mech {
+            scene,
+            x0,
+            beta,
+            modes,
+            out,
+        } => load_scene(&scene, Scene::t3_with_screens())
+            .and_then(|s| sweep::cmd_mech(&s, x0, &sweep::parse_betas(&beta)?, modes, &out)),
         Cmd::Compare { a, b } => sweep::cmd_compare(&a, &b),
     };
     if let Err(e) = result {

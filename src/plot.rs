@@ -38,8 +38,16 @@ const COLORS: [RGBColor; 6] = [
 ];
 
 fn range(panel: &Panel) -> (f64, f64, f64, f64) {
-    let pts = panel.series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
-    let pts: Vec<_> = if panel.log_y { pts.filter(|p| p.1 > 0.0).collect() } else { pts.collect() };
+    let pts = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let pts: Vec<_> = if panel.log_y {
+        pts.filter(|p| p.1 > 0.0).collect()
+    } else {
+        pts.collect()
+    };
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for p in &pts {
         x0 = x0.min(p.0);
@@ -64,7 +72,10 @@ fn range(panel: &Panel) -> (f64, f64, f64, f64) {
     (x0, x1, y0, y1)
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, panels: &[Panel]) -> Result<(), String>
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    panels: &[Panel],
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -73,7 +84,10 @@ where
     for (area, panel) in areas.iter().zip(panels) {
         let (x0, x1, y0, y1) = range(panel);
         let mut b = ChartBuilder::on(area);
-        b.caption(panel.title, ("sans-serif", 18)).margin(10).x_label_area_size(35).y_label_area_size(60);
+        b.caption(panel.title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(60);
         macro_rules! body {
             ($chart:expr) => {{
                 let mut chart = $chart;
@@ -85,7 +99,9 @@ where
                     .map_err(|e| e.to_string())?;
                 for (k, s) in panel.series.iter().enumerate() {
                     let c = COLORS[k % COLORS.len()];
-                    let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite() && (!panel.log_y || p.1 > 0.0));
+                    let pts = s.points.iter().copied().filter(|p| {
+                        p.0.is_finite() && p.1.is_finite() && (!panel.log_y || p.1 > 0.0)
+                    });
                     if s.markers {
                         chart
                             .draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))
@@ -109,9 +125,13 @@ where
             }};
         }
         if panel.log_y {
-            body!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| e.to_string())?);
+            body!(b
+                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                .map_err(|e| e.to_string())?);
         } else {
-            body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?);
+            body!(b
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(|e| e.to_string())?);
         }
     }
     root.present().map_err(|e| e.to_string())
@@ -121,7 +141,10 @@ where
 pub fn write(path: &Path, panels: &[Panel]) -> Result<(), String> {
     let h = 300 * panels.len() as u32;
     if path.extension().is_some_and(|e| e == "png") {
-        draw(BitMapBackend::new(path, (1000, h)).into_drawing_area(), panels)
+        draw(
+            BitMapBackend::new(path, (1000, h)).into_drawing_area(),
+            panels,
+        )
     } else {
         draw(SVGBackend::new(path, (1000, h)).into_drawing_area(), panels)
     }

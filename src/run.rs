@@ -20,20 +20,39 @@ pub fn progress(total: f64, what: &str) -> ProgressBar {
 }
 
 /// Run `scene` for its `excitation.duration` (or `duration` if given), writing into `out`.
-pub fn run(scene: &Scene, duration: Option<f64>, out: &Path, output_dt: f64, snapshots: f64) -> Result<(), String> {
+pub fn run(
+    scene: &Scene,
+    duration: Option<f64>,
+    out: &Path,
+    output_dt: f64,
+    snapshots: f64,
+) -> Result<(), String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut solver = Solver::new(scene).map_err(|e| e.to_string())?;
     let ax = SignalFn::new(&scene.excitation.ax)?;
     let az = SignalFn::new(&scene.excitation.az)?;
     let duration = duration.unwrap_or(scene.excitation.duration);
-    if !(duration > 0.0) {
-        return Err("nothing to run: set excitation.duration in the scene or pass --duration".into());
+    if duration.is_nan() || duration <= 0.0 {
+        return Err(
+            "nothing to run: set excitation.duration in the scene or pass --duration".into(),
+        );
     }
     let probes = solver.probe_positions().to_vec();
-    let mut header = vec!["t [s]".to_string(), "ax [m/s2]".into(), "az [m/s2]".into(), "Fx [N]".into(), "Fz [N]".into(), "Fx_walls [N]".into(), "Fz_walls [N]".into()];
+    let mut header = vec![
+        "t [s]".to_string(),
+        "ax [m/s2]".into(),
+        "az [m/s2]".into(),
+        "Fx [N]".into(),
+        "Fz [N]".into(),
+        "Fx_walls [N]".into(),
+        "Fz_walls [N]".into(),
+    ];
     header.extend(probes.iter().map(|x| format!("eta@{x:.4}m [m]")));
     header.push("fluid_inside [1]".into());
-    let mut table = Table { header, rows: Vec::new() };
+    let mut table = Table {
+        header,
+        rows: Vec::new(),
+    };
     let dt = solver.dt();
     let per_out = (output_dt / dt).round().max(1.0) as u64;
     let pb = progress(duration, "run");
@@ -42,7 +61,10 @@ pub fn run(scene: &Scene, duration: Option<f64>, out: &Path, output_dt: f64, sna
     let nsteps = (duration / dt).round() as u64;
     for k in 0..nsteps {
         let t = solver.time();
-        let a = BaseAccel { ax: ax.at(t), az: az.at(t) };
+        let a = BaseAccel {
+            ax: ax.at(t),
+            az: az.at(t),
+        };
         solver.step(dt, a).map_err(|e| e.to_string())?;
         if (k + 1) % per_out == 0 {
             let (f, fw) = (solver.force(), solver.force_walls());
@@ -53,7 +75,10 @@ pub fn run(scene: &Scene, duration: Option<f64>, out: &Path, output_dt: f64, sna
             pb.set_position((solver.time() * 1000.0) as u64);
         }
         if snapshots > 0.0 && solver.time() + 1e-12 >= next_snap {
-            write_snapshot(&solver, &out.join(format!("particles_{:08.3}.csv", solver.time())))?;
+            write_snapshot(
+                &solver,
+                &out.join(format!("particles_{:08.3}.csv", solver.time())),
+            )?;
             next_snap += snapshots;
         }
     }
@@ -66,7 +91,11 @@ pub fn run(scene: &Scene, duration: Option<f64>, out: &Path, output_dt: f64, sna
         x_label: "t [s]",
         y_label: "F [N]",
         log_y: false,
-        series: vec![Series { label: "Fx", points: table.points(3), markers: false }],
+        series: vec![Series {
+            label: "Fx",
+            points: table.points(3),
+            markers: false,
+        }],
     }];
     if np > 0 {
         panels.push(Panel {
@@ -74,7 +103,13 @@ pub fn run(scene: &Scene, duration: Option<f64>, out: &Path, output_dt: f64, sna
             x_label: "t [s]",
             y_label: "eta [m]",
             log_y: false,
-            series: (0..np).map(|k| Series { label: ["probe 1", "probe 2", "probe 3", "probe 4", "probe 5"][k.min(4)], points: table.points(7 + k), markers: false }).collect(),
+            series: (0..np)
+                .map(|k| Series {
+                    label: ["probe 1", "probe 2", "probe 3", "probe 4", "probe 5"][k.min(4)],
+                    points: table.points(7 + k),
+                    markers: false,
+                })
+                .collect(),
         });
     }
     plot::write(&out.join("history.svg"), &panels)?;

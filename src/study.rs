@@ -20,7 +20,9 @@ pub struct SolverTld(pub Solver);
 
 impl TldModel for SolverTld {
     fn step(&mut self, dt: f64, ax: f64, az: f64) -> Result<TldOutput, String> {
-        self.0.advance(dt, BaseAccel { ax, az }).map_err(|e| e.to_string())?;
+        self.0
+            .advance(dt, BaseAccel { ax, az })
+            .map_err(|e| e.to_string())?;
         Ok(self.output())
     }
     fn initial_output(&mut self) -> Result<TldOutput, String> {
@@ -33,7 +35,11 @@ impl SolverTld {
         let f = self.0.force();
         let e = self.0.probe_elevations();
         let g = |k: usize| e.get(k).copied().unwrap_or(0.0);
-        TldOutput { fx: f.fx, fz: f.fz, eta: [g(0), g(1), g(2)] }
+        TldOutput {
+            fx: f.fx,
+            fz: f.fz,
+            eta: [g(0), g(1), g(2)],
+        }
     }
 }
 
@@ -86,8 +92,13 @@ fn case_period(dp: f64, dt: f64) -> Result<(f64, f64, f64), String> {
     let clock = Instant::now();
     while s.time() < end {
         let t = s.time();
-        let ax = if t > t0 && t < t0 + tp { amp * (w1 * (t - t0)).sin() } else { 0.0 };
-        s.step(dt, BaseAccel { ax, az: 0.0 }).map_err(|e| e.to_string())?;
+        let ax = if t > t0 && t < t0 + tp {
+            amp * (w1 * (t - t0)).sin()
+        } else {
+            0.0
+        };
+        s.step(dt, BaseAccel { ax, az: 0.0 })
+            .map_err(|e| e.to_string())?;
         if s.time() > start && s.steps() % 4 == 0 {
             let e = s.probe_elevations();
             sig.push((s.time(), e[0] - e[1]));
@@ -96,10 +107,18 @@ fn case_period(dp: f64, dt: f64) -> Result<(f64, f64, f64), String> {
     let wall = clock.elapsed().as_secs_f64();
     let mean = sig.iter().map(|e| e.1).sum::<f64>() / sig.len() as f64;
     let power = |w: f64| {
-        let (c, sn) = sig.iter().fold((0.0, 0.0), |(c, sn), e| (c + (e.1 - mean) * (w * e.0).cos(), sn + (e.1 - mean) * (w * e.0).sin()));
+        let (c, sn) = sig.iter().fold((0.0, 0.0), |(c, sn), e| {
+            (
+                c + (e.1 - mean) * (w * e.0).cos(),
+                sn + (e.1 - mean) * (w * e.0).sin(),
+            )
+        });
         c * c + sn * sn
     };
-    let best = (0..=1200).map(|k| w1 * (0.7 + 0.0005 * k as f64)).max_by(|a, b| power(*a).total_cmp(&power(*b))).unwrap_or(w1);
+    let best = (0..=1200)
+        .map(|k| w1 * (0.7 + 0.0005 * k as f64))
+        .max_by(|a, b| power(*a).total_cmp(&power(*b)))
+        .unwrap_or(w1);
     Ok((w1 / best - 1.0, wall, s.time()))
 }
 
@@ -116,7 +135,14 @@ fn case_sweep_point(dp: f64, dt: f64) -> Result<(f64, f64, f64, f64), String> {
     let clock = Instant::now();
     while s.time() < end {
         let t = s.time();
-        s.step(dt, BaseAccel { ax: -x0 * w * w * (w * t).sin(), az: 0.0 }).map_err(|e| e.to_string())?;
+        s.step(
+            dt,
+            BaseAccel {
+                ax: -x0 * w * w * (w * t).sin(),
+                az: 0.0,
+            },
+        )
+        .map_err(|e| e.to_string())?;
         if s.time() > end - 5.0 * period && s.steps() % 4 == 0 {
             emax = emax.max(s.probe_elevations()[0].abs());
             fmax = fmax.max(s.force().fx.abs());
@@ -145,7 +171,15 @@ pub fn point(dp: f64, dt: f64) -> Result<Point, String> {
     let (period_err, wa, ta) = case_period(dp, dt)?;
     let (eta_amp, force_amp, wb, tb) = case_sweep_point(dp, dt)?;
     let (sdof_rms, wc, tc) = case_sdof(dp, dt)?;
-    Ok(Point { dp, dt, period_err, eta_amp, force_amp, sdof_rms, cost: (wa + wb + wc) / (ta + tb + tc) })
+    Ok(Point {
+        dp,
+        dt,
+        period_err,
+        eta_amp,
+        force_amp,
+        sdof_rms,
+        cost: (wa + wb + wc) / (ta + tb + tc),
+    })
 }
 
 /// The study over `dps` x `dts`, appending rows to `out/accuracy-cost.csv`; invalid combinations
@@ -154,7 +188,11 @@ pub fn accuracy(dps: &[f64], dts: &[f64], out: &Path) -> Result<(), String> {
     std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
     let csv = out.join("accuracy-cost.csv");
     let fresh = !csv.exists();
-    let mut f = std::fs::OpenOptions::new().create(true).append(true).open(&csv).map_err(|e| e.to_string())?;
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&csv)
+        .map_err(|e| e.to_string())?;
     if fresh {
         writeln!(f, "dp [m],dt [s],period error [1],eta amplitude [m],Fx amplitude [N],SDOF rms X [m],wall-s per simulated s").map_err(|e| e.to_string())?;
     }
@@ -173,8 +211,12 @@ pub fn accuracy(dps: &[f64], dts: &[f64], out: &Path) -> Result<(), String> {
                 p.sdof_rms,
                 p.cost
             );
-            writeln!(f, "{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.4}", p.dp, p.dt, p.period_err, p.eta_amp, p.force_amp, p.sdof_rms, p.cost)
-                .map_err(|e| e.to_string())?;
+            writeln!(
+                f,
+                "{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.4}",
+                p.dp, p.dt, p.period_err, p.eta_amp, p.force_amp, p.sdof_rms, p.cost
+            )
+            .map_err(|e| e.to_string())?;
             f.flush().map_err(|e| e.to_string())?;
         }
     }
@@ -185,8 +227,16 @@ pub fn accuracy(dps: &[f64], dts: &[f64], out: &Path) -> Result<(), String> {
 /// finest run present (smallest dp, then smallest dt).
 pub fn report(csv: &Path, out: &Path) -> Result<(), String> {
     let text = std::fs::read_to_string(csv).map_err(|e| e.to_string())?;
-    let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect()).filter(|r: &Vec<f64>| r.len() == 7).collect();
-    let Some(finest) = rows.iter().min_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1]))) else {
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
+        .filter(|r: &Vec<f64>| r.len() == 7)
+        .collect();
+    let Some(finest) = rows
+        .iter()
+        .min_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])))
+    else {
         return Err("no rows in the study CSV".into());
     };
     let mut md = String::from("| dp [mm] | dt [ms] | (a) period error vs eq. 2.24 | (b) eta amplitude vs finest | (b) Fx amplitude vs finest | (c) SDOF rms X vs finest | wall-s per simulated s |\n|---|---|---|---|---|---|---|\n");
@@ -195,7 +245,16 @@ pub fn report(csv: &Path, out: &Path) -> Result<(), String> {
         let eb = r[3] / finest[3] - 1.0;
         let fb = r[4] / finest[4] - 1.0;
         let ec = r[5] / finest[5] - 1.0;
-        md += &format!("| {:.1} | {:.2} | {:+.2} % | {:+.1} % | {:+.1} % | {:+.1} % | {:.2} |\n", 1e3 * r[0], 1e3 * r[1], 100.0 * r[2], 100.0 * eb, 100.0 * fb, 100.0 * ec, r[6]);
+        md += &format!(
+            "| {:.1} | {:.2} | {:+.2} % | {:+.1} % | {:+.1} % | {:+.1} % | {:.2} |\n",
+            1e3 * r[0],
+            1e3 * r[1],
+            100.0 * r[2],
+            100.0 * eb,
+            100.0 * fb,
+            100.0 * ec,
+            r[6]
+        );
         pts[0].push((r[6], 100.0 * r[2].abs()));
         pts[1].push((r[6], 100.0 * eb.abs()));
         pts[2].push((r[6], 100.0 * ec.abs()));
@@ -209,9 +268,21 @@ pub fn report(csv: &Path, out: &Path) -> Result<(), String> {
             y_label: "|error| [%]",
             log_y: false,
             series: vec![
-                Series { label: "(a) period vs eq. 2.24", points: pts[0].clone(), markers: true },
-                Series { label: "(b) wave height vs finest", points: pts[1].clone(), markers: true },
-                Series { label: "(c) SDOF rms vs finest", points: pts[2].clone(), markers: true },
+                Series {
+                    label: "(a) period vs eq. 2.24",
+                    points: pts[0].clone(),
+                    markers: true,
+                },
+                Series {
+                    label: "(b) wave height vs finest",
+                    points: pts[1].clone(),
+                    markers: true,
+                },
+                Series {
+                    label: "(c) SDOF rms vs finest",
+                    points: pts[2].clone(),
+                    markers: true,
+                },
             ],
         }],
     )

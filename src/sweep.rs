@@ -530,7 +530,10 @@ pub fn cmd_sweep(scene: &Scene, mut c: SweepCmd) -> Result<(), String> {
             println!("E (eq. 2.28) SPH vs mechanical model, {name}: {e:.4} ({n} points)");
         }
     }
-    println!("wrote {}/sweep.csv, mech.csv, sweep.svg, sweep.png", c.out.display());
+    println!(
+        "wrote {}/sweep.csv, mech.csv, sweep.svg, sweep.png",
+        c.out.display()
+    );
     Ok(())
 }
 

@@ -15,7 +15,10 @@ pub struct Table {
 impl Table {
     /// Empty table with the given headers.
     pub fn new(header: &[&str]) -> Table {
-        Table { header: header.iter().map(|s| s.to_string()).collect(), rows: Vec::new() }
+        Table {
+            header: header.iter().map(|s| s.to_string()).collect(),
+            rows: Vec::new(),
+        }
     }
 
     /// Append one row.
@@ -31,7 +34,9 @@ impl Table {
 
     /// Write as CSV.
     pub fn write(&self, path: &Path) -> Result<(), String> {
-        let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?);
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?,
+        );
         let io = |e: std::io::Error| format!("{}: {e}", path.display());
         writeln!(f, "{}", self.header.join(",")).map_err(io)?;
         for r in &self.rows {

@@ -70,23 +70,60 @@ check! {
 
 #[test]
 fn callback_struct_layout_matches_the_header() {
-    assert_eq!(size_of::<Fmi2CallbackFunctions>(), size_of::<sys::fmi2CallbackFunctions>());
-    assert_eq!(align_of::<Fmi2CallbackFunctions>(), align_of::<sys::fmi2CallbackFunctions>());
-    assert_eq!(offset_of!(Fmi2CallbackFunctions, logger), offset_of!(sys::fmi2CallbackFunctions, logger));
-    assert_eq!(offset_of!(Fmi2CallbackFunctions, allocate_memory), offset_of!(sys::fmi2CallbackFunctions, allocateMemory));
-    assert_eq!(offset_of!(Fmi2CallbackFunctions, free_memory), offset_of!(sys::fmi2CallbackFunctions, freeMemory));
-    assert_eq!(offset_of!(Fmi2CallbackFunctions, step_finished), offset_of!(sys::fmi2CallbackFunctions, stepFinished));
-    assert_eq!(offset_of!(Fmi2CallbackFunctions, component_environment), offset_of!(sys::fmi2CallbackFunctions, componentEnvironment));
-    let _: sys::fmi2CallbackLogger = None::<unsafe extern "C" fn(*mut std::ffi::c_void, *const std::ffi::c_char, u32, *const std::ffi::c_char, *const std::ffi::c_char, ...)>;
+    assert_eq!(
+        size_of::<Fmi2CallbackFunctions>(),
+        size_of::<sys::fmi2CallbackFunctions>()
+    );
+    assert_eq!(
+        align_of::<Fmi2CallbackFunctions>(),
+        align_of::<sys::fmi2CallbackFunctions>()
+    );
+    assert_eq!(
+        offset_of!(Fmi2CallbackFunctions, logger),
+        offset_of!(sys::fmi2CallbackFunctions, logger)
+    );
+    assert_eq!(
+        offset_of!(Fmi2CallbackFunctions, allocate_memory),
+        offset_of!(sys::fmi2CallbackFunctions, allocateMemory)
+    );
+    assert_eq!(
+        offset_of!(Fmi2CallbackFunctions, free_memory),
+        offset_of!(sys::fmi2CallbackFunctions, freeMemory)
+    );
+    assert_eq!(
+        offset_of!(Fmi2CallbackFunctions, step_finished),
+        offset_of!(sys::fmi2CallbackFunctions, stepFinished)
+    );
+    assert_eq!(
+        offset_of!(Fmi2CallbackFunctions, component_environment),
+        offset_of!(sys::fmi2CallbackFunctions, componentEnvironment)
+    );
+    let _: sys::fmi2CallbackLogger = None::<
+        unsafe extern "C" fn(
+            *mut std::ffi::c_void,
+            *const std::ffi::c_char,
+            u32,
+            *const std::ffi::c_char,
+            *const std::ffi::c_char,
+            ...
+        ),
+    >;
 }
 
 #[test]
 fn shared_library_exports_all_34_functions() {
     let lib = unsafe { libloading::Library::new(fmu_support::library()) }.expect("dlopen");
     for name in NAMES.iter().chain(&["fmi2Instantiate"]) {
-        let sym: Result<libloading::Symbol<unsafe extern "C" fn()>, _> = unsafe { lib.get(name.as_bytes()) };
+        let sym: Result<libloading::Symbol<unsafe extern "C" fn()>, _> =
+            unsafe { lib.get(name.as_bytes()) };
         assert!(sym.is_ok(), "{name} not exported");
     }
-    let version: libloading::Symbol<unsafe extern "C" fn() -> *const std::ffi::c_char> = unsafe { lib.get(b"fmi2GetVersion") }.unwrap();
-    assert_eq!(unsafe { std::ffi::CStr::from_ptr(version()) }.to_str().unwrap(), "2.0");
+    let version: libloading::Symbol<unsafe extern "C" fn() -> *const std::ffi::c_char> =
+        unsafe { lib.get(b"fmi2GetVersion") }.unwrap();
+    assert_eq!(
+        unsafe { std::ffi::CStr::from_ptr(version()) }
+            .to_str()
+            .unwrap(),
+        "2.0"
+    );
 }

@@ -18,7 +18,13 @@ struct Host {
 impl Host {
     fn load() -> Host {
         let import: Fmi2Import = fmi::import::from_path(fmu_support::fmu()).expect("import FMU");
-        let vr = import.model_description().model_variables.variables.iter().map(|v| (v.name.clone(), v.value_reference)).collect();
+        let vr = import
+            .model_description()
+            .model_variables
+            .variables
+            .iter()
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect();
         Host { import, vr }
     }
 
@@ -28,7 +34,10 @@ impl Host {
 
     /// Instantiate and initialise with coarse numerics (plus extra Real parameters).
     fn instance(&self, name: &str, extra: &[(&str, f64)]) -> InstanceCS {
-        let mut i = self.import.instantiate_cs(name, false, true).expect("instantiate");
+        let mut i = self
+            .import
+            .instantiate_cs(name, false, true)
+            .expect("instantiate");
         self.init(&mut i, extra);
         i
     }
@@ -45,7 +54,17 @@ impl Host {
     }
 
     fn outputs(&self, i: &mut InstanceCS) -> [f64; 6] {
-        let vrs: Vec<u32> = ["Fx", "Fz", "eta_left", "eta_center", "eta_right", "fluid_inside"].iter().map(|n| self.vr(n)).collect();
+        let vrs: Vec<u32> = [
+            "Fx",
+            "Fz",
+            "eta_left",
+            "eta_center",
+            "eta_right",
+            "fluid_inside",
+        ]
+        .iter()
+        .map(|n| self.vr(n))
+        .collect();
         let mut out = [0.0; 6];
         i.get_real(&vrs, &mut out).expect("get outputs");
         out
@@ -76,8 +95,15 @@ fn two_seconds_at_rest_keep_the_weight() {
     let weight = -1000.0 * 9.81 * 0.119 * 0.966 * 0.966;
     let o = host.outputs(&mut i);
     assert_eq!(o[0], 0.0, "Fx at t = 0");
-    assert!((o[1] / weight - 1.0).abs() < 1e-3, "Fz at t = 0: {} vs {weight}", o[1]);
-    assert!(o[2..5].iter().all(|e| e.abs() < 2e-3), "etas at t = 0: {o:?}");
+    assert!(
+        (o[1] / weight - 1.0).abs() < 1e-3,
+        "Fz at t = 0: {} vs {weight}",
+        o[1]
+    );
+    assert!(
+        o[2..5].iter().all(|e| e.abs() < 2e-3),
+        "etas at t = 0: {o:?}"
+    );
     assert_eq!(o[5], 1.0);
     let h = 0.01;
     let mut sum = 0.0;
@@ -89,7 +115,10 @@ fn two_seconds_at_rest_keep_the_weight() {
         sum += o[1];
     }
     let mean = sum / n as f64;
-    assert!((mean / weight - 1.0).abs() < 0.01, "mean Fz over 2 s = {mean} N, weight {weight} N");
+    assert!(
+        (mean / weight - 1.0).abs() < 0.01,
+        "mean Fz over 2 s = {mean} N, weight {weight} N"
+    );
     let o = host.outputs(&mut i);
     assert_eq!(o[5], 1.0, "fluid left the tank at rest");
     i.terminate().expect("terminate");
@@ -105,7 +134,10 @@ fn get_set_state_replays_bit_identically() {
     i.set_fmu_state(&s).ok().expect("set state");
     let again = host.drive(&mut i, 0.1, 10, 0.01);
     assert_eq!(bits(&first), bits(&again));
-    assert!(first.iter().any(|o| o[0] != 0.0), "the sine drive should move the liquid");
+    assert!(
+        first.iter().any(|o| o[0] != 0.0),
+        "the sine drive should move the liquid"
+    );
 }
 
 #[test]
@@ -146,7 +178,8 @@ fn reset_returns_to_the_start() {
     let mut dp = [0.0];
     i.get_real(&[host.vr("dp")], &mut dp).unwrap();
     assert_eq!(dp[0], 0.007);
-    i.set_real(&[host.vr("dp"), host.vr("dt")], &[0.014, 1.0e-3]).unwrap();
+    i.set_real(&[host.vr("dp"), host.vr("dt")], &[0.014, 1.0e-3])
+        .unwrap();
     i.exit_initialization_mode().unwrap();
     assert_eq!(bits(&[at_start]), bits(&[host.outputs(&mut i)]));
     let run2 = host.drive(&mut i, 0.0, 5, 0.01);
@@ -172,25 +205,55 @@ fn two_instances_are_independent() {
     }
     assert_eq!(bits(&alone), bits(&rec));
     let ob = host.outputs(&mut b);
-    assert!(ob[0] > 0.0, "b, pushed by ax < 0, should see Fx > 0: {ob:?}");
+    assert!(
+        ob[0] > 0.0,
+        "b, pushed by ax < 0, should see Fx > 0: {ob:?}"
+    );
 }
 
 #[test]
 fn wrong_call_order_and_bad_values_are_rejected() {
     let host = Host::load();
-    let mut i = host.import.instantiate_cs("order", false, true).expect("instantiate");
-    assert!(i.do_step(0.0, 0.01, true).is_err(), "doStep before initialization");
+    let mut i = host
+        .import
+        .instantiate_cs("order", false, true)
+        .expect("instantiate");
+    assert!(
+        i.do_step(0.0, 0.01, true).is_err(),
+        "doStep before initialization"
+    );
     assert!(i.exit_initialization_mode().is_err(), "exit before enter");
     let mut x = [0.0];
-    assert!(i.get_real(&[host.vr("Fx")], &mut x).is_err(), "get in instantiated mode");
+    assert!(
+        i.get_real(&[host.vr("Fx")], &mut x).is_err(),
+        "get in instantiated mode"
+    );
     host.init(&mut i, &[]);
     assert!(i.enter_initialization_mode().is_err(), "enter twice");
-    assert!(i.set_real(&[host.vr("dp")], &[0.01]).is_err(), "fixed parameter after init");
-    assert!(i.set_real(&[host.vr("Fx")], &[1.0]).is_err(), "setting an output");
-    assert!(i.set_real(&[host.vr("ax")], &[f64::NAN]).is_err(), "NaN input");
-    assert!(i.set_real(&[host.vr("az")], &[f64::INFINITY]).is_err(), "Inf input");
-    assert!(i.set_real(&[999], &[1.0]).is_err(), "unknown value reference");
-    assert!(i.do_step(0.5, 0.01, true).is_err(), "communication point discontinuity");
+    assert!(
+        i.set_real(&[host.vr("dp")], &[0.01]).is_err(),
+        "fixed parameter after init"
+    );
+    assert!(
+        i.set_real(&[host.vr("Fx")], &[1.0]).is_err(),
+        "setting an output"
+    );
+    assert!(
+        i.set_real(&[host.vr("ax")], &[f64::NAN]).is_err(),
+        "NaN input"
+    );
+    assert!(
+        i.set_real(&[host.vr("az")], &[f64::INFINITY]).is_err(),
+        "Inf input"
+    );
+    assert!(
+        i.set_real(&[999], &[1.0]).is_err(),
+        "unknown value reference"
+    );
+    assert!(
+        i.do_step(0.5, 0.01, true).is_err(),
+        "communication point discontinuity"
+    );
     assert!(i.do_step(0.0, 0.0, true).is_err(), "zero step");
     assert!(i.do_step(0.0, -0.01, true).is_err(), "negative step");
     // The instance is still usable, with variable step sizes.
@@ -199,21 +262,29 @@ fn wrong_call_order_and_bad_values_are_rejected() {
     i.do_step(0.0125, 0.02, true).expect("larger step");
     assert!(host.outputs(&mut i).iter().all(|x| x.is_finite()));
     i.terminate().expect("terminate");
-    assert!(i.do_step(0.0325, 0.01, true).is_err(), "doStep after terminate");
+    assert!(
+        i.do_step(0.0325, 0.01, true).is_err(),
+        "doStep after terminate"
+    );
     i.reset().expect("reset after terminate");
 }
 
 #[test]
 fn invalid_parameters_fail_at_exit_initialization() {
     let host = Host::load();
-    let mut i = host.import.instantiate_cs("bad", false, true).expect("instantiate");
+    let mut i = host
+        .import
+        .instantiate_cs("bad", false, true)
+        .expect("instantiate");
     i.setup_experiment(None, 0.0, None).unwrap();
     i.enter_initialization_mode().unwrap();
-    i.set_real(&[host.vr("dp"), host.vr("h")], &[-0.01, 0.5]).unwrap();
+    i.set_real(&[host.vr("dp"), host.vr("h")], &[-0.01, 0.5])
+        .unwrap();
     i.set_boolean(&[host.vr("ceiling")], &[1]).unwrap();
     assert!(i.exit_initialization_mode().is_err());
     assert!(i.do_step(0.0, 0.01, true).is_err());
     i.reset().expect("reset after the error");
     host.init(&mut i, &[]);
-    i.do_step(0.0, 0.01, true).expect("works after reset with valid parameters");
+    i.do_step(0.0, 0.01, true)
+        .expect("works after reset with valid parameters");
 }

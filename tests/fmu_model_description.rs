@@ -6,7 +6,10 @@ use TunedLiquidDamper::package::checked_in_files;
 
 #[test]
 fn checked_in_model_description_is_current() {
-    for (path, generated) in checked_in_files().into_iter().filter(|(p, _)| p.extension().is_some_and(|e| e == "xml")) {
+    for (path, generated) in checked_in_files()
+        .into_iter()
+        .filter(|(p, _)| p.extension().is_some_and(|e| e == "xml"))
+    {
         let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(
             on_disk == generated,
@@ -20,7 +23,8 @@ fn checked_in_model_description_is_current() {
 /// scene, so new solver fields with defaults do not make it stale.
 #[test]
 fn checked_in_default_scene_is_the_fmu_default() {
-    let path = TunedLiquidDamper::package::workspace_root().join("modelDescription/resources/default_scene.toml");
+    let path = TunedLiquidDamper::package::workspace_root()
+        .join("modelDescription/resources/default_scene.toml");
     let scene = tld_solver::Scene::from_file(&path).expect("default scene parses");
     assert!(
         scene == tld_solver::Scene::t3_with_screens(),
@@ -33,12 +37,38 @@ fn checked_in_default_scene_is_the_fmu_default() {
 fn model_description_declares_the_contract() {
     let xml = TunedLiquidDamper::model_description_xml();
     for name in [
-        "ax", "az", "Fx", "Fz", "eta_left", "eta_center", "eta_right", "fluid_inside", "L", "b", "h", "H", "ceiling", "screens", "Cl", "Cm",
-        "dp", "h_dp", "dt", "rho", "nu", "g", "scene", "preset",
+        "ax",
+        "az",
+        "Fx",
+        "Fz",
+        "eta_left",
+        "eta_center",
+        "eta_right",
+        "fluid_inside",
+        "L",
+        "b",
+        "h",
+        "H",
+        "ceiling",
+        "screens",
+        "Cl",
+        "Cm",
+        "dp",
+        "h_dp",
+        "dt",
+        "rho",
+        "nu",
+        "g",
+        "scene",
+        "preset",
     ] {
         assert!(xml.contains(&format!("name=\"{name}\"")), "{name} missing");
     }
-    for flag in ["canGetAndSetFMUstate=\"true\"", "canSerializeFMUstate=\"true\"", "canHandleVariableCommunicationStepSize=\"true\""] {
+    for flag in [
+        "canGetAndSetFMUstate=\"true\"",
+        "canSerializeFMUstate=\"true\"",
+        "canHandleVariableCommunicationStepSize=\"true\"",
+    ] {
         assert!(xml.contains(flag), "{flag} missing");
     }
     // Fx (index 3) and Fz (index 4) depend on ax (1) and az (2).

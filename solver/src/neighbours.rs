@@ -62,6 +62,13 @@ struct SharedMut<T>(*mut T);
 unsafe impl<T> Send for SharedMut<T> {}
 unsafe impl<T> Sync for SharedMut<T> {}
 
+impl<T> SharedMut<T> {
+    /// The pointer (a method, so closures capture the whole Sync wrapper).
+    fn get(&self) -> *mut T {
+        self.0
+    }
+}
+
 /// Uniform grid over a bounding box with counting-sorted particle indices.
 #[derive(Default)]
 struct Grid {
@@ -275,7 +282,6 @@ fn refresh(
         .enumerate()
         .with_min_len(64)
         .for_each(|(i, count)| {
-            let slots = slots;
             let (xi, zi) = (px[i], pz[i]);
             let base = off[i] as usize;
             let mut k = 0usize;
@@ -294,7 +300,7 @@ fn refresh(
                     };
                     // SAFETY: slots base..base + cand.of(i).len() belong to particle i alone, and
                     // k < cand.of(i).len() <= list.nb.len() - base.
-                    unsafe { slots.0.add(base + k).write(nb) };
+                    unsafe { slots.get().add(base + k).write(nb) };
                     k += 1;
                 }
             }
@@ -378,7 +384,8 @@ impl Neighbours {
             .zip(self.xc.iter().zip(&self.zc))
             .any(|((x, z), (xc, zc))| {
                 let (dx, dz) = (x - xc, z - zc);
-                !(dx * dx + dz * dz <= lim2)
+                let d2 = dx * dx + dz * dz;
+                d2 > lim2 || d2.is_nan()
             });
         if moved {
             self.rebuild_candidates(x, z, wx, wz, kernel);

@@ -217,10 +217,11 @@ impl Default for Probes {
 }
 
 /// A time signal for a standalone run (`tld run`). Accelerations in m/s2, displacements in m.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Signal {
     /// Identically zero.
+    #[default]
     Zero,
     /// Acceleration a(t) = amplitude sin(2 pi f t).
     SineAcceleration {
@@ -249,12 +250,6 @@ pub enum Signal {
         /// Path of the CSV file (header lines starting with '#' or non-numeric are skipped).
         path: String,
     },
-}
-
-impl Default for Signal {
-    fn default() -> Self {
-        Signal::Zero
-    }
 }
 
 /// Base excitation of a standalone run: absolute accelerations of the tank (ax along L, az up).
@@ -389,18 +384,19 @@ impl Scene {
 
     /// The T3 tank of the thesis with screens at 0.4 L and 0.6 L (Cl = 2.16): the FMU default.
     pub fn t3_with_screens() -> Scene {
-        let mut s = Scene::default();
-        s.screens = vec![
-            Screen {
-                x: 0.4,
-                ..Screen::default()
-            },
-            Screen {
-                x: 0.6,
-                ..Screen::default()
-            },
-        ];
-        s
+        Scene {
+            screens: vec![
+                Screen {
+                    x: 0.4,
+                    ..Screen::default()
+                },
+                Screen {
+                    x: 0.6,
+                    ..Screen::default()
+                },
+            ],
+            ..Scene::default()
+        }
     }
 
     /// Apply `numerics.preset` (if any) to dp and dt.

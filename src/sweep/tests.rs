@@ -141,15 +141,25 @@ pub(super) fn free_decay(scene: &Scene) -> (Vec<f64>, f64) {
     let mut rec = Vec::new();
     while s.time() < t_end {
         let t = s.time();
-        let ax = if t < t_force { -x0 * w1 * w1 * (w1 * t).sin() } else { 0.0 };
+        let ax = if t < t_force {
+            -x0 * w1 * w1 * (w1 * t).sin()
+        } else {
+            0.0
+        };
         s.step(dt, BaseAccel { ax, az: 0.0 }).unwrap();
         if s.time() > t_force + 0.25 * 2.0 * PI / w1 && s.steps().is_multiple_of(10) {
-            rec.push((s.time(), scale * (s.elevation_at(0.05 * l) - s.elevation_at(0.95 * l))));
+            rec.push((
+                s.time(),
+                scale * (s.elevation_at(0.05 * l) - s.elevation_at(0.95 * l)),
+            ));
         }
     }
     let fs = 1.0 / (10.0 * dt);
     let y = post::lowpass(&rec.iter().map(|r| r.1).collect::<Vec<_>>(), fs, 3.0);
-    let ups: Vec<f64> = (1..y.len()).filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0).map(|i| rec[i - 1].0 + (rec[i].0 - rec[i - 1].0) * -y[i - 1] / (y[i] - y[i - 1])).collect();
+    let ups: Vec<f64> = (1..y.len())
+        .filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0)
+        .map(|i| rec[i - 1].0 + (rec[i].0 - rec[i - 1].0) * -y[i - 1] / (y[i] - y[i - 1]))
+        .collect();
     let period = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
     let w = 2.0 * PI / period;
     let mut amps = Vec::new();
@@ -189,7 +199,12 @@ pub(super) fn mean_zeta_predicted(tank: &RectTank, a0: f64, n: usize, screens: b
     let h = n as f64 * 2.0 * PI / w / steps as f64;
     let mut a = a0;
     for _ in 0..steps {
-        let z = tank.zeta_w(1) + if screens { tank.zeta_eq_sin(a / tank.participation(1)) } else { 0.0 };
+        let z = tank.zeta_w(1)
+            + if screens {
+                tank.zeta_eq_sin(a / tank.participation(1))
+            } else {
+                0.0
+            };
         a -= h * z * w * a;
     }
     (a0 / a).ln() / (2.0 * PI * n as f64)
@@ -206,20 +221,30 @@ fn v5_free_decay_damping_matches_zeta_eq() {
     let tank = tank_model(&t3_draft(false));
     let mut clean = t3_draft(false);
     clean.screens.clear();
-    let cases = [("plain", t3_draft(false)), ("shepard", t3_draft(true)), ("no screens", clean)];
+    let cases = [
+        ("plain", t3_draft(false)),
+        ("shepard", t3_draft(true)),
+        ("no screens", clean),
+    ];
     let out: Vec<(Vec<f64>, f64)> = cases.par_iter().map(|(_, s)| free_decay(s)).collect();
     let t_lin = 2.0 * PI / tank.omega(1);
     let mut ratio = f64::NAN;
     for ((name, sc), (a, p)) in cases.iter().zip(&out) {
         let z = mean_zeta(a);
         let zp = mean_zeta_predicted(&tank, a[0], a.len() - 1, !sc.screens.is_empty());
-        println!("decay {name}: per-cycle amplitude [mm] {:.2?}", a.iter().map(|v| 1e3 * v).collect::<Vec<_>>());
+        println!(
+            "decay {name}: per-cycle amplitude [mm] {:.2?}",
+            a.iter().map(|v| 1e3 * v).collect::<Vec<_>>()
+        );
         println!("decay {name}: mean zeta {z:.4} vs mechanical model {zp:.4} (ratio {:.3}); period {p:.4} s vs eq. 2.24 {t_lin:.4} s ({:+.2} %)", z / zp, 100.0 * (p / t_lin - 1.0));
         if *name == "plain" {
             ratio = z / zp;
         }
     }
-    assert!(ratio > 1.0 / 1.5 && ratio < 1.5, "free-decay damping / mechanical model = {ratio:.3}");
+    assert!(
+        ratio > 1.0 / 1.5 && ratio < 1.5,
+        "free-decay damping / mechanical model = {ratio:.3}"
+    );
 }
 
 /// V6, larger amplitude (T3, X0/L = 0.016 and 0.031 at β = 1.01, thesis §2.4.2): the run is stable,

@@ -10,7 +10,10 @@ use std::sync::OnceLock;
 /// cdylib as a dev-dependency of the root package); built with cargo if missing.
 pub fn library() -> PathBuf {
     let exe = std::env::current_exe().expect("test exe");
-    let profile_dir = exe.parent().and_then(|d| d.parent()).expect("target/<profile>");
+    let profile_dir = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .expect("target/<profile>");
     let lib = profile_dir.join("libTunedLiquidDamper.so");
     if lib.is_file() {
         lib
@@ -24,7 +27,8 @@ pub fn fmu() -> PathBuf {
     static FMU: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     FMU.get_or_init(|| {
         let dir = tempfile::tempdir().expect("tempdir");
-        let path = TunedLiquidDamper::package_fmu_with_library(&library(), dir.path()).expect("package FMU");
+        let path = TunedLiquidDamper::package_fmu_with_library(&library(), dir.path())
+            .expect("package FMU");
         (dir, path)
     })
     .1
