@@ -171,7 +171,6 @@ fn v2_dam_break_surge_front() {
         column.windows(2).all(|w| w[1].1 <= w[0].1 + 0.02),
         "residual column must fall: {column:?}"
     );
-    let last = column.last().unwrap();
     assert!(
         column.iter().all(|c| (c.1 - c.2).abs() < 0.05),
         "residual column vs M&M: {column:?}"
