@@ -43,10 +43,12 @@ fn fmu_importer_reports_errors_with_the_fmu_log() {
     assert!(e.contains("ax"), "{e}");
 }
 
-/// A step that violates the FMU's time-step limit (dt = 1.8 ms at dp = 14 mm under violent shaking) is
-/// rolled back to the last FMU-state checkpoint, replayed and redone in sub-steps.
+/// Violent shaking at a coarse step (dt = 1.8 ms at dp = 14 mm, square wave ±4 m/s²) breaks the
+/// time-step limit of the full step; the FMU's doStep halves its internal step itself
+/// (`Solver::advance`), so even a host without rollback (checkpoints off) runs through, and a
+/// host with checkpoints never needs to roll back. Both give the same numbers.
 #[test]
-fn failed_steps_are_rolled_back_and_substepped() {
+fn violent_steps_are_absorbed_by_the_fmu() {
     let fmu = fmu_support::fmu();
     let (h, n) = (1.8e-3, 1500);
     let p = [("dp", Param::Real(0.014)), ("dt", Param::Real(h))];
@@ -54,8 +56,6 @@ fn failed_steps_are_rolled_back_and_substepped() {
     strict.checkpoint_every = 0;
     let mut tld = FmuTld::load(&fmu, "retry", &p, false).unwrap();
     tld.checkpoint_every = 50;
-    // Square wave ±4 m/s², 0.8 s half period: violent run-up at the walls. Both instances run until
-    // 50 steps after the strict one failed.
     let ax = |k: usize| {
         if (((k as f64 * h) / 0.8) as usize).is_multiple_of(2) {
             4.0
@@ -63,31 +63,18 @@ fn failed_steps_are_rolled_back_and_substepped() {
             -4.0
         }
     };
-    let mut stop = n;
-    let mut strict_err = None;
     for k in 0..n {
-        if k >= stop {
-            break;
-        }
-        if strict_err.is_none() {
-            strict_err = strict.step(h, ax(k), 0.0).err();
-            if strict_err.is_some() {
-                stop = k + 50;
-            }
-        }
-        let o = tld
+        let a = strict
+            .step(h, ax(k), 0.0)
+            .unwrap_or_else(|e| panic!("strict step {k}: {e}"));
+        let b = tld
             .step(h, ax(k), 0.0)
             .unwrap_or_else(|e| panic!("step {k}: {e}"));
-        assert!(o.fx.is_finite());
+        assert!(a.fx.is_finite());
+        assert_eq!(a, b, "step {k}: the same inputs must give the same outputs");
     }
-    let e = strict_err.expect("the strict instance must fail the time-step limit");
-    assert!(e.contains("time-step limit"), "{e}");
-    println!(
-        "strict: {}\nretried steps: {}",
-        e.lines().next().unwrap_or(""),
-        tld.retried_steps()
-    );
-    assert!(tld.retried_steps() > 0);
+    println!("host retries: {}", tld.retried_steps());
+    assert_eq!(tld.retried_steps(), 0);
 }
 
 /// V7 through the FMU: the T3 TLD on the 'Random' structure (Table 3.1, ζ_s = 0.099 %) under
