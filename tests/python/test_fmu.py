@@ -258,7 +258,8 @@ def test_failed_step_reports_and_rolls_back(make_slave, vr):
     init(s, vr)
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
     saved = s.getFMUstate()
-    s.setReal([vr["ax"]], [200.0])  # violently shaken: the time-step guard stops the step
+    # violently shaken: even the halved internal steps of doStep break the time-step limit
+    s.setReal([vr["ax"]], [5000.0])
     with pytest.raises(FMICallException):
         s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
     assert "time-step limit" in s.log.text(), s.log.text()
