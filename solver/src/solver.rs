@@ -311,6 +311,12 @@ impl Solver {
     pub(crate) fn rebuild_neighbours(&mut self, xc: &[f64], zc: &[f64]) {
         self.nl
             .rebuild_candidates(xc, zc, &self.wx, &self.wz, &self.cfg.kernel);
+        self.refresh_neighbours();
+    }
+
+    /// Neighbour lists and pair quantities at the intermediate positions x* (candidate lists
+    /// rebuilt only when a particle moved more than half the skin).
+    fn refresh_neighbours(&mut self) {
         self.nl.build(
             &self.xs,
             &self.zs,
@@ -575,14 +581,7 @@ impl Solver {
         let (bx, bz) = (-a.ax, -self.cfg.g - a.az); // body force per unit mass in the tank frame (D5)
         self.screen_stage(dt);
         self.predict(dt, bx, bz);
-        self.nl.build(
-            &self.xs,
-            &self.zs,
-            &self.wx,
-            &self.wz,
-            &self.cfg.kernel,
-            self.cfg.eta2,
-        );
+        self.refresh_neighbours();
         self.walls_from_fluid(dt, bx, bz);
         self.pressure_update(dt);
         self.wall_pressure();

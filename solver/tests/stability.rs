@@ -95,6 +95,13 @@ fn sine_displacement(x0: f64, w: f64) -> impl Fn(f64) -> BaseAccel {
     }
 }
 
+/// A resonant sine base motion X0/L = `x0_l` at `beta` w1 for 15 s, with all the hard-case checks.
+fn resonant_case(name: &str, sc: &Scene, x0_l: f64, beta: f64) {
+    let w = beta * omega1(sc);
+    let (s, r) = hard_run(sc, 15.0, sine_displacement(x0_l * sc.tank.length, w));
+    check(name, sc, &s, &r, long_wave_energy(sc, &s));
+}
+
 /// Ceiling impact: lid at G/h = 0.1 above the surface, resonant X0/L = 0.02.
 #[test]
 fn ceiling_slam() {
@@ -103,11 +110,7 @@ fn ceiling_slam() {
     sc.tank.height = 1.1 * sc.tank.depth;
     sc.numerics.dp = 0.01;
     sc.numerics.dt = 2.5e-4;
-    let w = omega1(&sc);
-    let x0 = 0.02 * sc.tank.length;
-    let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
-    let bound = long_wave_energy(&sc, &s);
-    check("ceiling slam G/h = 0.1", &sc, &s, &r, bound);
+    resonant_case("ceiling slam G/h = 0.1", &sc, 0.02, 1.0);
 }
 
 /// Shallow breaking waves: h/L = 0.05, X0/L = 0.0207 at resonance.
@@ -117,11 +120,7 @@ fn shallow_breaking_waves() {
     sc.tank.depth = 0.05 * sc.tank.length;
     sc.numerics.dp = 0.006;
     sc.numerics.dt = 2.5e-4;
-    let w = omega1(&sc);
-    let x0 = 0.0207 * sc.tank.length;
-    let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
-    let bound = long_wave_energy(&sc, &s);
-    check("shallow h/L = 0.05, X0/L = 0.0207", &sc, &s, &r, bound);
+    resonant_case("shallow h/L = 0.05, X0/L = 0.0207", &sc, 0.0207, 1.0);
 }
 
 /// Large amplitude: T3 with screens, X0/L = 0.031 at beta = 1.01.
@@ -130,11 +129,7 @@ fn large_amplitude_t3() {
     let mut sc = Scene::t3_with_screens();
     sc.numerics.dp = 0.01;
     sc.numerics.dt = 2.5e-4;
-    let w = 1.01 * omega1(&sc);
-    let x0 = 0.031 * sc.tank.length;
-    let (s, r) = hard_run(&sc, 15.0, sine_displacement(x0, w));
-    let bound = long_wave_energy(&sc, &s);
-    check("T3 X0/L = 0.031, beta = 1.01", &sc, &s, &r, bound);
+    resonant_case("T3 X0/L = 0.031, beta = 1.01", &sc, 0.031, 1.01);
 }
 
 /// Vertical-only parametric excitation az = A sin(2 w1 t) (first parametric resonance).
