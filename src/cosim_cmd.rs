@@ -582,19 +582,7 @@ pub fn cosim(path: &Path, rebuild: bool) -> Result<(), String> {
             ms: *ms,
             cs: *cs,
             ks: *ks,
-            noise: match e {
-                ExcitationConfig::Noise {
-                    sigma,
-                    seed,
-                    f_lo,
-                    f_hi,
-                    period,
-                    fs,
-                } => Some(BandLimitedNoise::new(
-                    *f_lo, *f_hi, *sigma, *period, *fs, *seed,
-                )),
-                _ => None,
-            },
+            noise: e.noise(),
         },
         (StructureConfig::Pendulum { .. }, _) => Kind::Pendulum,
     };

@@ -144,6 +144,25 @@ pub enum ExcitationConfig {
     },
 }
 
+impl ExcitationConfig {
+    /// The band-limited noise force of a `noise` excitation, `None` for the other kinds.
+    pub fn noise(&self) -> Option<BandLimitedNoise> {
+        match self {
+            ExcitationConfig::Noise {
+                sigma,
+                seed,
+                f_lo,
+                f_hi,
+                period,
+                fs,
+            } => Some(BandLimitedNoise::new(
+                *f_lo, *f_hi, *sigma, *period, *fs, *seed,
+            )),
+            _ => None,
+        }
+    }
+}
+
 /// Build the structure with its excitation. Errors name the offending field.
 pub fn build_structure(
     s: &StructureConfig,
@@ -157,16 +176,9 @@ pub fn build_structure(
             let sd = Sdof::new(*ms, *cs, *ks).with_state(*x0, *v0);
             Ok(match e {
                 ExcitationConfig::None => Box::new(sd),
-                ExcitationConfig::Noise {
-                    sigma,
-                    seed,
-                    f_lo,
-                    f_hi,
-                    period,
-                    fs,
-                } => Box::new(sd.with_force(BandLimitedNoise::new(
-                    *f_lo, *f_hi, *sigma, *period, *fs, *seed,
-                ))),
+                ExcitationConfig::Noise { .. } => {
+                    Box::new(sd.with_force(e.noise().expect("noise config")))
+                }
                 ExcitationConfig::Transient {
                     f0,
                     t_start,

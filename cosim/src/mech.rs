@@ -182,20 +182,8 @@ impl RectTank {
         let zw1 = self.zeta_w(1);
         let mut zeta1 = zw1;
         if screens && !self.screens.is_empty() && self.cl > 0.0 {
-            let r = |x: f64| resp(1, zw1 + self.zeta_eq_sin(x)).norm();
-            let (mut lo, mut hi) = (0.0, r(0.0));
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if mid - r(mid) > 0.0 {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-                if hi - lo <= 1e-14 * hi.max(1e-300) {
-                    break;
-                }
-            }
-            zeta1 = zw1 + self.zeta_eq_sin(0.5 * (lo + hi));
+            let x = self_consistent_amplitude(|x| resp(1, zw1 + self.zeta_eq_sin(x)).norm());
+            zeta1 = zw1 + self.zeta_eq_sin(x);
         }
         let mut eta = Complex64::new(0.0, 0.0);
         let mut slosh = Complex64::new(0.0, 0.0);
@@ -466,20 +454,8 @@ impl PendulumTld {
         let zw = t.zeta_w(1);
         let mut z = zw;
         if !t.screens.is_empty() && t.cl > 0.0 {
-            let r = |x: f64| solve(zw + t.zeta_eq_sin(x)).1.norm();
-            let (mut lo, mut hi) = (0.0, r(0.0));
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if mid - r(mid) > 0.0 {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-                if hi - lo <= 1e-14 * hi.max(1e-300) {
-                    break;
-                }
-            }
-            z = zw + t.zeta_eq_sin(0.5 * (lo + hi));
+            let x = self_consistent_amplitude(|x| solve(zw + t.zeta_eq_sin(x)).1.norm());
+            z = zw + t.zeta_eq_sin(x);
         }
         let (xt, xr) = solve(z);
         let ag = Complex64::new(-w2 * a, 0.0);
@@ -676,4 +652,23 @@ pub fn shake_table(
         r.ax.push(a);
     }
     Ok(r)
+}
+
+/// The amplitude iteration of the equivalent-linear screen damping: the amplitude x with
+/// `x = response(x)`, where `response` falls as the amplitude-dependent damping rises; bisection
+/// on [0, response(0)] to relative 1e-14.
+fn self_consistent_amplitude(response: impl Fn(f64) -> f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, response(0.0));
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid - response(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+        if hi - lo <= 1e-14 * hi.max(1e-300) {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
 }

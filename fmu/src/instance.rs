@@ -32,6 +32,16 @@ pub enum Mode {
     Fatal,
 }
 
+/// Every mode but `Fatal`: where fmi2SetDebugLogging and fmi2Reset are allowed.
+const NOT_FATAL: &[Mode] = &[
+    Mode::Instantiated,
+    Mode::Initialization,
+    Mode::StepComplete,
+    Mode::StepFailed,
+    Mode::Terminated,
+    Mode::Error,
+];
+
 /// A saved FMU state (fmi2GetFMUstate): everything the next step reads.
 #[derive(Clone, Debug)]
 pub struct SavedState {
@@ -271,17 +281,7 @@ impl Instance {
 
     /// fmi2SetDebugLogging.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
-        self.require(
-            "fmi2SetDebugLogging",
-            &[
-                Mode::Instantiated,
-                Mode::Initialization,
-                Mode::StepComplete,
-                Mode::StepFailed,
-                Mode::Terminated,
-                Mode::Error,
-            ],
-        )?;
+        self.require("fmi2SetDebugLogging", NOT_FATAL)?;
         if categories.is_empty() {
             self.logging_on = on;
             self.categories = [on; LOG_CATEGORIES.len()];
@@ -749,17 +749,7 @@ impl Instance {
 
     /// fmi2Reset: back to the state after fmi2Instantiate (start values, no solver).
     pub fn reset(&mut self) -> Result<(), String> {
-        self.require(
-            "fmi2Reset",
-            &[
-                Mode::Instantiated,
-                Mode::Initialization,
-                Mode::StepComplete,
-                Mode::StepFailed,
-                Mode::Terminated,
-                Mode::Error,
-            ],
-        )?;
+        self.require("fmi2Reset", NOT_FATAL)?;
         self.reset_values();
         self.event("reset to the instantiated mode with start values");
         Ok(())
