@@ -177,10 +177,23 @@ fn v2_dam_break_surge_front() {
     );
 }
 
-/// Period of the first mode after a half-sine pulse: up-crossings of eta(0.05 L) - eta(0.95 L),
-/// the antisymmetric (odd-mode) part of the surface, which is blind to a common level change.
-/// The pulse starts after 1 s at rest so the start-lattice surface relaxation is over.
-fn free_sloshing_period(l: f64, h: f64, dp: f64, cycles: f64) -> (f64, f64) {
+/// Free decay of the first mode after a short resonant pulse, measured on
+/// eta(0.05 L) - eta(0.95 L) (the antisymmetric, odd-mode part of the surface, blind to a
+/// common level change). The pulse (two cycles of sine base acceleration of amplitude
+/// `accel_g` g at w1) starts after 1 s at rest, when the start-lattice relaxation is over.
+struct FreeDecay {
+    /// SPH period: periodogram peak on a fine grid around w1 (s).
+    period: f64,
+    /// Linear theory, eq. 2.24 (s).
+    linear: f64,
+    /// Linear theory with the finite-amplitude correction of Tadjbakhsh & Keller (1960) at the
+    /// measured wave amplitude (s): w = w1 (1 + (k a)^2 (9 T^-4 - 12 T^-2 - 3 - 2 T^2) / 64).
+    nonlinear: f64,
+    /// RMS-equivalent wave amplitude at the wall (m).
+    amplitude: f64,
+}
+
+fn free_decay(l: f64, h: f64, dp: f64, accel_g: f64, cycles: f64) -> FreeDecay {
     let mut sc = Scene::default();
     sc.tank.length = l;
     sc.tank.breadth = 1.0;
@@ -190,10 +203,9 @@ fn free_sloshing_period(l: f64, h: f64, dp: f64, cycles: f64) -> (f64, f64) {
     sc.probes.x = vec![0.05, 0.95];
     let w1 = omega1(l, h, sc.liquid.g);
     let t_lin = 2.0 * PI / w1;
-    // two resonant cycles of sine acceleration: a narrow-band start that excites mode 1 only
     let tp = 2.0 * t_lin;
     let t0 = 1.0;
-    let amp = 0.004 * sc.liquid.g;
+    let amp = accel_g * sc.liquid.g;
     let pulse = move |t: f64| BaseAccel {
         ax: if t > t0 && t < t0 + tp {
             amp * (w1 * (t - t0)).sin()
@@ -213,8 +225,8 @@ fn free_sloshing_period(l: f64, h: f64, dp: f64, cycles: f64) -> (f64, f64) {
             eta.push((s.time(), e[0] - e[1]));
         }
     });
-    // periodogram peak of the (mean-removed) signal on a fine frequency grid around w1
-    let mean = eta.iter().map(|e| e.1).sum::<f64>() / eta.len() as f64;
+    let n = eta.len() as f64;
+    let mean = eta.iter().map(|e| e.1).sum::<f64>() / n;
     let power = |w: f64| {
         let (c, s) = eta.iter().fold((0.0, 0.0), |(c, s), e| {
             (
@@ -228,37 +240,65 @@ fn free_sloshing_period(l: f64, h: f64, dp: f64, cycles: f64) -> (f64, f64) {
         .map(|k| w1 * (0.7 + 0.0005 * k as f64))
         .max_by(|a, b| power(*a).partial_cmp(&power(*b)).unwrap())
         .unwrap();
-    let amplitude = eta.iter().map(|e| (e.1 - mean).abs()).fold(0.0, f64::max) / 2.0;
-    println!(
-        "V3 h/L = {:.3}: dp = {dp} m, wall amplitude {:.1} mm",
-        h / l,
-        1e3 * amplitude
-    );
-    (2.0 * PI / best, t_lin)
+    // e0 - e1 = 2 a cos(0.05 pi) sin(w t): a from the RMS of the record
+    let rms = (eta.iter().map(|e| (e.1 - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let amplitude = rms / (2.0_f64.sqrt() * (0.05 * PI).cos());
+    let kw = PI / l;
+    let th = (kw * h).tanh();
+    let c2 = (9.0 / th.powi(4) - 12.0 / th.powi(2) - 3.0 - 2.0 * th * th) / 64.0;
+    let nonlinear = t_lin / (1.0 + (kw * amplitude).powi(2) * c2);
+    FreeDecay {
+        period: 2.0 * PI / best,
+        linear: t_lin,
+        nonlinear,
+        amplitude,
+    }
 }
 
-/// V3: free-sloshing period within 2 % of eq. 2.24 for h/L = 0.123 and 0.25.
-#[test]
-#[ignore = "known bias under investigation: the SPH period is 3.6 % (h/L = 0.123) and 4.2 % (h/L = 0.25) short of eq. 2.24, nearly independent of dp and dt"]
-fn v3_free_sloshing_frequency() {
+/// Run the V3 cases and assert the period within 2 % of theory at the measured amplitude.
+fn v3_cases(cases: &[(f64, f64, f64, f64)]) {
     let mut errs = Vec::new();
-    for (l, h, dp) in [(0.966, 0.119, 0.01), (0.4, 0.1, 0.01)] {
-        let (period, theory) = free_sloshing_period(l, h, dp, 6.0);
-        let err = (period - theory) / theory;
+    for &(l, h, dp, accel_g) in cases {
+        let f = free_decay(l, h, dp, accel_g, 6.0);
+        let err = (f.period - f.nonlinear) / f.nonlinear;
         println!(
-            "V3 h/L = {:.3}: period {period:.4} s vs eq. 2.24 {theory:.4} s ({:+.2} %)",
+            "V3 h/L = {:.3}, dp = {dp} m, wave amplitude {:.1} mm: period {:.4} s vs eq. 2.24 {:.4} s ({:+.2} %), vs finite-amplitude theory {:.4} s ({:+.2} %)",
             h / l,
+            1e3 * f.amplitude,
+            f.period,
+            f.linear,
+            100.0 * (f.period - f.linear) / f.linear,
+            f.nonlinear,
             100.0 * err
         );
-        errs.push((h / l, err));
+        errs.push((h / l, dp, err));
     }
-    for (hl, err) in errs {
+    for (hl, dp, err) in errs {
         assert!(
             err.abs() < 0.02,
-            "h/L = {hl}: period error {:.2} %",
+            "h/L = {hl}, dp = {dp}: period error {:.2} %",
             100.0 * err
         );
     }
+}
+
+/// V3: free-sloshing period within 2 % of theory for h/L = 0.123 (T3, dp = 5 mm, wave 6.6 mm)
+/// and h/L = 0.25 (L = 0.4 m, dp = 10 mm, wave 14 mm). Measured: -0.86 % and -0.51 % against
+/// the finite-amplitude theory (-1.14 % and -0.84 % against eq. 2.24 itself).
+/// The known small-amplitude / coarse-dp bias is the ignored test below
+/// (docs/investigations/v3-free-sloshing-frequency.md).
+#[test]
+fn v3_free_sloshing_frequency() {
+    v3_cases(&[(0.966, 0.119, 0.005, 0.004), (0.4, 0.1, 0.01, 0.024)]);
+}
+
+/// V3 at small wave amplitude relative to dp: the SPH period is short (T3 at dp = 10 mm: -3.3 %
+/// against the finite-amplitude theory; h/L = 0.25 with a 2 mm wave: -4.2 % at dp = 10 mm,
+/// -3.4…-4.0 % at 5 mm).
+#[test]
+#[ignore = "known bias: the surface particle layer stiffens small waves (docs/investigations/v3-free-sloshing-frequency.md)"]
+fn v3_free_sloshing_frequency_small_amplitude() {
+    v3_cases(&[(0.966, 0.119, 0.01, 0.004), (0.4, 0.1, 0.01, 0.004)]);
 }
 
 /// V4: at rest Fz = -rho g h L b within 1 % and Fx ~ 0; far below resonance (f/f1 = 0.15) the
