@@ -98,6 +98,9 @@ pub(crate) struct Config {
     pub force_method: ForceMethod,
     pub drift_cap: f64,
     pub interior_rho: f64,
+    /// Distance beyond the tank walls (m) past which a fluid particle is lost (D15): the wall
+    /// layers plus one kernel support, so it no longer interacts with anything.
+    pub lost_margin: f64,
 }
 
 /// Screen stage (D12): ghost particles at fixed x over the tank height.
@@ -207,6 +210,7 @@ impl Solver {
             force_method: n.force,
             interior_rho: INTERIOR_DENSITY * kernel.lattice_sum(n.dp) * rho0,
             drift_cap: DRIFT_CAP,
+            lost_margin: scene.walls.layers as f64 * n.dp + kernel.support(),
         };
         let nf = lat.fluid.len();
         let nw = lat.wall.len();
@@ -900,6 +904,14 @@ impl Solver {
             });
     }
 
+    /// Whether fluid particle i has left the tank past its wall layers (only possible without
+    /// reflection, or through an open top and down outside a wall).
+    fn is_lost(&self, i: usize) -> bool {
+        let c = &self.cfg;
+        let (x, z, d) = (self.x[i], self.z[i], c.lost_margin);
+        x < -d || x > c.length + d || z < -d || (c.ceiling && z > c.height + d)
+    }
+
     /// D10 position update, D15 reflection, D13 forces, stability guard.
     fn finish(&mut self, dt: f64, a: BaseAccel) -> Result<(), (bool, String)> {
         let c = &self.cfg;
@@ -907,7 +919,16 @@ impl Solver {
         let (mut dpx, mut dpz) = (0.0, 0.0);
         let mut umax2: f64 = 0.0;
         let mut worst = 0usize;
+        let mut lost = 0usize;
         for i in 0..self.x.len() {
+            if self.is_lost(i) {
+                // D15: a particle past the wall layers (no reflection) is out of the liquid for
+                // good: parked where it left, at rest, out of the forces and the time-step guard.
+                self.u[i] = 0.0;
+                self.w[i] = 0.0;
+                lost += 1;
+                continue;
+            }
             let (un, wn) = (self.us[i], self.ws[i]);
             let mut xn = self.x[i] + 0.5 * dt * (self.u[i] + un);
             let mut zn = self.z[i] + 0.5 * dt * (self.w[i] + wn);
@@ -954,7 +975,7 @@ impl Solver {
             self.u[i] = un;
             self.w[i] = wn;
         }
-        let mass = self.total_mass();
+        let mass = c.m * (self.x.len() - lost) as f64;
         let b = c.breadth;
         self.force_momentum = Force {
             fx: -b * (c.m * dpx / dt + mass * a.ax),
@@ -979,5 +1000,55 @@ impl Solver {
             )));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// D15: without reflection a particle thrown out of the tank is lost — parked, counted by
+    /// `fluid_inside`, out of the tank force — and the run goes on (it used to fall forever until
+    /// its speed broke the time-step guard, stopping the whole simulation).
+    #[test]
+    fn a_lost_particle_is_parked_not_fatal() {
+        let mut sc = Scene::default();
+        sc.tank.length = 0.2;
+        sc.tank.depth = 0.05;
+        sc.tank.height = 0.15;
+        sc.tank.breadth = 1.0;
+        sc.numerics.dp = 0.01;
+        sc.containment.reflection = false;
+        sc.probes.x.clear();
+        let mut s = Solver::new(&sc).unwrap();
+        let n = s.n_fluid();
+        // throw the top-right particle out through the right wall and down
+        let k = (0..n)
+            .max_by(|&a, &b| (s.x[a] + s.z[a]).total_cmp(&(s.x[b] + s.z[b])))
+            .unwrap();
+        s.x[k] = sc.tank.length + 0.05;
+        s.u[k] = 1.0;
+        s.w[k] = -1.0;
+        let dt = s.dt();
+        let rest = BaseAccel { ax: 0.0, az: 0.0 };
+        let mut fz = 0.0;
+        let steps = (3.0 / dt).round() as usize;
+        for step in 0..steps {
+            s.step(dt, rest).unwrap();
+            if step >= steps / 2 {
+                fz += s.force().fz;
+            }
+        }
+        let fz = fz / (steps - steps / 2) as f64;
+        assert!(s.x[k] > sc.tank.length + s.cfg.lost_margin);
+        assert!(
+            s.z[k].is_finite() && s.z[k] > -1.0,
+            "parked, not falling: z = {}",
+            s.z[k]
+        );
+        assert_eq!(s.fluid_inside(), (n - 1) as f64 / n as f64);
+        // the tank carries the weight of the particles that stayed (fluid-momentum force, D13)
+        let weight = s.cfg.m * (n - 1) as f64 * s.cfg.g * s.cfg.breadth;
+        assert!((fz + weight).abs() < 0.01 * weight, "Fz {fz} vs -{weight}");
     }
 }
