@@ -233,6 +233,9 @@ pub fn report(csv: &Path, out: &Path) -> Result<(), String> {
         .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
         .filter(|r: &Vec<f64>| r.len() == 7)
         .collect();
+    let mut rows = rows;
+    // coarse to fine: dp descending, then dt descending
+    rows.sort_by(|a, b| b[0].total_cmp(&a[0]).then(b[1].total_cmp(&a[1])));
     let Some(finest) = rows
         .iter()
         .min_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])))
