@@ -1,6 +1,11 @@
 //! Cell-list neighbour search (cell size 2h) and the per-step neighbour lists: fluid–fluid,
 //! fluid–wall and wall–fluid, each with the kernel value W and gradient factor (1/r) dW/dr of
-//! the pair computed once at build time and reused by every pass of the step (DESIGN §6).
+//! the pair computed once per step and reused by every pass of the step (DESIGN §6).
+//!
+//! Pair quantities are symmetric, so each distinct candidate pair is evaluated once per step
+//! (fluid–fluid pairs i < j; fluid–wall pairs serve both the fw and the wf lists), in
+//! branch-free blocks that vectorise, and then copied into the per-particle lists in the
+//! candidate order (the lists are the same bits as evaluating every directed pair).
 //!
 //! Lists have a fixed capacity per particle (grown and rebuilt on overflow), so a build never
 //! allocates in the steady state and each particle's list is written by one thread only:
@@ -173,6 +178,14 @@ pub(crate) struct Neighbours {
     cand_ff: Cand,
     cand_fw: Cand,
     cand_wf: Cand,
+    /// Distinct fluid–fluid candidate pairs (i < j) and, per ff candidate slot, its pair.
+    ff_pairs: Pairs,
+    ff_src: Vec<u32>,
+    /// Fluid–wall candidate pairs, one per fw candidate slot (fw_src is the identity), and per
+    /// wf candidate slot the same pair seen from the fluid side.
+    fw_pairs: Pairs,
+    fw_src: Vec<u32>,
+    wf_src: Vec<u32>,
     xc: Vec<f64>,
     zc: Vec<f64>,
     /// Fluid particle → fluid neighbours (self excluded).
@@ -256,56 +269,179 @@ fn gather(cand: &mut Cand, px: &[f64], pz: &[f64], grid: &Grid, rc: f64, skip_se
     ok
 }
 
-/// Keep the candidates within the kernel support and store their pair quantities.
-#[allow(clippy::too_many_arguments)]
-fn refresh(
-    list: &mut List,
-    cand: &Cand,
-    px: &[f64],
-    pz: &[f64],
-    qx: &[f64],
-    qz: &[f64],
+/// Pair quantities of one candidate pair, evaluated once per step for both directions
+/// (W, (1/r) dW/dr and the Laplacian factor are symmetric in i, j: r_ij = r_ji exactly).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(16))]
+struct PairVal {
+    w: f32,
+    f: f32,
+    c: f32,
+    /// 1 when r_ij < 2h (the pair is a neighbour this step), else 0.
+    inside: u32,
+}
+
+/// The distinct candidate pairs of a list family: pair p joins a[p] (of the point set P) and
+/// b[p] (of the point set Q), with its quantities of the current step in val[p].
+#[derive(Default)]
+struct Pairs {
+    a: Vec<u32>,
+    b: Vec<u32>,
+    val: Vec<PairVal>,
+}
+
+/// Pairs per parallel task of the pair evaluation.
+const PAIR_CHUNK: usize = 2048;
+/// Pairs evaluated together (straight-line, vectorisable block).
+const EVAL_BLOCK: usize = 64;
+
+impl Pairs {
+    /// Evaluate every pair at the positions P = (px, pz), Q = (qx, qz) (D1, D2, D4 geometry).
+    #[allow(clippy::too_many_arguments)]
+    fn eval(
+        &mut self,
+        px: &[f64],
+        pz: &[f64],
+        qx: &[f64],
+        qz: &[f64],
+        kernel: &Wendland,
+        eta2: f64,
+    ) {
+        let r2max = kernel.support() * kernel.support();
+        let (a, b) = (&self.a, &self.b);
+        self.val
+            .par_chunks_mut(PAIR_CHUNK)
+            .enumerate()
+            .for_each(|(chunk, vals)| {
+                let p0 = chunk * PAIR_CHUNK;
+                let (a, b) = (&a[p0..p0 + vals.len()], &b[p0..p0 + vals.len()]);
+                for ((vals, a), b) in vals
+                    .chunks_mut(EVAL_BLOCK)
+                    .zip(a.chunks(EVAL_BLOCK))
+                    .zip(b.chunks(EVAL_BLOCK))
+                {
+                    // split in a gather loop and a straight-line loop over the block, so that
+                    // the long sqrt/div latency chains of independent pairs overlap (and vectorise)
+                    let n = vals.len();
+                    let mut r2 = [0.0f64; EVAL_BLOCK];
+                    for ((r2, &i), &j) in r2.iter_mut().zip(a).zip(b) {
+                        let (i, j) = (i as usize, j as usize);
+                        let dx = px[i] - qx[j];
+                        let dz = pz[i] - qz[j];
+                        *r2 = dx * dx + dz * dz;
+                    }
+                    let mut wfc = [[0.0f32; EVAL_BLOCK]; 3];
+                    eval_block(&r2, kernel, eta2, &mut wfc);
+                    let [w, f, c] = &wfc;
+                    for (k, v) in vals.iter_mut().enumerate().take(n) {
+                        *v = PairVal {
+                            w: w[k],
+                            f: f[k],
+                            c: c[k],
+                            inside: (r2[k] < r2max) as u32,
+                        };
+                    }
+                }
+            });
+    }
+}
+
+/// W, (1/r) dW/dr and the Laplacian factor of a block of squared distances (pairs outside the
+/// support get finite values that are never used: the block is evaluated branch-free).
+#[inline]
+fn eval_block(
+    r2: &[f64; EVAL_BLOCK],
     kernel: &Wendland,
     eta2: f64,
+    wfc: &mut [[f32; EVAL_BLOCK]; 3],
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX (checked just above).
+        unsafe { eval_block_avx(r2, kernel, eta2, wfc) };
+        return;
+    }
+    eval_block_generic(r2, kernel, eta2, wfc);
+}
+
+/// [`eval_block_generic`] compiled with AVX (4 pairs a vector instruction; sqrt, division and
+/// conversion are correctly rounded either way, so the results are the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn eval_block_avx(
+    r2: &[f64; EVAL_BLOCK],
+    kernel: &Wendland,
+    eta2: f64,
+    wfc: &mut [[f32; EVAL_BLOCK]; 3],
+) {
+    eval_block_generic(r2, kernel, eta2, wfc);
+}
+
+#[inline(always)]
+fn eval_block_generic(
+    r2: &[f64; EVAL_BLOCK],
+    kernel: &Wendland,
+    eta2: f64,
+    wfc: &mut [[f32; EVAL_BLOCK]; 3],
+) {
+    let [w, f, c] = wfc;
+    for k in 0..EVAL_BLOCK {
+        let (wk, fk) = kernel.w_and_grad(r2[k].sqrt());
+        w[k] = wk as f32;
+        f[k] = fk as f32;
+        c[k] = laplacian_factor(r2[k], fk, eta2) as f32;
+    }
+}
+
+/// Laplacian geometry factor of a pair, -x_ij . grad_i W_ij / (r^2 + eta^2) (D4, D8).
+#[inline]
+fn laplacian_factor(r2: f64, f: f64, eta2: f64) -> f64 {
+    -r2 * f / (r2 + eta2)
+}
+
+/// Keep the candidates within the kernel support, copying their pair quantities from the
+/// evaluated pairs (`src[s]`: the pair of candidate slot s).
+fn compact(list: &mut List, cand: &Cand, src: &[u32], pairs: &Pairs) {
     let n = cand.count.len();
     if list.off.len() != n + 1 || list.off != cand.off {
         list.off.clone_from(&cand.off);
         list.count.resize(n, 0);
         list.nb.resize(cand.j.len(), Nb::default());
     }
-    let r2max = kernel.support() * kernel.support();
     let slots = SharedMut(list.nb.as_mut_ptr());
     let off = &list.off;
+    let val = &pairs.val;
     list.count
         .par_iter_mut()
         .enumerate()
-        .with_min_len(64)
+        .with_min_len(128)
         .for_each(|(i, count)| {
-            let (xi, zi) = (px[i], pz[i]);
-            let base = off[i] as usize;
-            let mut k = 0usize;
-            for &j in cand.of(i) {
-                let ju = j as usize;
-                let dx = xi - qx[ju];
-                let dz = zi - qz[ju];
-                let r2 = dx * dx + dz * dz;
-                if r2 < r2max {
-                    let (w, f) = kernel.w_and_grad(r2.sqrt());
-                    let nb = Nb {
+            let (a, e) = (off[i] as usize, off[i + 1] as usize);
+            let mut k = a;
+            for (&j, &p) in cand.j[a..e].iter().zip(&src[a..e]) {
+                let v = val[p as usize];
+                // SAFETY: slots a..e belong to particle i alone and k <= the current slot < e.
+                unsafe {
+                    slots.get().add(k).write(Nb {
                         j,
-                        w: w as f32,
-                        f: f as f32,
-                        c: (-r2 * f / (r2 + eta2)) as f32,
-                    };
-                    // SAFETY: slots base..base + cand.of(i).len() belong to particle i alone, and
-                    // k < cand.of(i).len() <= list.nb.len() - base.
-                    unsafe { slots.get().add(base + k).write(nb) };
-                    k += 1;
-                }
+                        w: v.w,
+                        f: v.f,
+                        c: v.c,
+                    })
+                };
+                k += v.inside as usize;
             }
-            *count = k as u32;
+            *count = (k - a) as u32;
         });
+}
+
+/// Slot of `target` in the candidate list `list` of one particle (candidate lists are
+/// symmetric, so it exists).
+#[inline]
+fn find(list: &[u32], target: u32) -> u32 {
+    list.iter()
+        .position(|&j| j == target)
+        .expect("candidate lists are symmetric") as u32
 }
 
 /// Verlet skin as a fraction of the smoothing length.
@@ -325,6 +461,11 @@ impl Neighbours {
             cand_ff: Cand::new(nf, 48),
             cand_fw: Cand::new(nf, 32),
             cand_wf: Cand::new(nw, 32),
+            ff_pairs: Pairs::default(),
+            ff_src: Vec::new(),
+            fw_pairs: Pairs::default(),
+            fw_src: Vec::new(),
+            wf_src: Vec::new(),
             ff: List::default(),
             fw: List::default(),
             wf: List::default(),
@@ -354,6 +495,7 @@ impl Neighbours {
         while !gather(&mut self.cand_ff, xc, zc, &self.fluid_grid, rc, true) {
             self.cand_ff = Cand::new(xc.len(), self.cand_ff.cap * 3 / 2);
         }
+        self.pair_ff();
         if wx.is_empty() {
             return;
         }
@@ -363,6 +505,78 @@ impl Neighbours {
         while !gather(&mut self.cand_wf, wx, wz, &self.fluid_grid, rc, false) {
             self.cand_wf = Cand::new(wx.len(), self.cand_wf.cap * 3 / 2);
         }
+        self.pair_fw();
+    }
+
+    /// Distinct fluid–fluid pairs of the candidate lists (i < j, in slot order) and the pair of
+    /// every candidate slot (found in the partner's list for j < i).
+    fn pair_ff(&mut self) {
+        let cand = &self.cand_ff;
+        let pairs = &mut self.ff_pairs;
+        pairs.a.clear();
+        pairs.b.clear();
+        self.ff_src.clear();
+        self.ff_src.resize(cand.j.len(), 0);
+        for i in 0..cand.count.len() {
+            let a = cand.off[i] as usize;
+            for (s, &j) in cand.of(i).iter().enumerate() {
+                if j as usize > i {
+                    self.ff_src[a + s] = pairs.a.len() as u32;
+                    pairs.a.push(i as u32);
+                    pairs.b.push(j);
+                }
+            }
+        }
+        pairs.val.resize(pairs.a.len(), PairVal::default());
+        let src = SharedMut(self.ff_src.as_mut_ptr());
+        (0..cand.count.len())
+            .into_par_iter()
+            .with_min_len(128)
+            .for_each(|i| {
+                let a = cand.off[i] as usize;
+                for (s, &j) in cand.of(i).iter().enumerate() {
+                    let j = j as usize;
+                    if j < i {
+                        let t = cand.off[j] as usize + find(cand.of(j), i as u32) as usize;
+                        // SAFETY: this task writes only the lower slots of particle i and reads
+                        // only upper slots (of j < i), which no task writes here.
+                        unsafe { src.get().add(a + s).write(src.get().add(t).read()) };
+                    }
+                }
+            });
+    }
+
+    /// Fluid–wall pairs: one per fw candidate slot; each wf slot maps to the fw slot of the same
+    /// pair (the two candidate lists are transposes of each other).
+    fn pair_fw(&mut self) {
+        let (fw, wf) = (&self.cand_fw, &self.cand_wf);
+        let pairs = &mut self.fw_pairs;
+        pairs.a.clear();
+        pairs.b.clear();
+        for i in 0..fw.count.len() {
+            pairs
+                .a
+                .extend(std::iter::repeat_n(i as u32, fw.of(i).len()));
+        }
+        pairs.b.extend_from_slice(&fw.j);
+        pairs.val.resize(pairs.a.len(), PairVal::default());
+        self.fw_src.clear();
+        self.fw_src.extend(0..fw.j.len() as u32);
+        self.wf_src.clear();
+        self.wf_src.resize(wf.j.len(), 0);
+        let src = SharedMut(self.wf_src.as_mut_ptr());
+        (0..wf.count.len())
+            .into_par_iter()
+            .with_min_len(128)
+            .for_each(|k| {
+                let a = wf.off[k] as usize;
+                for (s, &i) in wf.of(k).iter().enumerate() {
+                    let i = i as usize;
+                    let t = fw.off[i] + find(fw.of(i), k as u32);
+                    // SAFETY: this task writes only the slots of wall k.
+                    unsafe { src.get().add(a + s).write(t) };
+                }
+            });
     }
 
     /// Lists at fluid positions (x, z); walls (wx, wz) are fixed. Candidates are rebuilt only when
@@ -390,10 +604,12 @@ impl Neighbours {
         if moved {
             self.rebuild_candidates(x, z, wx, wz, kernel);
         }
-        refresh(&mut self.ff, &self.cand_ff, x, z, x, z, kernel, eta2);
+        self.ff_pairs.eval(x, z, x, z, kernel, eta2);
+        compact(&mut self.ff, &self.cand_ff, &self.ff_src, &self.ff_pairs);
         if !wx.is_empty() {
-            refresh(&mut self.fw, &self.cand_fw, x, z, wx, wz, kernel, eta2);
-            refresh(&mut self.wf, &self.cand_wf, wx, wz, x, z, kernel, eta2);
+            self.fw_pairs.eval(x, z, wx, wz, kernel, eta2);
+            compact(&mut self.fw, &self.cand_fw, &self.fw_src, &self.fw_pairs);
+            compact(&mut self.wf, &self.cand_wf, &self.wf_src, &self.fw_pairs);
         }
     }
 }
