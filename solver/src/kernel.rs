@@ -38,6 +38,21 @@ impl Wendland {
         self.alpha * t2 * t2 * (2.0 * q + 1.0)
     }
 
+    /// [`Wendland::w`] written branch-free (the same bits), so that loops over many pairs
+    /// vectorise.
+    #[inline(always)]
+    pub fn w_select(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        let t = 1.0 - 0.5 * q;
+        let t2 = t * t;
+        let w = self.alpha * t2 * t2 * (2.0 * q + 1.0);
+        if q >= 2.0 {
+            0.0
+        } else {
+            w
+        }
+    }
+
     /// (1/r) dW/dr = -5 alpha (1 - q/2)^3 / h^2, so that grad_i W_ij = x_ij * f (D2).
     #[inline]
     pub fn grad_factor(&self, r: f64) -> f64 {
@@ -102,6 +117,7 @@ mod tests {
             let fd = (k.w(r + 1e-7) - k.w(r - 1e-7)) / 2e-7;
             let (w, g) = k.w_and_grad(r);
             assert!((w - k.w(r)).abs() < 1e-12);
+            assert_eq!(k.w(r).to_bits(), k.w_select(r).to_bits());
             assert!(
                 (g * r - fd).abs() < 1e-5 * fd.abs().max(1.0),
                 "{r}: {} vs {fd}",

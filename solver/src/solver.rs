@@ -116,16 +116,25 @@ pub(crate) struct Screens {
     /// Ghost velocities of the previous step (state, for a_s = dU/dt).
     pub u_prev: Vec<f64>,
     pub have_prev: bool,
+    /// Per-screen force on the tank (N/m) of the last step.
+    pub force: Vec<f64>,
+    /// Per-screen scratch (the screens are processed in parallel).
+    work: Vec<ScreenWork>,
+}
+
+/// Scratch of one screen's stage (no allocation once sized).
+#[derive(Clone, Debug)]
+struct ScreenWork {
     /// Per-ghost scratch: velocity, kernel sums, force per unit breadth.
     u: Vec<f64>,
     sw: Vec<f64>,
     svw: Vec<f64>,
     fg: Vec<f64>,
-    /// Per-screen force on the tank (N/m) of the last step.
-    pub force: Vec<f64>,
-    /// Fluid particles within the band of each screen (scratch).
+    /// Fluid particles within the band of the screen.
     band: Vec<u32>,
-    /// Kernel weights of (band particle, ghost) pairs (scratch).
+    /// Reaction acceleration times m of each band particle (applied in screen order).
+    fi: Vec<f64>,
+    /// Kernel weights of (band particle, ghost) pairs.
     wcache: Vec<f64>,
 }
 
@@ -234,13 +243,19 @@ impl Solver {
                 ng,
                 u_prev: vec![0.0; ns * ng],
                 have_prev: false,
-                u: vec![0.0; ng],
-                sw: vec![0.0; ng],
-                svw: vec![0.0; ng],
-                fg: vec![0.0; ng],
                 force: vec![0.0; ns],
-                band: Vec::with_capacity(nf),
-                wcache: Vec::with_capacity(nf * 64),
+                work: vec![
+                    ScreenWork {
+                        u: vec![0.0; ng],
+                        sw: vec![0.0; ng],
+                        svw: vec![0.0; ng],
+                        fg: vec![0.0; ng],
+                        band: Vec::with_capacity(nf),
+                        fi: Vec::with_capacity(nf),
+                        wcache: Vec::with_capacity(nf * 64),
+                    };
+                    ns
+                ],
             }
         });
         let nl = Neighbours::new(nf, nw, &wx, &wz, &kernel);
@@ -596,7 +611,8 @@ impl Solver {
         Ok(())
     }
 
-    /// D12: screen ghost velocities, Morison forces, reaction distributed to the fluid.
+    /// D12: screen ghost velocities, Morison forces, reaction distributed to the fluid. The
+    /// screens are independent until their reactions are added to the fluid (in screen order).
     fn screen_stage(&mut self, dt: f64) {
         let Some(s) = self.screens.as_mut() else {
             return;
@@ -604,79 +620,91 @@ impl Solver {
         let m = self.cfg.m;
         let vol = m / self.cfg.rho0;
         let rho0 = self.cfg.rho0;
-        let reach = s.kernel.support();
-        self.ax_extra.iter_mut().for_each(|a| *a = 0.0);
-        for k in 0..s.x.len() {
-            let xs = s.x[k];
-            s.band.clear();
-            for (i, &x) in self.x.iter().enumerate() {
-                if (x - xs).abs() < reach {
-                    s.band.push(i as u32);
+        let lattice_sum = self.cfg.lattice_sum;
+        let (x, z, u) = (&self.x, &self.z, &self.u);
+        let (kernel, shepard, have_prev, dzg, ng) = (s.kernel, s.shepard, s.have_prev, s.dzg, s.ng);
+        let reach = kernel.support();
+        let (sx, cl, cm, area) = (&s.x, &s.cl, &s.cm, &s.area);
+        s.work
+            .par_iter_mut()
+            .zip(s.u_prev.par_chunks_mut(ng))
+            .zip(s.force.par_iter_mut())
+            .enumerate()
+            .for_each(|(k, ((sw, u_prev), force))| {
+                let xs = sx[k];
+                sw.band.clear();
+                for (i, &x) in x.iter().enumerate() {
+                    if (x - xs).abs() < reach {
+                        sw.band.push(i as u32);
+                    }
                 }
-            }
-            s.u.iter_mut().for_each(|v| *v = 0.0);
-            s.sw.iter_mut().for_each(|v| *v = 0.0);
-            s.svw.iter_mut().for_each(|v| *v = 0.0);
-            let ghost_range = |z: f64| {
-                let lo = (((z - reach) / s.dzg) - 0.5).ceil().max(0.0) as usize;
-                let hi = ((((z + reach) / s.dzg) - 0.5).floor() as i64).min(s.ng as i64 - 1);
-                (lo, hi)
-            };
-            // one kernel evaluation per (particle, ghost) pair, cached for the distribution below
-            s.wcache.clear();
-            for &i in &s.band {
-                let i = i as usize;
-                let dx = self.x[i] - xs;
-                let (lo, hi) = ghost_range(self.z[i]);
-                for g in lo..(hi + 1).max(lo as i64) as usize {
-                    let dz = self.z[i] - (g as f64 + 0.5) * s.dzg;
-                    let wgt = s.kernel.w((dx * dx + dz * dz).sqrt());
-                    s.wcache.push(wgt);
-                    s.u[g] += vol * self.u[i] * wgt;
-                    s.svw[g] += vol * wgt;
-                    s.sw[g] += wgt;
+                sw.u.iter_mut().for_each(|v| *v = 0.0);
+                sw.sw.iter_mut().for_each(|v| *v = 0.0);
+                sw.svw.iter_mut().for_each(|v| *v = 0.0);
+                let ghost_range = |z: f64| {
+                    let lo = (((z - reach) / dzg) - 0.5).ceil().max(0.0) as usize;
+                    let hi = ((((z + reach) / dzg) - 0.5).floor() as i64).min(ng as i64 - 1);
+                    (lo, (hi + 1).max(lo as i64) as usize)
+                };
+                // one kernel evaluation per (particle, ghost) pair, cached for the distribution below
+                sw.wcache.clear();
+                for &i in &sw.band {
+                    let i = i as usize;
+                    let (lo, hi) = ghost_range(z[i]);
+                    let c0 = sw.wcache.len();
+                    sw.wcache.resize(c0 + (hi - lo), 0.0);
+                    let wgt = &mut sw.wcache[c0..];
+                    ghost_weights(&kernel, x[i] - xs, z[i], dzg, lo, wgt);
+                    let (su, ssvw, ssw) =
+                        (&mut sw.u[lo..hi], &mut sw.svw[lo..hi], &mut sw.sw[lo..hi]);
+                    for (((su, ssvw), ssw), &wgt) in su.iter_mut().zip(ssvw).zip(ssw).zip(&*wgt) {
+                        *su += vol * u[i] * wgt;
+                        *ssvw += vol * wgt;
+                        *ssw += wgt;
+                    }
                 }
-            }
-            // screen velocity U_s (un-normalised by default, D12), drag + added mass per ghost
-            let mut total = 0.0;
-            for g in 0..s.ng {
-                let ug = if s.shepard {
-                    if s.svw[g] > 0.5 * self.cfg.lattice_sum {
-                        s.u[g] / s.svw[g]
+                // screen velocity U_s (un-normalised by default, D12), drag + added mass per ghost
+                let mut total = 0.0;
+                for (g, up) in u_prev.iter_mut().enumerate() {
+                    let ug = if shepard {
+                        if sw.svw[g] > 0.5 * lattice_sum {
+                            sw.u[g] / sw.svw[g]
+                        } else {
+                            0.0
+                        }
                     } else {
-                        0.0
-                    }
-                } else {
-                    s.u[g]
-                };
-                let acc = if s.have_prev {
-                    (ug - s.u_prev[k * s.ng + g]) / dt
-                } else {
-                    0.0
-                };
-                s.u_prev[k * s.ng + g] = ug;
-                let f = (0.5 * s.cl[k] * rho0 * ug.abs() * ug + s.cm[k] * rho0 * s.area[k] * acc)
-                    * s.dzg;
-                s.fg[g] = f;
-                total += f;
-            }
-            s.force[k] = total;
-            // reaction -F_s W_sf / sum_f' W_sf' from every ghost onto the fluid
-            let mut cached = s.wcache.iter();
-            for &i in &s.band {
-                let i = i as usize;
-                let (lo, hi) = ghost_range(self.z[i]);
-                let mut fi = 0.0;
-                for g in lo..(hi + 1).max(lo as i64) as usize {
-                    let wgt = cached.next().copied().unwrap_or(0.0);
-                    if s.sw[g] > 0.0 {
-                        fi -= s.fg[g] * wgt / s.sw[g];
-                    }
+                        sw.u[g]
+                    };
+                    let acc = if have_prev { (ug - *up) / dt } else { 0.0 };
+                    *up = ug;
+                    let f = screen_force(cl[k], cm[k], area[k], rho0, ug, acc) * dzg;
+                    sw.fg[g] = f;
+                    total += f;
                 }
-                self.ax_extra[i] += fi / m;
+                *force = total;
+                // reaction -F_s W_sf / sum_f' W_sf' from every ghost onto the fluid
+                let mut c0 = 0;
+                sw.fi.clear();
+                for &i in &sw.band {
+                    let (lo, hi) = ghost_range(z[i as usize]);
+                    let wgt = &sw.wcache[c0..c0 + (hi - lo)];
+                    c0 += hi - lo;
+                    let mut fi = 0.0;
+                    for ((&fg, &ssw), &wgt) in sw.fg[lo..hi].iter().zip(&sw.sw[lo..hi]).zip(wgt) {
+                        if ssw > 0.0 {
+                            fi -= fg * wgt / ssw;
+                        }
+                    }
+                    sw.fi.push(fi);
+                }
+            });
+        s.have_prev = true;
+        self.ax_extra.iter_mut().for_each(|a| *a = 0.0);
+        for w in &s.work {
+            for (&i, &fi) in w.band.iter().zip(&w.fi) {
+                self.ax_extra[i as usize] += fi / m;
             }
         }
-        s.have_prev = true;
     }
 
     /// D5: predicted velocity and position.
@@ -979,5 +1007,46 @@ impl Solver {
             )));
         }
         Ok(())
+    }
+}
+
+/// Morison force per unit height and breadth of one screen ghost (D12):
+/// `1/2 Cl rho |U_s| U_s + Cm rho A_s a_s`.
+#[inline]
+fn screen_force(cl: f64, cm: f64, area: f64, rho0: f64, ug: f64, acc: f64) -> f64 {
+    0.5 * cl * rho0 * ug.abs() * ug + cm * rho0 * area * acc
+}
+
+/// Screen-kernel weights W_sf(h_s) of one fluid particle (dx from the screen, height z) and the
+/// consecutive ghosts lo, lo + 1, … at heights (g + 1/2) dzg, one per element of `out`.
+fn ghost_weights(kernel: &Wendland, dx: f64, z: f64, dzg: f64, lo: usize, out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX (checked just above).
+        unsafe { ghost_weights_avx(kernel, dx, z, dzg, lo, out) };
+        return;
+    }
+    ghost_weights_generic(kernel, dx, z, dzg, lo, out);
+}
+
+/// [`ghost_weights_generic`] compiled with AVX (correctly rounded sqrt: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn ghost_weights_avx(
+    kernel: &Wendland,
+    dx: f64,
+    z: f64,
+    dzg: f64,
+    lo: usize,
+    out: &mut [f64],
+) {
+    ghost_weights_generic(kernel, dx, z, dzg, lo, out);
+}
+
+#[inline(always)]
+fn ghost_weights_generic(kernel: &Wendland, dx: f64, z: f64, dzg: f64, lo: usize, out: &mut [f64]) {
+    for (k, w) in out.iter_mut().enumerate() {
+        let dz = z - ((lo + k) as f64 + 0.5) * dzg;
+        *w = kernel.w_select((dx * dx + dz * dz).sqrt());
     }
 }
