@@ -7,6 +7,7 @@ mod demo;
 mod fmu_host;
 mod plot;
 mod run;
+mod soak;
 mod study;
 mod sweep;
 mod table;
@@ -155,6 +156,41 @@ enum Cmd {
         #[arg(long, default_value = "out/mech")]
         out: PathBuf,
     },
+    /// Containment soak (D15, DESIGN V10, thesis §4.4): the 'Random' SDOF structure + T3 TLD (screens 0.4 L, 0.6 L) under band-limited white noise for a long record, once per containment method, driving the solver directly (no FMU); writes OUT/soak.csv (t [s], fluid_inside per method), OUT/soak.svg and OUT/summary.md (particles lost, reflections, RMS X, wall time, the command line). A method that fails (StepError) is recorded with its time and message; the others still run.
+    Soak {
+        /// Simulated seconds per method (the thesis: 3.75 h = 13 500 s).
+        #[arg(long, default_value_t = 1800.0)]
+        duration: f64,
+        /// Containment methods, comma separated: bare (q_b = 2.0, Adami walls alone), muta (q_b = 1.0), reflection (q_b = 2.0 + reflection), muta+reflection (q_b = 1.0 + reflection: the product default), buffer (q_b = 2.0 + buffer zone), layers4 (q_b = 2.0, four wall layers).
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "bare,muta,reflection,muta+reflection,buffer"
+        )]
+        methods: Vec<soak::Method>,
+        /// Force RMS sigma_F in N (band 0.2-1.2 Hz).
+        #[arg(long, default_value_t = 300.0)]
+        sigma: f64,
+        /// Seed of the noise phases.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Accuracy preset: draft (dp 10 mm, dt 1 ms), standard (7 mm, 0.5 ms) or fine (5 mm, 0.25 ms); the communication step is its dt.
+        #[arg(long, default_value = "draft")]
+        preset: String,
+        /// Sampling interval of fluid_inside in simulated s.
+        #[arg(long, default_value_t = 1.0)]
+        sample: f64,
+        /// Simulated seconds skipped by the RMS values (default 15 % of the record).
+        #[arg(long)]
+        skip: Option<f64>,
+        /// Methods run at once, each on its own thread of a pool of this size (1 = one after another; the machine has 2 cores).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Output directory.
+        #[arg(long, default_value = "docs/containment-soak")]
+        out: PathBuf,
+    },
     /// Normalised error (eq. 2.28) of sweep curve A against reference curve B (CSV from sweep or mech).
     Compare {
         /// Model curve (CSV).
@@ -288,6 +324,30 @@ fn main() {
         } => load_scene(&scene, Scene::t3_with_screens())
             .and_then(|s| sweep::cmd_mech(&s, x0, &sweep::parse_betas(&beta)?, modes, &out)),
         Cmd::Compare { a, b } => sweep::cmd_compare(&a, &b),
+        Cmd::Soak {
+            duration,
+            methods,
+            sigma,
+            seed,
+            preset,
+            sample,
+            skip,
+            jobs,
+            out,
+        } => soak::soak(&soak::SoakOptions {
+            duration,
+            methods,
+            sigma,
+            seed,
+            preset,
+            sample,
+            skip,
+            jobs,
+            out,
+            progress: true,
+            command: soak::command_line(),
+        })
+        .map(|_| ()),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
