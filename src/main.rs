@@ -346,6 +346,7 @@ fn main() {
             out,
             progress: true,
             command: soak::command_line(),
+            checkpoint: soak::CHECKPOINT_WALL,
         })
         .map(|_| ()),
     };

@@ -22,7 +22,8 @@
 //!
 //! Outputs in `out`: `soak.csv` (t [s], one `fluid_inside` column per method), `soak.svg`
 //! (fluid_inside vs time) and `summary.md` (per-method table and the command line). They are
-//! rewritten after every finished method, so a long soak can be inspected while it runs.
+//! rewritten after every finished method and, in a sequential soak, every two wall minutes with
+//! the running method's partial record, so a long soak can be inspected (or stopped) while it runs.
 
 use crate::cosim_cmd::cost_estimate;
 use crate::plot::{self, Panel, Series};
@@ -125,6 +126,8 @@ pub struct SoakOptions {
     pub progress: bool,
     /// The command line, written into the summary.
     pub command: String,
+    /// Wall seconds between checkpoints of a running method ([`CHECKPOINT_WALL`]).
+    pub checkpoint: f64,
 }
 
 impl SoakOptions {
@@ -166,6 +169,8 @@ pub struct MethodResult {
     pub wall: f64,
     /// `(t [s], message)` if the run stopped early.
     pub failure: Option<(f64, String)>,
+    /// `false` for a checkpoint of a method still running.
+    pub complete: bool,
 }
 
 impl MethodResult {
@@ -209,19 +214,62 @@ fn say(pb: &ProgressBar, msg: &str) {
     }
 }
 
+/// Wall seconds between checkpoints of a running method (partial outputs and a progress line).
+pub const CHECKPOINT_WALL: f64 = 120.0;
+
+/// The result of `m` so far (`complete` = the run has ended, by reaching the duration or failing).
+fn result_of(
+    o: &SoakOptions,
+    m: Method,
+    sim: &CoSimulation<Sdof, SolverTld>,
+    samples: &[(f64, f64)],
+    wall: f64,
+    failure: Option<(f64, String)>,
+    complete: bool,
+) -> MethodResult {
+    let h = sim.history();
+    let (fs, skip) = (h.fs(), o.skip());
+    let past_skip = post::skip_index(fs, skip) < h.len();
+    let rms = |v: Vec<f64>| {
+        if past_skip {
+            post::rms(&v, fs, skip)
+        } else {
+            f64::NAN
+        }
+    };
+    MethodResult {
+        method: m,
+        n_fluid: sim.tld.0.n_fluid(),
+        samples: samples.to_vec(),
+        t_end: sim.time(),
+        reflections: sim.tld.0.reflections(),
+        refinements: sim.tld.0.refinements(),
+        x_rms: rms(h.x()),
+        eta_rms: rms(h.eta(0)),
+        wall,
+        failure,
+        complete,
+    }
+}
+
 /// Soak one method (never `Err` for a failed step: the failure is part of the result).
-pub fn run_method(o: &SoakOptions, m: Method, pb: &ProgressBar) -> Result<MethodResult, String> {
+/// `checkpoint` receives the partial result every `o.checkpoint` wall seconds.
+pub fn run_method(
+    o: &SoakOptions,
+    m: Method,
+    pb: &ProgressBar,
+    checkpoint: &mut dyn FnMut(&MethodResult),
+) -> Result<MethodResult, String> {
     let solver = Solver::new(&o.scene(m)).map_err(|e| format!("{}: {e}", m.name()))?;
     let dt = solver.dt();
-    let n_fluid = solver.n_fluid();
     let every = (RECORD_DT / dt).round().max(1.0) as usize;
     let structure = Sdof::thesis_random().with_force(BandLimitedNoise::thesis(o.sigma, o.seed));
     let mut sim = CoSimulation::new(structure, SolverTld(solver), dt).with_record_every(every);
     let mut samples = vec![(0.0, sim.tld.0.fluid_inside())];
     let n = (o.duration / o.sample - 1e-9).ceil().max(1.0) as usize;
-    let report_every = (n / 10).max(1);
     let mut failure = None;
     let clock = Instant::now();
+    let mut next_checkpoint = o.checkpoint;
     for k in 1..=n {
         let t = (k as f64 * o.sample).min(o.duration);
         if let Err(e) = sim.run_until(t, |_| {}) {
@@ -231,51 +279,45 @@ pub fn run_method(o: &SoakOptions, m: Method, pb: &ProgressBar) -> Result<Method
         let inside = sim.tld.0.fluid_inside();
         samples.push((t, inside));
         pb.set_position((t * 1000.0).round() as u64);
-        if o.progress && (k % report_every == 0 || k == n) {
-            say(
-                pb,
-                &format!(
-                    "{}: t = {t:.0} s, fluid_inside = {inside:.5}, reflections = {}, wall {:.0} s",
-                    m.name(),
-                    sim.tld.0.reflections(),
-                    clock.elapsed().as_secs_f64()
-                ),
-            );
+        let wall = clock.elapsed().as_secs_f64();
+        if wall >= next_checkpoint && k < n {
+            next_checkpoint = wall + o.checkpoint;
+            let r = result_of(o, m, &sim, &samples, wall, None, false);
+            if o.progress {
+                say(
+                    pb,
+                    &format!(
+                        "{}: t = {t:.0} s, fluid_inside = {inside:.5}, reflections = {}, step refinements = {}, wall {wall:.0} s ({:.2} wall-s per simulated s)",
+                        m.name(),
+                        r.reflections,
+                        r.refinements,
+                        wall / t
+                    ),
+                );
+            }
+            checkpoint(&r);
         }
     }
     let wall = clock.elapsed().as_secs_f64();
-    if let Some((t, e)) = &failure {
-        say(pb, &format!("{}: FAILED at t = {t:.3} s: {e}", m.name()));
+    if o.progress {
+        match &failure {
+            Some((t, e)) => say(pb, &format!("{}: FAILED at t = {t:.3} s: {e}", m.name())),
+            None => say(
+                pb,
+                &format!(
+                    "{}: done, fluid_inside = {:.5}, wall {wall:.0} s",
+                    m.name(),
+                    samples.last().map_or(1.0, |s| s.1)
+                ),
+            ),
+        }
     }
-    let t_end = sim.time();
-    let (h, _, tld) = sim.into_parts();
-    let (fs, skip) = (h.fs(), o.skip());
-    let x = h.x();
-    let ended_before_skip = post::skip_index(fs, skip) >= x.len();
-    Ok(MethodResult {
-        method: m,
-        n_fluid,
-        samples,
-        t_end,
-        reflections: tld.0.reflections(),
-        refinements: tld.0.refinements(),
-        x_rms: if ended_before_skip {
-            f64::NAN
-        } else {
-            post::rms(&x, fs, skip)
-        },
-        eta_rms: if ended_before_skip {
-            f64::NAN
-        } else {
-            post::rms(&h.eta(0), fs, skip)
-        },
-        wall,
-        failure,
-    })
+    Ok(result_of(o, m, &sim, &samples, wall, failure, true))
 }
 
 /// Run the soak: every method of `o.methods` (in parallel when `o.jobs > 1`), writing the outputs
-/// after each finished method and at the end.
+/// after each finished method and at the end; run sequentially, also every
+/// `o.checkpoint` wall seconds with the running method's partial record (marked "running").
 pub fn soak(o: &SoakOptions) -> Result<Vec<MethodResult>, String> {
     if !(o.duration > 0.0 && o.sample > 0.0 && o.sigma >= 0.0) {
         return Err("need --duration > 0, --sample > 0 and --sigma >= 0".into());
@@ -316,8 +358,18 @@ pub fn soak(o: &SoakOptions) -> Result<Vec<MethodResult>, String> {
     if o.jobs <= 1 {
         for &m in &o.methods {
             let pb = bar(m);
-            let r = run_method(o, m, &pb)?;
+            let mut io_error = None;
+            let r = run_method(o, m, &pb, &mut |partial| {
+                let mut all = done.clone();
+                all.push(partial.clone());
+                if let Err(e) = write_outputs(o, &all) {
+                    io_error.get_or_insert(e);
+                }
+            })?;
             pb.finish_and_clear();
+            if let Some(e) = io_error {
+                return Err(e);
+            }
             done.push(r);
             write_outputs(o, &done)?;
         }
@@ -332,7 +384,7 @@ pub fn soak(o: &SoakOptions) -> Result<Vec<MethodResult>, String> {
                 .par_iter()
                 .zip(&bars)
                 .map(|(&m, pb)| {
-                    let r = run_method(o, m, pb);
+                    let r = run_method(o, m, pb, &mut |_| {});
                     pb.finish_and_clear();
                     r
                 })
@@ -377,7 +429,11 @@ pub fn table_md(results: &[MethodResult]) -> String {
             r.method.name(),
             r.method.describe(),
             r.t_end,
-            if r.failure.is_some() { " (failed)" } else { "" },
+            match (&r.failure, r.complete) {
+                (Some(_), _) => " (failed)",
+                (None, false) => " (running)",
+                _ => "",
+            },
             r.final_inside(),
             r.lost(),
             r.n_fluid,

@@ -41,6 +41,7 @@ fn options(out: PathBuf, methods: Vec<Method>) -> SoakOptions {
         out,
         progress: false,
         command: "tld soak --duration 0.5 --methods bare,muta+reflection --sample 0.1".into(),
+        checkpoint: CHECKPOINT_WALL,
     }
 }
 
@@ -105,4 +106,27 @@ fn parallel_methods_match_sequential() {
         assert_eq!(a.samples, b.samples);
         assert_eq!(a.x_rms.to_bits(), b.x_rms.to_bits());
     }
+}
+
+/// A running method hands out partial results ("running") at every checkpoint; the last result is
+/// complete and extends the partial ones.
+#[test]
+fn checkpoints_report_partial_results() {
+    let mut o = options(PathBuf::from("unused"), vec![Method::Reflection]);
+    o.duration = 0.3;
+    o.checkpoint = 0.0;
+    let mut partial = Vec::new();
+    let pb = ProgressBar::hidden();
+    let r = run_method(&o, Method::Reflection, &pb, &mut |p| {
+        partial.push(p.clone())
+    })
+    .unwrap();
+    assert!(r.complete && r.failure.is_none());
+    assert_eq!(partial.len(), 2);
+    for (k, p) in partial.iter().enumerate() {
+        assert!(!p.complete);
+        assert_eq!(p.samples.len(), k + 2);
+        assert_eq!(p.samples[..], r.samples[..k + 2]);
+    }
+    assert!(table_md(&partial[..1]).contains("(running)"));
 }
