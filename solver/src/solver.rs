@@ -642,7 +642,8 @@ impl Solver {
                 sw.sw.iter_mut().for_each(|v| *v = 0.0);
                 sw.svw.iter_mut().for_each(|v| *v = 0.0);
                 let ghost_range = |z: f64| {
-                    let lo = (((z - reach) / dzg) - 0.5).ceil().max(0.0) as usize;
+                    // ghosts lo..hi (empty for a particle beyond the screen's top or bottom)
+                    let lo = ((((z - reach) / dzg) - 0.5).ceil().max(0.0) as usize).min(ng);
                     let hi = ((((z + reach) / dzg) - 0.5).floor() as i64).min(ng as i64 - 1);
                     (lo, (hi + 1).max(lo as i64) as usize)
                 };
