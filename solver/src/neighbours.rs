@@ -188,6 +188,9 @@ pub(crate) struct Neighbours {
     wf_src: Vec<u32>,
     xc: Vec<f64>,
     zc: Vec<f64>,
+    /// Fluid positions of the current build and the wall positions, as [x, z] (one load a point).
+    pf: Vec<[f64; 2]>,
+    pw: Vec<[f64; 2]>,
     /// Fluid particle → fluid neighbours (self excluded).
     pub ff: List,
     /// Fluid particle → wall neighbours.
@@ -296,17 +299,9 @@ const PAIR_CHUNK: usize = 2048;
 const EVAL_BLOCK: usize = 64;
 
 impl Pairs {
-    /// Evaluate every pair at the positions P = (px, pz), Q = (qx, qz) (D1, D2, D4 geometry).
-    #[allow(clippy::too_many_arguments)]
-    fn eval(
-        &mut self,
-        px: &[f64],
-        pz: &[f64],
-        qx: &[f64],
-        qz: &[f64],
-        kernel: &Wendland,
-        eta2: f64,
-    ) {
+    /// Evaluate every pair at the positions P = [x, z] (points a) and Q (points b) (D1, D2, D4
+    /// geometry).
+    fn eval(&mut self, p: &[[f64; 2]], q: &[[f64; 2]], kernel: &Wendland, eta2: f64) {
         let r2max = kernel.support() * kernel.support();
         let (a, b) = (&self.a, &self.b);
         self.val
@@ -315,6 +310,10 @@ impl Pairs {
             .for_each(|(chunk, vals)| {
                 let p0 = chunk * PAIR_CHUNK;
                 let (a, b) = (&a[p0..p0 + vals.len()], &b[p0..p0 + vals.len()]);
+                // block scratch, initialised once per task (a short last block keeps stale,
+                // finite values in its unused tail)
+                let mut r2 = [0.0f64; EVAL_BLOCK];
+                let mut wfc = [[0.0f32; EVAL_BLOCK]; 3];
                 for ((vals, a), b) in vals
                     .chunks_mut(EVAL_BLOCK)
                     .zip(a.chunks(EVAL_BLOCK))
@@ -323,14 +322,12 @@ impl Pairs {
                     // split in a gather loop and a straight-line loop over the block, so that
                     // the long sqrt/div latency chains of independent pairs overlap (and vectorise)
                     let n = vals.len();
-                    let mut r2 = [0.0f64; EVAL_BLOCK];
                     for ((r2, &i), &j) in r2.iter_mut().zip(a).zip(b) {
-                        let (i, j) = (i as usize, j as usize);
-                        let dx = px[i] - qx[j];
-                        let dz = pz[i] - qz[j];
+                        let ([xi, zi], [xj, zj]) = (p[i as usize], q[j as usize]);
+                        let dx = xi - xj;
+                        let dz = zi - zj;
                         *r2 = dx * dx + dz * dz;
                     }
-                    let mut wfc = [[0.0f32; EVAL_BLOCK]; 3];
                     eval_block(&r2, kernel, eta2, &mut wfc);
                     let [w, f, c] = &wfc;
                     for (k, v) in vals.iter_mut().enumerate().take(n) {
@@ -469,6 +466,8 @@ impl Neighbours {
             ff: List::default(),
             fw: List::default(),
             wf: List::default(),
+            pf: vec![[0.0; 2]; nf],
+            pw: wx.iter().zip(wz).map(|(&x, &z)| [x, z]).collect(),
             xc: vec![f64::NAN; nf],
             zc: vec![f64::NAN; nf],
         }
@@ -604,12 +603,33 @@ impl Neighbours {
         if moved {
             self.rebuild_candidates(x, z, wx, wz, kernel);
         }
-        self.ff_pairs.eval(x, z, x, z, kernel, eta2);
-        compact(&mut self.ff, &self.cand_ff, &self.ff_src, &self.ff_pairs);
-        if !wx.is_empty() {
-            self.fw_pairs.eval(x, z, wx, wz, kernel, eta2);
-            compact(&mut self.fw, &self.cand_fw, &self.fw_src, &self.fw_pairs);
-            compact(&mut self.wf, &self.cand_wf, &self.wf_src, &self.fw_pairs);
+        for (p, (&x, &z)) in self.pf.iter_mut().zip(x.iter().zip(z)) {
+            *p = [x, z];
         }
+        // two parallel regions (evaluate, then compact) whatever the list families: each
+        // region ends in a join of the threads, which costs on a loaded 2-core machine
+        let walls = !wx.is_empty();
+        let (pf, pw) = (&self.pf, &self.pw);
+        let (ffp, fwp) = (&mut self.ff_pairs, &mut self.fw_pairs);
+        rayon::join(
+            || ffp.eval(pf, pf, kernel, eta2),
+            || {
+                if walls {
+                    fwp.eval(pf, pw, kernel, eta2)
+                }
+            },
+        );
+        let (ffp, fwp) = (&self.ff_pairs, &self.fw_pairs);
+        let (cff, cfw, cwf) = (&self.cand_ff, &self.cand_fw, &self.cand_wf);
+        let (sff, sfw, swf) = (&self.ff_src, &self.fw_src, &self.wf_src);
+        let (ff, fw, wf) = (&mut self.ff, &mut self.fw, &mut self.wf);
+        rayon::join(
+            || compact(ff, cff, sff, ffp),
+            || {
+                if walls {
+                    rayon::join(|| compact(fw, cfw, sfw, fwp), || compact(wf, cwf, swf, fwp));
+                }
+            },
+        );
     }
 }
