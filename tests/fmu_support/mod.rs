@@ -6,20 +6,23 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-/// `libTunedLiquidDamper.so` next to the test binary's profile directory (cargo builds the
-/// cdylib as a dev-dependency of the root package); built with cargo if missing.
+/// `libTunedLiquidDamper.so` that cargo built for this test run: the newer of `deps/` (where
+/// rustc writes it, next to the test binary) and the profile directory (where cargo copies it,
+/// but not always on a rebuild — a stale copy there once hid a fixed bug); built with cargo if
+/// neither exists.
 pub fn library() -> PathBuf {
     let exe = std::env::current_exe().expect("test exe");
-    let profile_dir = exe
-        .parent()
-        .and_then(|d| d.parent())
-        .expect("target/<profile>");
-    let lib = profile_dir.join("libTunedLiquidDamper.so");
-    if lib.is_file() {
-        lib
-    } else {
-        TunedLiquidDamper::build_library().expect("build libTunedLiquidDamper.so")
-    }
+    let deps = exe.parent().expect("target/<profile>/deps");
+    let profile_dir = deps.parent().expect("target/<profile>");
+    let modified = |p: &PathBuf| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    [
+        deps.join("libTunedLiquidDamper.so"),
+        profile_dir.join("libTunedLiquidDamper.so"),
+    ]
+    .into_iter()
+    .filter(|p| p.is_file())
+    .max_by_key(modified)
+    .unwrap_or_else(|| TunedLiquidDamper::build_library().expect("build libTunedLiquidDamper.so"))
 }
 
 /// Path of a freshly packaged `TunedLiquidDamper.fmu` (one per test process).
