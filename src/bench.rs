@@ -59,6 +59,43 @@ pub fn measure_with(
     })
 }
 
+/// As [`measure`], through the packaged FMU (`target/fmu/TunedLiquidDamper.fmu`, rebuilt when
+/// stale) at its defaults (T3 with screens, dt = 5e-4 s): one fmi2DoStep per SPH step with `ax`
+/// set before it and `Fx`, `Fz` read after it, as a co-simulation master does. The FMU runs on
+/// its own rayon pool, sized by `RAYON_NUM_THREADS` (default: all cores). Returns the result
+/// and the fluid particle count.
+pub fn measure_fmu(duration: f64, x0_l: f64) -> Result<(BenchResult, usize), String> {
+    use tld_cosim::TldModel;
+    let fmu = crate::fmu_host::ensure_fmu(true)?;
+    let mut tld = crate::fmu_host::FmuTld::load(&fmu, "bench", &[], false)?;
+    tld.checkpoint_every = 0;
+    let t = Scene::t3_with_screens();
+    let n_fluid = Solver::new(&t).map_err(|e| e.to_string())?.n_fluid();
+    let w1 = (PI * t.liquid.g / t.tank.length * (PI * t.tank.depth / t.tank.length).tanh()).sqrt();
+    let x0 = x0_l * t.tank.length;
+    let dt = t.numerics.dt;
+    let accel = |time: f64| -x0 * w1 * w1 * (w1 * time).sin();
+    let warm = (0.2 / dt).round() as usize;
+    let n = (duration / dt).round() as usize;
+    let mut sink = 0.0;
+    for k in 0..warm {
+        sink += tld.step(dt, accel(k as f64 * dt), 0.0)?.fx;
+    }
+    let t0 = Instant::now();
+    for k in warm..warm + n {
+        sink += tld.step(dt, accel(k as f64 * dt), 0.0)?.fx;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    std::hint::black_box(sink);
+    Ok((
+        BenchResult {
+            wall_per_sim: wall / (n as f64 * dt),
+            particle_steps_per_s: (n * n_fluid) as f64 / wall,
+        },
+        n_fluid,
+    ))
+}
+
 /// Run `f` inside a rayon pool of `threads` threads.
 pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new()

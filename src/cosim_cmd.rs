@@ -33,6 +33,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tld_cosim::config::{build_structure, ExcitationConfig, StructureConfig};
+use tld_cosim::mech::{RectTank, StructureTld};
 use tld_cosim::{post, BandLimitedNoise, CoSimulation, NoTld, Structure, TimeHistory, TldModel};
 
 fn d_none() -> ExcitationConfig {
@@ -135,6 +136,8 @@ pub enum Kind {
         ks: f64,
         /// The force, if band-limited noise (flat PSD for the analytic bare RMS).
         noise: Option<BandLimitedNoise>,
+        /// The TLD's linear mechanical model (DESIGN §3), for the MAF overlay, when known.
+        mech: Option<Box<RectTank>>,
     },
     /// Pendulum TMD (θ in rad as q).
     Pendulum,
@@ -275,7 +278,10 @@ pub fn run_case(case: &mut Case, fmu: &Path) -> Result<Report, String> {
         retried,
         ..Default::default()
     };
-    if let Kind::Sdof { ms, cs, ks, noise } = &case.kind {
+    if let Kind::Sdof {
+        ms, cs, ks, noise, ..
+    } = &case.kind
+    {
         let zeta_s = cs / (2.0 * (ks * ms).sqrt());
         r.zeta_s = Some(zeta_s);
         if let Some(n) = noise {
@@ -290,38 +296,47 @@ pub fn run_case(case: &mut Case, fmu: &Path) -> Result<Report, String> {
     Ok(r)
 }
 
-/// Squared MAF (eq. 3.17) of the SDOF record after `skip`: `(f, |H|² with TLD, |H|² bare analytic)`.
-pub fn maf(
-    h: &TimeHistory,
-    ms: f64,
-    cs: f64,
-    ks: f64,
-    skip: f64,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+/// Squared MAF of an SDOF record after `skip`, on 0.2–1.2 Hz ([`post::maf_segment`] segments).
+pub struct Maf {
+    /// Frequencies, Hz.
+    pub f: Vec<f64>,
+    /// Eq. 3.17, `Ks² S_XX / S_FF`.
+    pub eq317: Vec<f64>,
+    /// H1 estimate `Ks² |S_FX|² / S_FF²` (see [`post::maf_squared_h1`]).
+    pub h1: Vec<f64>,
+    /// Bare structure, analytic.
+    pub bare: Vec<f64>,
+}
+
+/// The squared MAF (eq. 3.17 and its H1 estimate) of the SDOF record `h` after `skip` seconds.
+pub fn maf(h: &TimeHistory, ms: f64, cs: f64, ks: f64, skip: f64) -> Maf {
     let fs = h.fs();
     let i0 = post::skip_index(fs, skip).min(h.len());
     let x = &h.x()[i0..];
-    let f = &h.excitation()[i0..];
-    // Segments of ~1/3 of the analysed record (power of two samples), 50 % overlap.
-    let mut nper = 256usize;
-    while nper * 2 <= x.len() / 2 {
-        nper *= 2;
+    let m = post::maf_estimate(
+        x,
+        &h.excitation()[i0..],
+        fs,
+        ks,
+        post::maf_segment(x.len(), fs),
+    );
+    let keep: Vec<usize> = (0..m.f.len())
+        .filter(|&i| m.f[i] >= 0.2 && m.f[i] <= 1.2)
+        .collect();
+    Maf {
+        f: keep.iter().map(|&i| m.f[i]).collect(),
+        eq317: keep.iter().map(|&i| m.eq317[i]).collect(),
+        h1: keep.iter().map(|&i| m.h1[i]).collect(),
+        bare: keep
+            .iter()
+            .map(|&i| bare_maf2(ms, cs, ks, m.f[i]))
+            .collect(),
     }
-    let (fr, sxx) = post::welch(x, fs, nper, 0.5);
-    let (_, sff) = post::welch(f, fs, nper, 0.5);
-    let m = post::maf_squared(&sxx, &sff, ks);
-    let bare: Vec<f64> = fr
-        .iter()
-        .map(|&fq| ks * ks * post::sdof_frf(ms, cs, ks, 2.0 * std::f64::consts::PI * fq).norm_sqr())
-        .collect();
-    let keep: Vec<usize> = (0..fr.len())
-        .filter(|&i| fr[i] >= 0.2 && fr[i] <= 1.2)
-        .collect();
-    (
-        keep.iter().map(|&i| fr[i]).collect(),
-        keep.iter().map(|&i| m[i]).collect(),
-        keep.iter().map(|&i| bare[i]).collect(),
-    )
+}
+
+/// Squared MAF of the bare SDOF at `f` Hz, `Ks² |H(2 pi f)|²`.
+fn bare_maf2(ms: f64, cs: f64, ks: f64, f: f64) -> f64 {
+    ks * ks * post::sdof_frf(ms, cs, ks, 2.0 * std::f64::consts::PI * f).norm_sqr()
 }
 
 /// Print the report of a case.
@@ -508,42 +523,81 @@ pub fn write_outputs(case: &Case, r: &Report) -> Result<(), String> {
         ms,
         cs,
         ks,
-        noise: Some(_),
-    } = case.kind
+        noise: Some(noise),
+        mech,
+    } = &case.kind
     {
-        let (f, m, bare) = maf(h, ms, cs, ks, case.skip);
-        let mut mt = Table::new(&["f [Hz]", "MAF2 with TLD [1]", "MAF2 bare analytic [1]"]);
-        for i in 0..f.len() {
-            mt.push(vec![f[i], m[i], bare[i]]);
+        let (ms, cs, ks) = (*ms, *cs, *ks);
+        let m = maf(h, ms, cs, ks, case.skip);
+        // the linear mechanical model under the same flat force spectrum (random-amplitude
+        // screen damping, formulation-notes §9.3)
+        let model = mech.as_ref().map(|tank| {
+            let sys = StructureTld {
+                ms,
+                cs,
+                ks,
+                tank: (**tank).clone(),
+                n_tanks: 1.0,
+            };
+            let zeta = sys.random_response(noise.psd_level(), 0.2, 1.2).zeta_tld;
+            (sys, zeta)
+        });
+        let mut header = vec![
+            "f [Hz]",
+            "MAF2 eq. 3.17 Sxx/Sff [1]",
+            "MAF2 H1 |Sfx/Sff|^2 [1]",
+            "MAF2 bare analytic [1]",
+        ];
+        if model.is_some() {
+            header.push("MAF2 linear mechanical model [1]");
+        }
+        let mut mt = Table::new(&header);
+        for i in 0..m.f.len() {
+            let mut row = vec![m.f[i], m.eq317[i], m.h1[i], m.bare[i]];
+            if let Some((sys, zeta)) = &model {
+                row.push(sys.maf_squared(m.f[i], *zeta));
+            }
+            mt.push(row);
         }
         mt.write(&case.out.join("maf.csv"))?;
+        let fine = |g: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
+            (0..=4000)
+                .map(|i| {
+                    let fq = 0.2 + 1.0 * i as f64 / 4000.0;
+                    (fq, g(fq))
+                })
+                .collect()
+        };
+        let mut series = vec![
+            Series {
+                label: "with TLD, eq. 3.17 (Welch)",
+                points: m.f.iter().copied().zip(m.eq317.iter().copied()).collect(),
+                markers: false,
+            },
+            Series {
+                label: "with TLD, H1 estimate",
+                points: m.f.iter().copied().zip(m.h1.iter().copied()).collect(),
+                markers: false,
+            },
+            Series {
+                label: "bare structure (analytic)",
+                points: fine(&|fq| bare_maf2(ms, cs, ks, fq)),
+                markers: false,
+            },
+        ];
+        if let Some((sys, zeta)) = &model {
+            series.push(Series {
+                label: "linear mechanical model of the TLD",
+                points: fine(&|fq| sys.maf_squared(fq, *zeta)),
+                markers: false,
+            });
+        }
         panels.push(Panel {
             title: "squared mechanical admittance |H(f)|² (eq. 3.17)",
             x_label: "f [Hz]",
             y_label: "|H|² [1]",
             log_y: true,
-            series: vec![
-                Series {
-                    label: "with TLD (Welch)",
-                    points: f.iter().copied().zip(m).collect(),
-                    markers: false,
-                },
-                Series {
-                    label: "bare structure (analytic, fine grid)",
-                    points: (0..=4000)
-                        .map(|i| {
-                            let fq = 0.2 + 1.0 * i as f64 / 4000.0;
-                            (
-                                fq,
-                                ks * ks
-                                    * post::sdof_frf(ms, cs, ks, 2.0 * std::f64::consts::PI * fq)
-                                        .norm_sqr(),
-                            )
-                        })
-                        .collect(),
-                    markers: false,
-                },
-            ],
+            series,
         });
     }
     let svg = case.out.join("history.svg");
@@ -583,6 +637,12 @@ pub fn cosim(path: &Path, rebuild: bool) -> Result<(), String> {
             cs: *cs,
             ks: *ks,
             noise: e.noise(),
+            // the FMU default tank (T3 with its screens) unless the [tld] table changes more than
+            // the resolution
+            mech: params
+                .iter()
+                .all(|(k, _)| matches!(k.as_str(), "preset" | "dp" | "dt"))
+                .then(|| Box::new(RectTank::tait_t3())),
         },
         (StructureConfig::Pendulum { .. }, _) => Kind::Pendulum,
     };

@@ -13,6 +13,7 @@
 use crate::cosim_cmd::{cost_estimate, print_report, run_case, write_outputs, Case, Kind};
 use crate::fmu_host::Param;
 use std::path::PathBuf;
+use tld_cosim::mech::RectTank;
 use tld_cosim::{BandLimitedNoise, Sdof};
 
 /// Options of `tld demo`.
@@ -75,6 +76,7 @@ pub fn demo(o: &DemoOptions) -> Result<(), String> {
             cs,
             ks,
             noise: Some(noise),
+            mech: Some(Box::new(RectTank::tait_t3())),
         },
         params,
         with_tld: true,

@@ -77,6 +77,10 @@ enum Cmd {
         /// Instead: the cost of each effect on/off (DESIGN §4), wall-s per simulated s, 2 threads.
         #[arg(long)]
         effects: bool,
+        /// Instead: through the packaged FMU at its defaults (rebuilt if stale), one fmi2DoStep per
+        /// SPH step; threads = RAYON_NUM_THREADS or all cores.
+        #[arg(long, conflicts_with_all = ["effects", "scene"])]
+        fmu: bool,
     },
     /// Main job: package the FMU, couple the thesis's 'Random' SDOF structure (Table 3.1) to the T3 TLD through it under sigma_F = 165 N band-limited white noise; prints RMS/peak, zeta_eff (eq. 5.11), wall time; writes out/demo/history.csv, maf.csv, history.svg.
     Demo {
@@ -246,6 +250,21 @@ fn main() {
             bench::effects(duration).map(|_| ())
         }
         Cmd::Bench {
+            duration,
+            fmu: true,
+            ..
+        } => bench::measure_fmu(duration, 0.005).map(|(r, n)| {
+            let threads = std::env::var("RAYON_NUM_THREADS")
+                .unwrap_or_else(|_| format!("all cores ({})", num_cpus()));
+            println!(
+                "T3 through the FMU: {n} fluid particles, dt = 5e-4 s, one doStep per SPH step, resonant X0/L = 0.005, threads = {threads}"
+            );
+            println!(
+                "wall-s per simulated s {:.3}, particle-steps/s {:.3e}",
+                r.wall_per_sim, r.particle_steps_per_s
+            );
+        }),
+        Cmd::Bench {
             duration, scene, ..
         } => load_scene(&scene, Scene::t3_with_screens()).and_then(|s| {
             println!(
@@ -354,4 +373,9 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
+}
+
+/// Logical cores available to this process.
+fn num_cpus() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }

@@ -113,6 +113,61 @@ fn sdof_tld_through_fmu_raises_effective_damping() {
     assert!(fluid > 0.99, "fluid_inside = {fluid}");
 }
 
+/// Squared MAF (H1 estimate) of the 'Random' SDOF + T3 TLD through the FMU at the `draft` preset
+/// under σ_F white noise (seed 1): `duration` s at a 1 ms communication step, the first `skip` s
+/// dropped, 82 s Hann segments; returns the peaks around f_s and the wall time.
+fn sdof_tld_maf(name: &str, sigma: f64, duration: f64, skip: f64) -> (post::SplitPeaks, f64) {
+    let fmu = fmu_support::fmu();
+    let (ms, cs, ks) = (4480.0, 31.0, 55100.0);
+    let params = [("preset", Param::Str("draft".into()))];
+    let tld = FmuTld::load(&fmu, name, &params, false).expect("load FMU");
+    let noise = BandLimitedNoise::thesis(sigma, 1);
+    let mut sim =
+        CoSimulation::new(Sdof::new(ms, cs, ks).with_force(noise), tld, 1e-3).with_record_every(10);
+    let t0 = Instant::now();
+    sim.run_until(duration, |_| {}).expect("co-simulation");
+    let wall = t0.elapsed().as_secs_f64();
+    assert!(sim.tld.fluid_inside().unwrap() > 0.999);
+    let h = sim.history();
+    let fs = h.fs();
+    let i0 = post::skip_index(fs, skip);
+    let m = post::maf_estimate(&h.x()[i0..], &h.excitation()[i0..], fs, ks, 8192);
+    let f_s = (ks / ms).sqrt() / (2.0 * std::f64::consts::PI);
+    let peaks = post::split_peaks(&m.f, &m.h1, f_s, 0.45, 0.70).expect("MAF around f_s");
+    (peaks, wall)
+}
+
+/// V7 through the FMU: the squared MAF of the SDOF–TLD splits into two peaks around f_s at a low
+/// force level and is one peak at σ_F = 165 N — what the linear mechanical model predicts for
+/// this tank (`structure_tld_maf_splits_at_low_force_and_merges_at_high_force`: at 165 N the
+/// screens' amplitude-dependent damping, ζ_TLD ≈ 14 %, is far above optimal; the thesis, §3.4.1:
+/// "as the excitation force is increased … the MAF returns to a single peaked curve"). The peak
+/// frequencies of the split MAF agree with the linear model's (0.513 / 0.586 Hz) within 1.5
+/// frequency bins (bin 0.0122 Hz). Both records: 300 s at `draft`, statistics after 30 s, run
+/// concurrently.
+#[test]
+fn sdof_tld_maf_splits_at_low_force_and_is_single_at_165_n() {
+    let (low, high) = std::thread::scope(|sc| {
+        let low = sc.spawn(|| sdof_tld_maf("maf30", 30.0, 300.0, 30.0));
+        let high = sc.spawn(|| sdof_tld_maf("maf165", 165.0, 300.0, 30.0));
+        (low.join().unwrap(), high.join().unwrap())
+    });
+    let ((low, w1), (high, w2)) = (low, high);
+    println!(
+        "squared MAF (H1) through the FMU, draft, 270 s analysed: sigma_F = 30 N: {low:?}, dip/peak {:.2};          165 N: {high:?}, dip/peak {:.2}; wall {w1:.0} s and {w2:.0} s (concurrent)",
+        low.dip_ratio(),
+        high.dip_ratio()
+    );
+    assert!(low.dip_ratio() < 0.6, "30 N: no double peak: {low:?}");
+    let bin = 100.0 / 8192.0;
+    assert!((low.lower.0 - 0.513).abs() <= 1.5 * bin, "{low:?}");
+    assert!((low.upper.0 - 0.586).abs() <= 1.5 * bin, "{low:?}");
+    assert!(
+        high.dip_ratio() > 0.85,
+        "165 N: not a single peak: {high:?}"
+    );
+}
+
 /// Table 6.1 System 2 (f_TMD = 0.60 Hz, ζ_TMD = 0.43 %, h = 113 mm, tank 0.889 m × 0.785 m, total
 /// mass 1251 kg) with damping elements at 25/50/75 % (loss coefficient: see examples/pendulum_tmd.rs).
 /// dp = 14 mm; dt = 0.5 ms (1 ms violates the D-step limit 0.1 h / u_max near resonance: splashes

@@ -101,6 +101,96 @@ pub fn maf_squared(sxx: &[f64], sff: &[f64], ks: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The H1 estimate of the squared MAF, `Ks² |S_FX(f)|² / S_FF(f)²`: eq. 3.17 for a linear system,
+/// with the part of the response not coherent with the force averaged out (far less scatter than
+/// `S_XX / S_FF` from the same record).
+pub fn maf_squared_h1(sfx: &[Complex64], sff: &[f64], ks: f64) -> Vec<f64> {
+    sfx.iter()
+        .zip(sff)
+        .map(|(x, f)| {
+            if *f > 0.0 {
+                ks * ks * x.norm_sqr() / (f * f)
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
+/// Squared MAF of a force–displacement record: eq. 3.17 and its H1 estimate, with frequencies.
+#[derive(Debug, Clone)]
+pub struct MafEstimate {
+    /// Frequencies, Hz.
+    pub f: Vec<f64>,
+    /// Eq. 3.17, `Ks² S_XX / S_FF`.
+    pub eq317: Vec<f64>,
+    /// H1, `Ks² |S_FX|² / S_FF²` ([`maf_squared_h1`]).
+    pub h1: Vec<f64>,
+}
+
+/// Welch segment length for a MAF of `n` samples at `fs`: the largest power of two (at least
+/// 256) of at most 82 s and at most a quarter of the record — 0.012 Hz resolution, and enough
+/// segments (50 % overlap) to average the estimate.
+pub fn maf_segment(n: usize, fs: f64) -> usize {
+    let mut nper = 256usize;
+    while nper * 2 <= n / 4 && (nper * 2) as f64 <= 82.0 * fs {
+        nper *= 2;
+    }
+    nper
+}
+
+/// The squared MAF of displacement `x` under force `force` (sampled at `fs`), Hann segments of
+/// `nperseg` samples with 50 % overlap.
+pub fn maf_estimate(x: &[f64], force: &[f64], fs: f64, ks: f64, nperseg: usize) -> MafEstimate {
+    let (f, sxx) = welch(x, fs, nperseg, 0.5);
+    let (_, sff) = welch(force, fs, nperseg, 0.5);
+    let (_, sfx) = welch_cross(force, x, fs, nperseg, 0.5);
+    MafEstimate {
+        eq317: maf_squared(&sxx, &sff, ks),
+        h1: maf_squared_h1(&sfx, &sff, ks),
+        f,
+    }
+}
+
+/// The two largest maxima of a response curve on either side of a frequency and the lowest value
+/// between them (see [`split_peaks`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitPeaks {
+    /// Largest value below the split frequency: (f, value).
+    pub lower: (f64, f64),
+    /// Largest value above it: (f, value).
+    pub upper: (f64, f64),
+    /// Smallest value between the two: (f, value).
+    pub dip: (f64, f64),
+}
+
+impl SplitPeaks {
+    /// Dip over the smaller peak: well below 1 for a double-peaked curve (a TLD near its optimal
+    /// damping), 1 when one side has no maximum of its own (a single, possibly skewed peak).
+    pub fn dip_ratio(&self) -> f64 {
+        self.dip.1 / self.lower.1.min(self.upper.1)
+    }
+}
+
+/// Largest values of `y(f)` on `[lo, split)` and on `(split, hi]`, and the minimum between them —
+/// how a squared MAF is read for the double peak of a structure with a tuned damper around the
+/// structure's frequency `split` (thesis §3.4.1, §5.4.3). `None` if either side has no sample.
+pub fn split_peaks(f: &[f64], y: &[f64], split: f64, lo: f64, hi: f64) -> Option<SplitPeaks> {
+    let argmax = |keep: &dyn Fn(f64) -> bool| {
+        (0..f.len())
+            .filter(|&i| keep(f[i]) && y[i].is_finite())
+            .max_by(|&a, &b| y[a].total_cmp(&y[b]))
+    };
+    let a = argmax(&|x| x >= lo && x < split)?;
+    let b = argmax(&|x| x > split && x <= hi)?;
+    let d = (a..=b).min_by(|&p, &q| y[p].total_cmp(&y[q]))?;
+    Some(SplitPeaks {
+        lower: (f[a], y[a]),
+        upper: (f[b], y[b]),
+        dip: (f[d], y[d]),
+    })
+}
+
 /// Effective damping, eq. 5.11: `ζ_eff = ζ_s (σ_x / σ_x,damped)²` — the damping the bare structure
 /// would need to respond as the TLD-equipped one (σ_x: bare RMS, e.g. from [`sdof_rms_flat`]).
 pub fn effective_damping(zeta_s: f64, sigma_bare: f64, sigma_damped: f64) -> f64 {

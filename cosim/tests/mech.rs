@@ -201,3 +201,33 @@ fn structure_tld_2dof_reduces_response() {
 fn t_zw() -> f64 {
     RectTank::tait_t3().zeta_w(1)
 }
+
+/// The linear structure–TLD model under the thesis's band-limited force (Table 3.1 structure, T3
+/// with its screens, ζ_TLD iterated on the random amplitude): near its optimal damping (σ_F = 30 N,
+/// ζ_TLD ≈ 4.5 %) the squared MAF splits into two peaks around f_s; at σ_F = 165 N the screens'
+/// amplitude-dependent damping (ζ_TLD ≈ 14 %) is far above optimal and the MAF is one peak near
+/// f_s (thesis §3.4.1: the MAF returns to a single peak as the excitation grows).
+#[test]
+fn structure_tld_maf_splits_at_low_force_and_merges_at_high_force() {
+    let s = StructureTld {
+        ms: 4480.0,
+        cs: 31.0,
+        ks: 55100.0,
+        tank: RectTank::tait_t3(),
+        n_tanks: 1.0,
+    };
+    let fs = (55100.0f64 / 4480.0).sqrt() / (2.0 * std::f64::consts::PI);
+    let f: Vec<f64> = (0..=250).map(|i| 0.45 + 0.001 * i as f64).collect();
+    let peaks = |sigma: f64| {
+        let z = s.random_response(sigma * sigma, 0.2, 1.2).zeta_tld;
+        let y: Vec<f64> = f.iter().map(|&fq| s.maf_squared(fq, z)).collect();
+        (z, post::split_peaks(&f, &y, fs, 0.45, 0.70).unwrap())
+    };
+    let (z_low, low) = peaks(30.0);
+    let (z_high, high) = peaks(165.0);
+    eprintln!("sigma_F 30 N: zeta_TLD {z_low:.4} {low:?}; 165 N: zeta_TLD {z_high:.4} {high:?}");
+    assert!(low.dip_ratio() < 0.3, "{low:?}");
+    assert!(low.lower.0 < 0.53 && low.upper.0 > 0.57, "{low:?}");
+    assert!(high.dip_ratio() > 0.95, "{high:?}");
+    assert!(z_high > 2.0 * z_low);
+}

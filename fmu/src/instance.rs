@@ -722,7 +722,10 @@ impl Instance {
         }
         let solver = self.solver.as_mut().ok_or("no solver (internal error)")?;
         self.outputs_dirty = [true; 3];
-        match solver.advance(h, BaseAccel { ax, az }) {
+        // The whole doStep runs on one rayon worker (`rayon::scope` enters the pool once), so the
+        // ~10 parallel loops of every SPH step fork from inside the pool instead of each being
+        // injected from the host's thread and blocking it on a latch (DESIGN §6).
+        match rayon::scope(|_| solver.advance(h, BaseAccel { ax, az })) {
             Ok(()) => {
                 self.time = t + h;
                 Ok(())

@@ -495,22 +495,37 @@ impl Solver {
 
     /// Free-surface elevation at x = xp (D14): the highest z where sum_j m W(xp, z) >= 0.5 rho0,
     /// linearly interpolated, minus the still depth h.
+    ///
+    /// The density is sampled downwards on a grid of 0.05 h from one kernel support above the
+    /// highest particle of the probe's column; each sample sums only over the column's particles
+    /// within one support in z (the column is sorted by height once), so a probe costs about a
+    /// quarter of the kernel evaluations of summing the whole column at every sample.
     pub fn elevation_at(&self, xp: f64) -> f64 {
         let k = &self.cfg.kernel;
         let reach = k.support();
-        // the particles of the probe's column, once
-        let column: Vec<(f64, f64)> = self
+        // the particles of the probe's column, highest first
+        let mut column: Vec<(f64, f64)> = self
             .x
             .iter()
             .zip(&self.z)
             .filter(|(&x, _)| (x - xp).abs() < reach)
             .map(|(&x, &z)| (x - xp, z))
             .collect();
-        let Some(ztop) = column.iter().map(|c| c.1).reduce(f64::max) else {
+        if column.is_empty() {
             return -self.cfg.depth;
-        };
-        let density = |zq: f64| -> f64 {
-            let s: f64 = column
+        }
+        column.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let ztop = column[0].1;
+        // [first, last) = the column's particles with |z - zq| < reach, zq decreasing
+        let (mut first, mut last) = (0, 0);
+        let mut density = |zq: f64| -> f64 {
+            while first < column.len() && column[first].1 >= zq + reach {
+                first += 1;
+            }
+            while last < column.len() && column[last].1 > zq - reach {
+                last += 1;
+            }
+            let s: f64 = column[first..last.max(first)]
                 .iter()
                 .map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
                 .sum();
@@ -1076,6 +1091,74 @@ fn ghost_weights_generic(kernel: &Wendland, dx: f64, z: f64, dzg: f64, lo: usize
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// D14 by brute force: the whole column summed at every 0.05 h grid point from one support
+    /// above the column top down.
+    fn elevation_fine_scan(s: &Solver, xp: f64) -> f64 {
+        let k = &s.cfg.kernel;
+        let reach = k.support();
+        let col: Vec<(f64, f64)> = (0..s.x.len())
+            .filter(|&i| (s.x[i] - xp).abs() < reach)
+            .map(|i| (s.x[i] - xp, s.z[i]))
+            .collect();
+        let Some(ztop) = col.iter().map(|c| c.1).reduce(f64::max) else {
+            return -s.cfg.depth;
+        };
+        let density = |zq: f64| {
+            s.cfg.m
+                * col
+                    .iter()
+                    .map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
+                    .sum::<f64>()
+        };
+        let (target, step) = (0.5 * s.cfg.rho0, 0.05 * s.cfg.h);
+        let mut zq = ztop + reach;
+        let mut prev = density(zq);
+        while zq > -reach {
+            let z = zq - step;
+            let d = density(z);
+            if d >= target {
+                return z + (target - d) / (prev - d) * step - s.cfg.depth;
+            }
+            prev = d;
+            zq = z;
+        }
+        -s.cfg.depth
+    }
+
+    /// D14: the windowed probe sums find the same surface as summing the whole column at every
+    /// grid point, on a breaking resonant wave (T3 at dp = 14 mm, X0/L = 0.02: steep crests, splashes
+    /// at the walls), at 97 positions across the tank and 4 instants.
+    #[test]
+    fn probe_scan_matches_the_full_grid_scan() {
+        let mut sc = Scene::default();
+        sc.numerics.dp = 0.014;
+        sc.numerics.dt = 1e-3;
+        let mut s = Solver::new(&sc).unwrap();
+        let (l, h, g) = (sc.tank.length, sc.tank.depth, sc.liquid.g);
+        let w1 = (std::f64::consts::PI * g / l * (std::f64::consts::PI * h / l).tanh()).sqrt();
+        let x0 = 0.02 * l;
+        let mut checked = 0;
+        for stop in [2.0, 4.0, 6.0, 8.0] {
+            while s.time() < stop {
+                let a = BaseAccel {
+                    ax: -x0 * w1 * w1 * (w1 * s.time()).sin(),
+                    az: 0.0,
+                };
+                s.advance(1e-3, a).unwrap();
+            }
+            for n in 0..=96 {
+                let xp = l * n as f64 / 96.0;
+                let (fast, full) = (s.elevation_at(xp), elevation_fine_scan(&s, xp));
+                assert!(
+                    (fast - full).abs() <= 1e-9 * (1.0 + full.abs()),
+                    "t = {stop} s, x = {xp}: {fast} vs {full}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 4 * 97);
+    }
 
     /// D15: without reflection a particle thrown out of the tank is lost — parked, counted by
     /// `fluid_inside`, out of the tank force — and the run goes on (it used to fall forever until
