@@ -592,13 +592,15 @@ pub fn write_outputs(case: &Case, r: &Report) -> Result<(), String> {
                 markers: false,
             });
         }
-        panels.push(Panel {
+        let maf_panel = Panel {
             title: "squared mechanical admittance |H(f)|² (eq. 3.17)",
             x_label: "f [Hz]",
             y_label: "|H|² [1]",
             log_y: true,
             series,
-        });
+        };
+        plot::write(&case.out.join("maf.svg"), std::slice::from_ref(&maf_panel))?;
+        panels.push(maf_panel);
     }
     let svg = case.out.join("history.svg");
     plot::write(&svg, &panels)?;
@@ -607,7 +609,11 @@ pub fn write_outputs(case: &Case, r: &Report) -> Result<(), String> {
         csv.display(),
         svg.display(),
         if matches!(case.kind, Kind::Sdof { noise: Some(_), .. }) {
-            format!(", {}", case.out.join("maf.csv").display())
+            format!(
+                ", {}, {}",
+                case.out.join("maf.csv").display(),
+                case.out.join("maf.svg").display()
+            )
         } else {
             String::new()
         }

@@ -7,8 +7,9 @@
 //! with the staggered master of `tld_cosim::master` (communication step = SPH dt = 5e-4 s).
 //! Reports RMS/peak displacement and acceleration with the TLD and of the bare structure
 //! (analytic, `post::sdof_rms_flat`), ζ_eff (eq. 5.11) and the wall time; writes
-//! `out/demo/history.csv`, `out/demo/maf.csv` and `out/demo/history.svg` (time history + squared
-//! MAF eq. 3.17 with and without the TLD).
+//! `out/demo/history.csv`, `out/demo/maf.csv`, `out/demo/maf.svg` (squared MAF: eq. 3.17 and its
+//! H1 estimate with the TLD, the bare structure, the TLD's linear mechanical model) and
+//! `out/demo/history.svg` (time history + the MAF).
 
 use crate::cosim_cmd::{cost_estimate, print_report, run_case, write_outputs, Case, Kind};
 use crate::fmu_host::Param;

@@ -82,7 +82,7 @@ enum Cmd {
         #[arg(long, conflicts_with_all = ["effects", "scene"])]
         fmu: bool,
     },
-    /// Main job: package the FMU, couple the thesis's 'Random' SDOF structure (Table 3.1) to the T3 TLD through it under sigma_F = 165 N band-limited white noise; prints RMS/peak, zeta_eff (eq. 5.11), wall time; writes out/demo/history.csv, maf.csv, history.svg.
+    /// Main job: package the FMU, couple the thesis's 'Random' SDOF structure (Table 3.1) to the T3 TLD through it under sigma_F = 165 N band-limited white noise; prints RMS/peak, zeta_eff (eq. 5.11), wall time; writes out/demo/history.csv, maf.csv (squared MAF: eq. 3.17, H1, bare, linear mechanical model), maf.svg, history.svg.
     Demo {
         /// Simulated duration in s (the solver costs ~1-2 wall-s per simulated s at T3 defaults).
         #[arg(long, default_value_t = 120.0)]

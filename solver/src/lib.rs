@@ -13,6 +13,7 @@
 //! println!("Fx = {} N, Fz = {} N, eta = {:?} m", f.fx, f.fz, tld.probe_elevations());
 //! ```
 
+mod blocks;
 pub mod kernel;
 mod lattice;
 mod neighbours;

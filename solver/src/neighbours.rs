@@ -293,8 +293,6 @@ struct Pairs {
     val: Vec<PairVal>,
 }
 
-/// Pairs per parallel task of the pair evaluation.
-const PAIR_CHUNK: usize = 2048;
 /// Pairs evaluated together (straight-line, vectorisable block).
 const EVAL_BLOCK: usize = 64;
 
@@ -304,11 +302,17 @@ impl Pairs {
     fn eval(&mut self, p: &[[f64; 2]], q: &[[f64; 2]], kernel: &Wendland, eta2: f64) {
         let r2max = kernel.support() * kernel.support();
         let (a, b) = (&self.a, &self.b);
+        // one contiguous run of pairs per thread block (pairs are in particle order, so a block
+        // of pairs belongs to the thread that handles those particles, `crate::blocks`)
+        let chunk_len = crate::blocks::min_len(self.val.len())
+            .div_ceil(EVAL_BLOCK)
+            .max(1)
+            * EVAL_BLOCK;
         self.val
-            .par_chunks_mut(PAIR_CHUNK)
+            .par_chunks_mut(chunk_len)
             .enumerate()
             .for_each(|(chunk, vals)| {
-                let p0 = chunk * PAIR_CHUNK;
+                let p0 = chunk * chunk_len;
                 let (a, b) = (&a[p0..p0 + vals.len()], &b[p0..p0 + vals.len()]);
                 // block scratch, initialised once per task (a short last block keeps stale,
                 // finite values in its unused tail)
@@ -411,7 +415,7 @@ fn compact(list: &mut List, cand: &Cand, src: &[u32], pairs: &Pairs) {
     list.count
         .par_iter_mut()
         .enumerate()
-        .with_min_len(128)
+        .with_min_len(crate::blocks::min_len(n))
         .for_each(|(i, count)| {
             let (a, e) = (off[i] as usize, off[i + 1] as usize);
             let mut k = a;
@@ -606,30 +610,14 @@ impl Neighbours {
         for (p, (&x, &z)) in self.pf.iter_mut().zip(x.iter().zip(z)) {
             *p = [x, z];
         }
-        // two parallel regions (evaluate, then compact) whatever the list families: each
-        // region ends in a join of the threads, which costs on a loaded 2-core machine
+        // each family in turn, split into the step's thread blocks (`crate::blocks`)
         let walls = !wx.is_empty();
-        let (pf, pw) = (&self.pf, &self.pw);
-        let (ffp, fwp) = (&mut self.ff_pairs, &mut self.fw_pairs);
-        rayon::join(
-            || ffp.eval(pf, pf, kernel, eta2),
-            || {
-                if walls {
-                    fwp.eval(pf, pw, kernel, eta2)
-                }
-            },
-        );
-        let (ffp, fwp) = (&self.ff_pairs, &self.fw_pairs);
-        let (cff, cfw, cwf) = (&self.cand_ff, &self.cand_fw, &self.cand_wf);
-        let (sff, sfw, swf) = (&self.ff_src, &self.fw_src, &self.wf_src);
-        let (ff, fw, wf) = (&mut self.ff, &mut self.fw, &mut self.wf);
-        rayon::join(
-            || compact(ff, cff, sff, ffp),
-            || {
-                if walls {
-                    rayon::join(|| compact(fw, cfw, sfw, fwp), || compact(wf, cwf, swf, fwp));
-                }
-            },
-        );
+        self.ff_pairs.eval(&self.pf, &self.pf, kernel, eta2);
+        compact(&mut self.ff, &self.cand_ff, &self.ff_src, &self.ff_pairs);
+        if walls {
+            self.fw_pairs.eval(&self.pf, &self.pw, kernel, eta2);
+            compact(&mut self.fw, &self.cand_fw, &self.fw_src, &self.fw_pairs);
+            compact(&mut self.wf, &self.cand_wf, &self.wf_src, &self.fw_pairs);
+        }
     }
 }

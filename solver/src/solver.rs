@@ -13,6 +13,7 @@
 //! 7. correction (D10) with the symmetric pressure gradient (D3); wall pair forces (D13);
 //! 8. positions `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, reflection (D15), momentum force (D13), guard.
 
+use crate::blocks;
 use crate::kernel::Wendland;
 use crate::lattice::Lattice;
 use crate::neighbours::Neighbours;
@@ -743,7 +744,7 @@ impl Solver {
             .zip(self.ws.par_iter_mut())
             .zip(self.xs.par_iter_mut().zip(self.zs.par_iter_mut()))
             .enumerate()
-            .with_min_len(128)
+            .with_min_len(blocks::min_len(self.x.len()))
             .for_each(|(i, ((us, ws), (xs, zs)))| {
                 let (mut lu, mut lw) = (0.0, 0.0);
                 if visc {
@@ -783,7 +784,7 @@ impl Solver {
             .zip(self.wu.par_iter_mut().zip(self.ww.par_iter_mut()))
             .zip(self.wsum.par_iter_mut().zip(self.wbody.par_iter_mut()))
             .enumerate()
-            .with_min_len(128)
+            .with_min_len(blocks::min_len(self.wx.len()))
             .for_each(|(k, ((wp, (wu, ww)), (wsum, wbody)))| {
                 let (mut sw, mut spw, mut sxw, mut szw) = (0.0, 0.0, 0.0, 0.0);
                 let (mut svw, mut su, mut sv) = (0.0, 0.0, 0.0);
@@ -839,7 +840,7 @@ impl Solver {
             .par_iter_mut()
             .zip(self.rho_num.par_iter_mut())
             .enumerate()
-            .with_min_len(128)
+            .with_min_len(blocks::min_len(self.x.len()))
             .for_each(|(i, (pn, rn))| {
                 let (xi, zi, ui, wi) = (xs[i], zs[i], us[i], ws[i]);
                 let (mut sw, mut sdiv, mut sc, mut scp) = (w0, 0.0, 0.0, 0.0);
@@ -893,7 +894,7 @@ impl Solver {
         self.wp
             .par_iter_mut()
             .enumerate()
-            .with_min_len(128)
+            .with_min_len(blocks::min_len(self.wx.len()))
             .for_each(|(k, wp)| {
                 if wsum[k] > 0.0 {
                     let spw: f64 = wf.of(k).iter().map(|nb| p[nb.j as usize] * nb.w()).sum();
@@ -918,7 +919,7 @@ impl Solver {
             .zip(self.ws.par_iter_mut())
             .zip(self.fwx.par_iter_mut().zip(self.fwz.par_iter_mut()))
             .enumerate()
-            .with_min_len(128)
+            .with_min_len(blocks::min_len(self.x.len()))
             .for_each(|(i, ((us, ws), (fwx, fwz)))| {
                 let (xi, zi, pi) = (xs[i], zs[i], p[i]);
                 let (mut gx, mut gz) = (0.0, 0.0);

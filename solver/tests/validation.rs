@@ -499,6 +499,41 @@ fn reproducible_and_state_replay() {
     assert!(tld_solver::SolverState::from_bytes(&bytes[..bytes.len() - 8]).is_err());
 }
 
+/// The thread count does not change the numbers (DESIGN §6: every parallel loop computes each
+/// particle or pair independently; thread blocks only decide who computes it): 1 s of T3 with
+/// screens, vertical input and reflection in pools of 1, 2 and 3 threads, bit for bit.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let mut sc = Scene::t3_with_screens();
+    sc.numerics.dp = 0.014;
+    sc.numerics.dt = 1.0e-3;
+    let acc = |t: f64| BaseAccel {
+        ax: 1.5 * (3.4 * t).sin(),
+        az: 0.5 * (6.8 * t).sin(),
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut s = Solver::new(&sc).unwrap();
+                run_to(&mut s, 1.0, acc, |_| {});
+                let (x, z) = s.positions();
+                (
+                    x.to_vec(),
+                    z.to_vec(),
+                    s.pressures().to_vec(),
+                    s.force(),
+                    s.probe_elevations(),
+                )
+            })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2), "2 threads differ from 1");
+    assert_eq!(one, run(3), "3 threads differ from 1");
+}
+
 /// D13: the wall-pair and fluid-momentum tank forces agree on a sloshing case (low-pass filtered).
 #[test]
 fn tank_force_methods_agree() {
