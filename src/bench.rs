@@ -1,7 +1,6 @@
 //! `tld bench`: wall time per simulated second and particle-steps per second (DESIGN §6),
 //! on T3 defaults under resonant sine base motion X0/L = 0.005. Timing lives here, never in tests.
 
-use std::f64::consts::PI;
 use std::time::Instant;
 use tld_solver::{BaseAccel, Scene, Solver};
 
@@ -28,9 +27,8 @@ pub fn measure_with(
     read_probes: bool,
 ) -> Result<BenchResult, String> {
     let mut s = Solver::new(scene).map_err(|e| e.to_string())?;
-    let t = &scene.tank;
-    let w1 = (PI * scene.liquid.g / t.length * (PI * t.depth / t.length).tanh()).sqrt();
-    let x0 = x0_l * t.length;
+    let w1 = crate::sweep::omega1(scene);
+    let x0 = x0_l * scene.tank.length;
     let accel = |time: f64| BaseAccel {
         ax: -x0 * w1 * w1 * (w1 * time).sin(),
         az: az_amp * (2.0 * w1 * time).sin(),
@@ -61,7 +59,8 @@ pub fn measure_with(
 
 /// As [`measure`], through the packaged FMU (`target/fmu/TunedLiquidDamper.fmu`, rebuilt when
 /// stale) at its defaults (T3 with screens, dt = 5e-4 s): one fmi2DoStep per SPH step with `ax`
-/// set before it and `Fx`, `Fz` read after it, as a co-simulation master does. The FMU runs on
+/// set before it and every output (`Fx`, `Fz`, the three `eta`) read after it, as the
+/// co-simulation master does. The FMU runs on
 /// its own rayon pool, sized by `RAYON_NUM_THREADS` (default: all cores). Returns the result
 /// and the fluid particle count.
 pub fn measure_fmu(duration: f64, x0_l: f64) -> Result<(BenchResult, usize), String> {
@@ -71,7 +70,7 @@ pub fn measure_fmu(duration: f64, x0_l: f64) -> Result<(BenchResult, usize), Str
     tld.checkpoint_every = 0;
     let t = Scene::t3_with_screens();
     let n_fluid = Solver::new(&t).map_err(|e| e.to_string())?.n_fluid();
-    let w1 = (PI * t.liquid.g / t.tank.length * (PI * t.tank.depth / t.tank.length).tanh()).sqrt();
+    let w1 = crate::sweep::omega1(&t);
     let x0 = x0_l * t.tank.length;
     let dt = t.numerics.dt;
     let accel = |time: f64| -x0 * w1 * w1 * (w1 * time).sin();

@@ -6,6 +6,7 @@
 //! Pareto plot (error vs wall-s per simulated s) are written.
 
 use crate::plot::{self, Panel, Series};
+use crate::sweep::omega1;
 use std::f64::consts::PI;
 use std::io::Write;
 use std::path::Path;
@@ -41,12 +42,6 @@ impl SolverTld {
             eta: [g(0), g(1), g(2)],
         }
     }
-}
-
-/// Linear first-mode angular frequency, eq. 2.24.
-pub fn omega1(scene: &Scene) -> f64 {
-    let t = &scene.tank;
-    (PI * scene.liquid.g / t.length * (PI * t.depth / t.length).tanh()).sqrt()
 }
 
 /// One grid point's results.

@@ -11,6 +11,7 @@ mod fmu_support;
 
 use fmu_host::{FmuTld, Param};
 use std::time::Instant;
+use tld_cosim::mech::StructureTld;
 use tld_cosim::{
     post, BandLimitedNoise, CoSimulation, PendulumKind, PendulumTmd, Sdof, SineBase, TldModel,
 };
@@ -142,9 +143,9 @@ fn sdof_tld_maf(name: &str, sigma: f64, duration: f64, skip: f64) -> (post::Spli
 /// this tank (`structure_tld_maf_splits_at_low_force_and_merges_at_high_force`: at 165 N the
 /// screens' amplitude-dependent damping, ζ_TLD ≈ 14 %, is far above optimal; the thesis, §3.4.1:
 /// "as the excitation force is increased … the MAF returns to a single peaked curve"). The peak
-/// frequencies of the split MAF agree with the linear model's (0.513 / 0.586 Hz) within 1.5
-/// frequency bins (bin 0.0122 Hz). Both records: 300 s at `draft`, statistics after 30 s, run
-/// concurrently.
+/// frequencies of the split MAF agree with the linear model's under the same force spectrum
+/// within 1.5 frequency bins (bin 0.0122 Hz). Both records: 300 s at `draft`, statistics after
+/// 30 s, run concurrently.
 #[test]
 fn sdof_tld_maf_splits_at_low_force_and_is_single_at_165_n() {
     let (low, high) = std::thread::scope(|sc| {
@@ -153,15 +154,29 @@ fn sdof_tld_maf_splits_at_low_force_and_is_single_at_165_n() {
         (low.join().unwrap(), high.join().unwrap())
     });
     let ((low, w1), (high, w2)) = (low, high);
+    // the linear model's peaks at 30 N on a fine grid (about 0.513 and 0.586 Hz)
+    let model = StructureTld::thesis_random_t3();
+    let zeta = model.random_response(30.0 * 30.0, 0.2, 1.2).zeta_tld;
+    let f: Vec<f64> = (0..=250).map(|i| 0.45 + 0.001 * i as f64).collect();
+    let y: Vec<f64> = f.iter().map(|&fq| model.maf_squared(fq, zeta)).collect();
+    let f_s = (model.ks / model.ms).sqrt() / (2.0 * std::f64::consts::PI);
+    let linear = post::split_peaks(&f, &y, f_s, 0.45, 0.70).unwrap();
     println!(
-        "squared MAF (H1) through the FMU, draft, 270 s analysed: sigma_F = 30 N: {low:?}, dip/peak {:.2};          165 N: {high:?}, dip/peak {:.2}; wall {w1:.0} s and {w2:.0} s (concurrent)",
+        "squared MAF (H1) through the FMU, draft, 270 s analysed: sigma_F = 30 N: {low:?}, dip/peak {:.2}; \
+         linear model: {linear:?}; 165 N: {high:?}, dip/peak {:.2}; wall {w1:.0} s and {w2:.0} s (concurrent)",
         low.dip_ratio(),
         high.dip_ratio()
     );
     assert!(low.dip_ratio() < 0.6, "30 N: no double peak: {low:?}");
     let bin = 100.0 / 8192.0;
-    assert!((low.lower.0 - 0.513).abs() <= 1.5 * bin, "{low:?}");
-    assert!((low.upper.0 - 0.586).abs() <= 1.5 * bin, "{low:?}");
+    assert!(
+        (low.lower.0 - linear.lower.0).abs() <= 1.5 * bin,
+        "{low:?} vs {linear:?}"
+    );
+    assert!(
+        (low.upper.0 - linear.upper.0).abs() <= 1.5 * bin,
+        "{low:?} vs {linear:?}"
+    );
     assert!(
         high.dip_ratio() > 0.85,
         "165 N: not a single peak: {high:?}"

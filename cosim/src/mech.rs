@@ -295,6 +295,18 @@ pub struct RandomResponse {
 }
 
 impl StructureTld {
+    /// The thesis's 'Random' structure (Table 3.1: Ms = 4480 kg, Cs = 31 N s/m, Ks = 55 100 N/m)
+    /// with one T3 tank ([`RectTank::tait_t3`], Table 3.2).
+    pub fn thesis_random_t3() -> Self {
+        Self {
+            ms: 4480.0,
+            cs: 31.0,
+            ks: 55100.0,
+            tank: RectTank::tait_t3(),
+            n_tanks: 1.0,
+        }
+    }
+
     /// Complex FRFs `(H_s, H_r)` per unit force (m/N) at ω with TLD damping ratio `zeta_tld`.
     pub fn frf(&self, omega: f64, zeta_tld: f64) -> (Complex64, Complex64) {
         let me = self.tank.m_eq() * self.n_tanks;

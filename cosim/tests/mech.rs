@@ -176,20 +176,9 @@ fn sign_convention_held_acceleration() {
     assert!(o.eta[1].abs() < 1e-6 * tilt.abs() + 1e-9);
 }
 
-/// The thesis's 'Random' structure (Table 3.1) with one T3 tank (Table 3.2).
-fn random_structure_t3() -> StructureTld {
-    StructureTld {
-        ms: 4480.0,
-        cs: 31.0,
-        ks: 55100.0,
-        tank: RectTank::tait_t3(),
-        n_tanks: 1.0,
-    }
-}
-
 #[test]
 fn structure_tld_2dof_reduces_response() {
-    let s = random_structure_t3();
+    let s = StructureTld::thesis_random_t3();
     let s0 = 165.0f64.powi(2) / 1.0;
     let r = s.random_response(s0, 0.2, 1.2);
     let (bare, _) = post::sdof_rms_flat(4480.0, 31.0, 55100.0, s0, 0.2, 1.2);
@@ -214,7 +203,7 @@ fn t_zw() -> f64 {
 /// f_s (thesis §3.4.1: the MAF returns to a single peak as the excitation grows).
 #[test]
 fn structure_tld_maf_splits_at_low_force_and_merges_at_high_force() {
-    let s = random_structure_t3();
+    let s = StructureTld::thesis_random_t3();
     let fs = (55100.0f64 / 4480.0).sqrt() / (2.0 * std::f64::consts::PI);
     let f: Vec<f64> = (0..=250).map(|i| 0.45 + 0.001 * i as f64).collect();
     let peaks = |sigma: f64| {

@@ -526,7 +526,8 @@ impl Solver {
             while last < column.len() && column[last].1 > zq - reach {
                 last += 1;
             }
-            let s: f64 = column[first..last.max(first)]
+            // first <= last: a particle at or above zq + reach is also above zq - reach
+            let s: f64 = column[first..last]
                 .iter()
                 .map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
                 .sum();
