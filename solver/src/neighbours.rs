@@ -595,10 +595,12 @@ impl Neighbours {
     ) {
         let half_skin = 0.5 * SKIN_H * kernel.h;
         let lim2 = half_skin * half_skin;
+        let len = crate::blocks::min_len(x.len());
         let moved = x
-            .iter()
+            .par_iter()
             .zip(z)
-            .zip(self.xc.iter().zip(&self.zc))
+            .zip(self.xc.par_iter().zip(&self.zc))
+            .with_min_len(len)
             .any(|((x, z), (xc, zc))| {
                 let (dx, dz) = (x - xc, z - zc);
                 let d2 = dx * dx + dz * dz;
@@ -607,9 +609,11 @@ impl Neighbours {
         if moved {
             self.rebuild_candidates(x, z, wx, wz, kernel);
         }
-        for (p, (&x, &z)) in self.pf.iter_mut().zip(x.iter().zip(z)) {
-            *p = [x, z];
-        }
+        self.pf
+            .par_iter_mut()
+            .zip(x.par_iter().zip(z))
+            .with_min_len(len)
+            .for_each(|(p, (&x, &z))| *p = [x, z]);
         // each family in turn, split into the step's thread blocks (`crate::blocks`)
         let walls = !wx.is_empty();
         self.ff_pairs.eval(&self.pf, &self.pf, kernel, eta2);

@@ -646,6 +646,13 @@ impl Solver {
         let (kernel, shepard, have_prev, dzg, ng) = (s.kernel, s.shepard, s.have_prev, s.dzg, s.ng);
         let reach = kernel.support();
         let (sx, cl, cm, area) = (&s.x, &s.cl, &s.cm, &s.area);
+        // the reactions of the last step sit on its band particles only: clear just those (a
+        // full-array clear from this thread would pull the other thread's block into its cache)
+        for w in &s.work {
+            for &i in &w.band {
+                self.ax_extra[i as usize] = 0.0;
+            }
+        }
         s.work
             .par_iter_mut()
             .zip(s.u_prev.par_chunks_mut(ng))
@@ -721,7 +728,6 @@ impl Solver {
                 }
             });
         s.have_prev = true;
-        self.ax_extra.iter_mut().for_each(|a| *a = 0.0);
         for w in &s.work {
             for (&i, &fi) in w.band.iter().zip(&w.fi) {
                 self.ax_extra[i as usize] += fi / m;
@@ -950,92 +956,78 @@ impl Solver {
             });
     }
 
-    /// Whether fluid particle i has left the tank past its wall layers (only possible without
-    /// reflection, or through an open top and down outside a wall).
-    fn is_lost(&self, i: usize) -> bool {
-        let c = &self.cfg;
-        let (x, z, d) = (self.x[i], self.z[i], c.lost_margin);
-        x < -d || x > c.length + d || z < -d || (c.ceiling && z > c.height + d)
-    }
-
     /// D10 position update, D15 reflection, D13 forces, stability guard.
+    ///
+    /// Runs over fixed chunks of [`FINISH_CHUNK`] particles in parallel (each thread on its own
+    /// block, so the arrays stay in the cache of the thread that uses them next); the chunk sums
+    /// (momentum change, wall forces, counts, fastest particle) are combined in chunk order, so
+    /// the result does not depend on the thread count.
     fn finish(&mut self, dt: f64, a: BaseAccel) -> Result<(), (bool, String)> {
         let c = &self.cfg;
-        let (l, hh) = (c.length, c.height);
-        let (mut dpx, mut dpz) = (0.0, 0.0);
-        let mut umax2: f64 = 0.0;
-        let mut worst = 0usize;
-        let mut lost = 0usize;
-        for i in 0..self.x.len() {
-            if self.is_lost(i) {
-                // D15: a particle past the wall layers (no reflection) is out of the liquid for
-                // good: parked where it left, at rest, out of the forces and the time-step guard.
-                self.u[i] = 0.0;
-                self.w[i] = 0.0;
-                lost += 1;
-                continue;
+        let n = self.x.len();
+        let nchunks = n.div_ceil(FINISH_CHUNK);
+        let (us, ws, fwx, fwz) = (&self.us, &self.ws, &self.fwx, &self.fwz);
+        let parts: Vec<FinishPart> = self
+            .x
+            .par_chunks_mut(FINISH_CHUNK)
+            .zip(self.z.par_chunks_mut(FINISH_CHUNK))
+            .zip(
+                self.u
+                    .par_chunks_mut(FINISH_CHUNK)
+                    .zip(self.w.par_chunks_mut(FINISH_CHUNK)),
+            )
+            .enumerate()
+            .with_min_len(blocks::min_len(nchunks))
+            .map(|(k, ((x, z), (u, w)))| {
+                let i0 = k * FINISH_CHUNK;
+                let r = i0..i0 + x.len();
+                finish_chunk(
+                    c,
+                    dt,
+                    i0,
+                    x,
+                    z,
+                    u,
+                    w,
+                    &us[r.clone()],
+                    &ws[r.clone()],
+                    &fwx[r.clone()],
+                    &fwz[r],
+                )
+            })
+            .collect();
+        let mut tot = FinishPart::default();
+        for p in &parts {
+            if let Some(e) = &p.error {
+                return Err((false, e.clone()));
             }
-            let (un, wn) = (self.us[i], self.ws[i]);
-            let mut xn = self.x[i] + 0.5 * dt * (self.u[i] + un);
-            let mut zn = self.z[i] + 0.5 * dt * (self.w[i] + wn);
-            let (mut un, mut wn) = (un, wn);
-            if !(xn.is_finite() && zn.is_finite() && un.is_finite() && wn.is_finite()) {
-                return Err((
-                    false,
-                    format!("non-finite state of fluid particle {i} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged"),
-                ));
+            tot.dpx += p.dpx;
+            tot.dpz += p.dpz;
+            tot.fwx += p.fwx;
+            tot.fwz += p.fwz;
+            tot.lost += p.lost;
+            tot.reflections += p.reflections;
+            if p.umax2 > tot.umax2 {
+                tot.umax2 = p.umax2;
+                tot.worst = p.worst;
             }
-            if c.reflection {
-                let mut hit = false;
-                if xn < 0.0 {
-                    xn = (-xn).min(0.5 * l);
-                    un = un.abs();
-                    hit = true;
-                } else if xn > l {
-                    xn = (2.0 * l - xn).max(0.5 * l);
-                    un = -un.abs();
-                    hit = true;
-                }
-                if zn < 0.0 {
-                    zn = (-zn).min(0.5 * hh);
-                    wn = wn.abs();
-                    hit = true;
-                } else if c.ceiling && zn > hh {
-                    zn = (2.0 * hh - zn).max(0.5 * hh);
-                    wn = -wn.abs();
-                    hit = true;
-                }
-                if hit {
-                    self.reflections += 1;
-                }
-            }
-            dpx += un - self.u[i];
-            dpz += wn - self.w[i];
-            let s2 = un * un + wn * wn;
-            if s2 > umax2 {
-                umax2 = s2;
-                worst = i;
-            }
-            self.x[i] = xn;
-            self.z[i] = zn;
-            self.u[i] = un;
-            self.w[i] = wn;
         }
-        let mass = c.m * (self.x.len() - lost) as f64;
+        self.reflections += tot.reflections;
+        let mass = c.m * (n - tot.lost) as f64;
         let b = c.breadth;
         self.force_momentum = Force {
-            fx: -b * (c.m * dpx / dt + mass * a.ax),
-            fz: -b * (c.m * dpz / dt + mass * (a.az + c.g)),
+            fx: -b * (c.m * tot.dpx / dt + mass * a.ax),
+            fz: -b * (c.m * tot.dpz / dt + mass * (a.az + c.g)),
         };
-        let (mut fx, fz) = (self.fwx.iter().sum::<f64>(), self.fwz.iter().sum::<f64>());
+        let mut fx = tot.fwx;
         if let Some(s) = &self.screens {
             fx += s.force.iter().sum::<f64>();
         }
         self.force_walls = Force {
             fx: b * fx,
-            fz: b * fz,
+            fz: b * tot.fwz,
         };
-        let umax = umax2.sqrt();
+        let (umax, worst) = (tot.umax2.sqrt(), tot.worst);
         if umax > 0.0 && dt > c.cfl * c.h / umax {
             return Err((true, format!(
                 "time-step limit violated: dt = {dt:.3e} s > {} h / u_max = {:.3e} s; fluid particle {worst} at (x, z) = ({:.4}, {:.4}) m moves at {umax:.3} m/s. Reduce dt or the excitation.",
@@ -1047,6 +1039,114 @@ impl Solver {
         }
         Ok(())
     }
+}
+
+/// Particles per chunk of [`Solver::finish`] (fixed, so its sums are the same for any thread count).
+const FINISH_CHUNK: usize = 256;
+
+/// Sums of one chunk of [`Solver::finish`].
+#[derive(Default)]
+struct FinishPart {
+    /// Momentum change per particle mass (m/s), summed.
+    dpx: f64,
+    dpz: f64,
+    /// Wall pair forces per unit breadth (N/m), summed.
+    fwx: f64,
+    fwz: f64,
+    /// Largest squared speed (m2/s2) and its particle (the first one in index order).
+    umax2: f64,
+    worst: usize,
+    lost: usize,
+    reflections: u64,
+    /// The first non-finite particle of the chunk, as a message.
+    error: Option<String>,
+}
+
+/// Whether a fluid particle at (x, z) has left the tank past its wall layers (only possible
+/// without reflection, or through an open top and down outside a wall).
+fn is_lost(c: &Config, x: f64, z: f64) -> bool {
+    let d = c.lost_margin;
+    x < -d || x > c.length + d || z < -d || (c.ceiling && z > c.height + d)
+}
+
+/// [`Solver::finish`] for the particles i0.. of one chunk: new positions and velocities in
+/// place, reflection (D15), and the chunk's sums.
+#[allow(clippy::too_many_arguments)]
+fn finish_chunk(
+    c: &Config,
+    dt: f64,
+    i0: usize,
+    x: &mut [f64],
+    z: &mut [f64],
+    u: &mut [f64],
+    w: &mut [f64],
+    us: &[f64],
+    ws: &[f64],
+    fwx: &[f64],
+    fwz: &[f64],
+) -> FinishPart {
+    let (l, hh) = (c.length, c.height);
+    let mut part = FinishPart {
+        fwx: fwx.iter().sum(),
+        fwz: fwz.iter().sum(),
+        ..FinishPart::default()
+    };
+    for k in 0..x.len() {
+        if is_lost(c, x[k], z[k]) {
+            // D15: a particle past the wall layers (no reflection) is out of the liquid for
+            // good: parked where it left, at rest, out of the forces and the time-step guard.
+            u[k] = 0.0;
+            w[k] = 0.0;
+            part.lost += 1;
+            continue;
+        }
+        let (mut un, mut wn) = (us[k], ws[k]);
+        let mut xn = x[k] + 0.5 * dt * (u[k] + un);
+        let mut zn = z[k] + 0.5 * dt * (w[k] + wn);
+        if !(xn.is_finite() && zn.is_finite() && un.is_finite() && wn.is_finite()) {
+            part.error = Some(format!(
+                "non-finite state of fluid particle {} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged",
+                i0 + k
+            ));
+            return part;
+        }
+        if c.reflection {
+            let mut hit = false;
+            if xn < 0.0 {
+                xn = (-xn).min(0.5 * l);
+                un = un.abs();
+                hit = true;
+            } else if xn > l {
+                xn = (2.0 * l - xn).max(0.5 * l);
+                un = -un.abs();
+                hit = true;
+            }
+            if zn < 0.0 {
+                zn = (-zn).min(0.5 * hh);
+                wn = wn.abs();
+                hit = true;
+            } else if c.ceiling && zn > hh {
+                zn = (2.0 * hh - zn).max(0.5 * hh);
+                wn = -wn.abs();
+                hit = true;
+            }
+            if hit {
+                part.reflections += 1;
+            }
+        }
+        part.dpx += un - u[k];
+        part.dpz += wn - w[k];
+        let s2 = un * un + wn * wn;
+        if s2 > part.umax2 {
+            part.umax2 = s2;
+            part.worst = i0 + k;
+        }
+        x[k] = xn;
+        z[k] = zn;
+        u[k] = un;
+        w[k] = wn;
+    }
+    part
 }
 
 /// Morison force per unit height and breadth of one screen ghost (D12):

@@ -7,6 +7,7 @@
 //! neighbour lists from the stored intermediate positions, so a replay is bit-identical.
 
 use crate::solver::{Force, Solver};
+use rayon::prelude::*;
 
 /// Dynamic state of a [`Solver`].
 #[derive(Clone, Debug, PartialEq)]
@@ -71,9 +72,14 @@ impl Solver {
         let srcs: [&[f64]; 9] = [
             &self.x, &self.z, &self.u, &self.w, &self.p, &self.xs, &self.zs, xc, zc,
         ];
+        // copied by thread blocks: each thread copies the particles it works on (`crate::blocks`)
+        let len = crate::blocks::min_len(self.x.len());
         for (dst, src) in st.arrays.iter_mut().zip(srcs) {
-            dst.clear();
-            dst.extend_from_slice(src);
+            dst.resize(src.len(), 0.0);
+            dst.par_iter_mut()
+                .zip(src)
+                .with_min_len(len)
+                .for_each(|(d, &s)| *d = s);
         }
         match &self.screens {
             Some(s) => st.screen_prev.clone_from(&s.u_prev),
