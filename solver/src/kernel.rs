@@ -64,10 +64,11 @@ impl Wendland {
         -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
     }
 
-    /// W and (1/r) dW/dr together, sharing the polynomial (hot path).
+    /// W and (1/r) dW/dr together, sharing the polynomial (hot path); branch-free, exactly
+    /// zero beyond the support (q clamped to 2), so sums may include pairs outside it.
     #[inline]
     pub fn w_and_grad(&self, r: f64) -> (f64, f64) {
-        let q = r * self.inv_h;
+        let q = (r * self.inv_h).min(2.0);
         let t = 1.0 - 0.5 * q;
         let t3 = t * t * t;
         (
@@ -117,6 +118,7 @@ mod tests {
             let fd = (k.w(r + 1e-7) - k.w(r - 1e-7)) / 2e-7;
             let (w, g) = k.w_and_grad(r);
             assert!((w - k.w(r)).abs() < 1e-12);
+            assert_eq!(k.w_and_grad(1.0 + 1e-12 + r), (0.0, -0.0));
             assert_eq!(k.w(r).to_bits(), k.w_select(r).to_bits());
             assert!(
                 (g * r - fd).abs() < 1e-5 * fd.abs().max(1.0),

@@ -280,7 +280,7 @@ struct PairVal {
     w: f32,
     f: f32,
     c: f32,
-    /// 1 when r_ij < 2h (the pair is a neighbour this step), else 0.
+    /// 1 when r_ij < 2h (the pair is a neighbour this step: f != 0), else 0 (and w = f = c = 0).
     inside: u32,
 }
 
@@ -300,7 +300,7 @@ impl Pairs {
     /// Evaluate every pair at the positions P = [x, z] (points a) and Q (points b) (D1, D2, D4
     /// geometry).
     fn eval(&mut self, p: &[[f64; 2]], q: &[[f64; 2]], kernel: &Wendland, eta2: f64) {
-        let r2max = kernel.support() * kernel.support();
+        let pk = PairKernel::new(kernel, eta2);
         let (a, b) = (&self.a, &self.b);
         // one contiguous run of pairs per thread block (pairs are in particle order, so a block
         // of pairs belongs to the thread that handles those particles, `crate::blocks`)
@@ -332,14 +332,15 @@ impl Pairs {
                         let dz = zi - zj;
                         *r2 = dx * dx + dz * dz;
                     }
-                    eval_block(&r2, kernel, eta2, &mut wfc);
+                    eval_block(&r2, pk, &mut wfc);
                     let [w, f, c] = &wfc;
                     for (k, v) in vals.iter_mut().enumerate().take(n) {
                         *v = PairVal {
                             w: w[k],
                             f: f[k],
                             c: c[k],
-                            inside: (r2[k] < r2max) as u32,
+                            // all three are exactly zero unless f is not (beyond the support)
+                            inside: (f[k] != 0.0) as u32,
                         };
                     }
                 }
@@ -347,93 +348,128 @@ impl Pairs {
     }
 }
 
-/// W, (1/r) dW/dr and the Laplacian factor of a block of squared distances (pairs outside the
-/// support get finite values that are never used: the block is evaluated branch-free).
+/// The kernel's constants in f32, for the pair evaluation (D1, D2, D4 geometry).
+#[derive(Clone, Copy)]
+struct PairKernel {
+    inv_h: f32,
+    alpha: f32,
+    /// -5 alpha / h^2: (1/r) dW/dr = grad * (1 - q/2)^3.
+    grad: f32,
+    eta2: f32,
+}
+
+impl PairKernel {
+    fn new(kernel: &Wendland, eta2: f64) -> PairKernel {
+        let (w0, f0) = kernel.w_and_grad(0.0);
+        PairKernel {
+            inv_h: (1.0 / kernel.h) as f32,
+            alpha: w0 as f32,
+            grad: f0 as f32,
+            eta2: eta2 as f32,
+        }
+    }
+}
+
+/// W, (1/r) dW/dr and the Laplacian factor of a block of squared distances, exactly zero beyond
+/// the support (the block is evaluated branch-free).
+///
+/// In f32 (the precision the lists store; measured: −10 % of the step against the f64
+/// evaluation rounded to f32, whose values differ by a few ulp of f32).
 #[inline]
-fn eval_block(
-    r2: &[f64; EVAL_BLOCK],
-    kernel: &Wendland,
-    eta2: f64,
-    wfc: &mut [[f32; EVAL_BLOCK]; 3],
-) {
+fn eval_block(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the CPU supports AVX (checked just above).
-        unsafe { eval_block_avx(r2, kernel, eta2, wfc) };
+        unsafe { eval_block_avx(r2, k, wfc) };
         return;
     }
-    eval_block_generic(r2, kernel, eta2, wfc);
+    eval_block_generic(r2, k, wfc);
 }
 
-/// [`eval_block_generic`] compiled with AVX (4 pairs a vector instruction; sqrt, division and
+/// [`eval_block_generic`] compiled with AVX (8 pairs a vector instruction; sqrt, division and
 /// conversion are correctly rounded either way, so the results are the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn eval_block_avx(
-    r2: &[f64; EVAL_BLOCK],
-    kernel: &Wendland,
-    eta2: f64,
-    wfc: &mut [[f32; EVAL_BLOCK]; 3],
-) {
-    eval_block_generic(r2, kernel, eta2, wfc);
+unsafe fn eval_block_avx(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
+    eval_block_generic(r2, k, wfc);
 }
 
 #[inline(always)]
-fn eval_block_generic(
-    r2: &[f64; EVAL_BLOCK],
-    kernel: &Wendland,
-    eta2: f64,
-    wfc: &mut [[f32; EVAL_BLOCK]; 3],
-) {
+fn eval_block_generic(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
     let [w, f, c] = wfc;
-    for k in 0..EVAL_BLOCK {
-        let (wk, fk) = kernel.w_and_grad(r2[k].sqrt());
-        w[k] = wk as f32;
-        f[k] = fk as f32;
-        c[k] = laplacian_factor(r2[k], fk, eta2) as f32;
+    for m in 0..EVAL_BLOCK {
+        let r2 = r2[m] as f32;
+        let q = (r2.sqrt() * k.inv_h).min(2.0);
+        let t = 1.0 - 0.5 * q;
+        let t3 = t * t * t;
+        w[m] = k.alpha * t3 * t * (2.0 * q + 1.0);
+        f[m] = k.grad * t3;
+        c[m] = -r2 * f[m] / (r2 + k.eta2);
     }
 }
 
-/// Laplacian geometry factor of a pair, -x_ij . grad_i W_ij / (r^2 + eta^2) (D4, D8).
-#[inline]
-fn laplacian_factor(r2: f64, f: f64, eta2: f64) -> f64 {
-    -r2 * f / (r2 + eta2)
+/// A list family whose compaction (the candidates within the support, with their pair
+/// quantities) is fused into the first pass of the step that reads it: the pass visits every
+/// candidate (pairs outside the support carry exact zeros, so they add nothing to its sums) and
+/// the visit stores the neighbours for the later passes.
+pub(crate) struct Fused<'a> {
+    cand: &'a Cand,
+    src: &'a [u32],
+    val: &'a [PairVal],
+    nb: SharedMut<Nb>,
+    count: SharedMut<u32>,
 }
 
-/// Keep the candidates within the kernel support, copying their pair quantities from the
-/// evaluated pairs (`src[s]`: the pair of candidate slot s).
-fn compact(list: &mut List, cand: &Cand, src: &[u32], pairs: &Pairs) {
+// SAFETY: the raw pointers refer to the list, borrowed exclusively for 'a; [`Fused::visit`]
+// writes only the slots of the particle it visits.
+unsafe impl Sync for Fused<'_> {}
+
+impl Fused<'_> {
+    /// Visit the candidates of particle i in list order as (j, W, (1/r) dW/dr, Laplacian
+    /// factor), zero beyond the support, and store i's neighbours in the list.
+    ///
+    /// # Safety
+    /// No two threads may visit the same i at the same time (each pass visits every particle
+    /// once, from the thread that owns it).
+    #[inline]
+    pub unsafe fn visit(&self, i: usize, mut f: impl FnMut(usize, f64, f64, f64)) {
+        let (a, e) = (self.cand.off[i] as usize, self.cand.off[i + 1] as usize);
+        let mut k = a;
+        for (&j, &p) in self.cand.j[a..e].iter().zip(&self.src[a..e]) {
+            let v = self.val[p as usize];
+            // SAFETY: slots a..e belong to particle i alone and k <= the current slot < e.
+            unsafe {
+                self.nb.get().add(k).write(Nb {
+                    j,
+                    w: v.w,
+                    f: v.f,
+                    c: v.c,
+                })
+            };
+            k += v.inside as usize;
+            f(j as usize, v.w as f64, v.f as f64, v.c as f64);
+        }
+        // SAFETY: count[i] belongs to particle i alone.
+        unsafe { self.count.get().add(i).write((k - a) as u32) };
+    }
+}
+
+/// Size `list` for the candidate lists `cand` (after a candidate rebuild) and return its fused
+/// compaction for the first pass of the step.
+fn fused<'a>(list: &'a mut List, cand: &'a Cand, src: &'a [u32], pairs: &'a Pairs) -> Fused<'a> {
     let n = cand.count.len();
     if list.off.len() != n + 1 || list.off != cand.off {
         list.off.clone_from(&cand.off);
         list.count.resize(n, 0);
         list.nb.resize(cand.j.len(), Nb::default());
     }
-    let slots = SharedMut(list.nb.as_mut_ptr());
-    let off = &list.off;
-    let val = &pairs.val;
-    list.count
-        .par_iter_mut()
-        .enumerate()
-        .with_min_len(crate::blocks::min_len(n))
-        .for_each(|(i, count)| {
-            let (a, e) = (off[i] as usize, off[i + 1] as usize);
-            let mut k = a;
-            for (&j, &p) in cand.j[a..e].iter().zip(&src[a..e]) {
-                let v = val[p as usize];
-                // SAFETY: slots a..e belong to particle i alone and k <= the current slot < e.
-                unsafe {
-                    slots.get().add(k).write(Nb {
-                        j,
-                        w: v.w,
-                        f: v.f,
-                        c: v.c,
-                    })
-                };
-                k += v.inside as usize;
-            }
-            *count = (k - a) as u32;
-        });
+    Fused {
+        cand,
+        src,
+        val: &pairs.val,
+        nb: SharedMut(list.nb.as_mut_ptr()),
+        count: SharedMut(list.count.as_mut_ptr()),
+    }
 }
 
 /// Slot of `target` in the candidate list `list` of one particle (candidate lists are
@@ -614,14 +650,33 @@ impl Neighbours {
             .zip(x.par_iter().zip(z))
             .with_min_len(len)
             .for_each(|(p, (&x, &z))| *p = [x, z]);
-        // each family in turn, split into the step's thread blocks (`crate::blocks`)
-        let walls = !wx.is_empty();
+        // each family in turn, split into the step's thread blocks (`crate::blocks`); the
+        // lists are filled by the first pass that reads them (`Neighbours::fused`)
         self.ff_pairs.eval(&self.pf, &self.pf, kernel, eta2);
-        compact(&mut self.ff, &self.cand_ff, &self.ff_src, &self.ff_pairs);
-        if walls {
+        if !wx.is_empty() {
             self.fw_pairs.eval(&self.pf, &self.pw, kernel, eta2);
-            compact(&mut self.fw, &self.cand_fw, &self.fw_src, &self.fw_pairs);
-            compact(&mut self.wf, &self.cand_wf, &self.wf_src, &self.fw_pairs);
         }
+    }
+
+    /// Fill every list now (after a restore, when no pass of a step follows the build).
+    pub fn compact_all(&mut self) {
+        for list in self.fused() {
+            let n = list.cand.count.len();
+            (0..n)
+                .into_par_iter()
+                .with_min_len(crate::blocks::min_len(n))
+                // SAFETY: each particle is visited once.
+                .for_each(|i| unsafe { list.visit(i, |_, _, _, _| {}) });
+        }
+    }
+
+    /// The step's fluid–fluid, fluid–wall and wall–fluid lists, to be filled by the first pass
+    /// that reads each (after [`Neighbours::build`]).
+    pub fn fused(&mut self) -> [Fused<'_>; 3] {
+        [
+            fused(&mut self.ff, &self.cand_ff, &self.ff_src, &self.ff_pairs),
+            fused(&mut self.fw, &self.cand_fw, &self.fw_src, &self.fw_pairs),
+            fused(&mut self.wf, &self.cand_wf, &self.wf_src, &self.fw_pairs),
+        ]
     }
 }

@@ -165,6 +165,9 @@ pub struct Solver {
     /// Reused snapshot of the state at the start of `advance` (step refinement).
     snapshot: Option<crate::state::SolverState>,
     // scratch
+    /// [x*, z*, u*, w*] of the step's fluid particles, packed so that a pass reads a neighbour's
+    /// intermediate state in one load (written by the prediction, D5).
+    star: Vec<[f64; 4]>,
     us: Vec<f64>,
     ws: Vec<f64>,
     p_new: Vec<f64>,
@@ -286,6 +289,7 @@ impl Solver {
             reflections: 0,
             refinements: 0,
             snapshot: None,
+            star: vec![[0.0; 4]; nf],
             us: vec![0.0; nf],
             ws: vec![0.0; nf],
             p_new: vec![0.0; nf],
@@ -332,6 +336,7 @@ impl Solver {
         self.nl
             .rebuild_candidates(xc, zc, &self.wx, &self.wz, &self.cfg.kernel);
         self.refresh_neighbours();
+        self.nl.compact_all();
     }
 
     /// Neighbour lists and pair quantities at the intermediate positions x* (candidate lists
@@ -750,9 +755,10 @@ impl Solver {
             .par_iter_mut()
             .zip(self.ws.par_iter_mut())
             .zip(self.xs.par_iter_mut().zip(self.zs.par_iter_mut()))
+            .zip(self.star.par_iter_mut())
             .enumerate()
             .with_min_len(blocks::min_len(self.x.len()))
-            .for_each(|(i, ((us, ws), (xs, zs)))| {
+            .for_each(|(i, (((us, ws), (xs, zs)), star))| {
                 let (mut lu, mut lw) = (0.0, 0.0);
                 if visc {
                     for nb in ff.of(i) {
@@ -768,6 +774,7 @@ impl Solver {
                 *ws = w[i] + dt * (lw + bz);
                 *xs = x[i] + dt * *us;
                 *zs = z[i] + dt * *ws;
+                *star = [*xs, *zs, *us, *ws];
             });
     }
 
@@ -782,9 +789,9 @@ impl Solver {
     /// up 10 % and the column rose ~1 dp in 4 s at rest).
     fn walls_from_fluid(&mut self, dt: f64, bx: f64, bz: f64) {
         let c = &self.cfg;
-        let (xs, zs, us, ws, p) = (&self.xs, &self.zs, &self.us, &self.ws, &self.p);
+        let (star, p) = (&self.star, &self.p);
         let (wx, wz, wnx, wnz) = (&self.wx, &self.wz, &self.wnx, &self.wnz);
-        let wf = &self.nl.wf;
+        let [_, _, wf] = self.nl.fused();
         let rq2 = (c.q_wall * c.h).powi(2);
         self.wp
             .par_iter_mut()
@@ -795,20 +802,22 @@ impl Solver {
             .for_each(|(k, ((wp, (wu, ww)), (wsum, wbody)))| {
                 let (mut sw, mut spw, mut sxw, mut szw) = (0.0, 0.0, 0.0, 0.0);
                 let (mut svw, mut su, mut sv) = (0.0, 0.0, 0.0);
-                for nb in wf.of(k) {
-                    let j = nb.j as usize;
-                    let dx = wx[k] - xs[j];
-                    let dz = wz[k] - zs[j];
-                    sw += nb.w();
-                    spw += p[j] * nb.w();
-                    sxw += dx * nb.w();
-                    szw += dz * nb.w();
+                let visit = |j: usize, w: f64, _: f64, _: f64| {
+                    let [xj, zj, uj, wj] = star[j];
+                    let dx = wx[k] - xj;
+                    let dz = wz[k] - zj;
+                    sw += w;
+                    spw += p[j] * w;
+                    sxw += dx * w;
+                    szw += dz * w;
                     if dx * dx + dz * dz <= rq2 {
-                        svw += nb.w();
-                        su += us[j] * nb.w();
-                        sv += ws[j] * nb.w();
+                        svw += w;
+                        su += uj * w;
+                        sv += wj * w;
                     }
-                }
+                };
+                // SAFETY: each wall is visited once, by the thread of its block.
+                unsafe { wf.visit(k, visit) };
                 *wsum = sw;
                 if sw > 0.0 {
                     *wbody = c.rho0 * (bx * sxw + bz * szw);
@@ -836,9 +845,9 @@ impl Solver {
     /// intermediate density, blended source and one explicit Jacobi update of the PPE.
     fn pressure_update(&mut self, dt: f64) {
         let c = &self.cfg;
-        let (xs, zs, us, ws, p) = (&self.xs, &self.zs, &self.us, &self.ws, &self.p);
+        let (star, p) = (&self.star, &self.p);
         let (wx, wz, wu, ww, wp) = (&self.wx, &self.wz, &self.wu, &self.ww, &self.wp);
-        let (ff, fw) = (&self.nl.ff, &self.nl.fw);
+        let [ff, fw, _] = self.nl.fused();
         let w0 = c.kernel.w(0.0);
         let kc = 2.0 * c.m / (c.rho0 * c.rho0); // 8 m / (rho_i + rho_j)^2 with rho = rho0
         let inv_dt = 1.0 / dt;
@@ -849,27 +858,29 @@ impl Solver {
             .enumerate()
             .with_min_len(blocks::min_len(self.x.len()))
             .for_each(|(i, (pn, rn))| {
-                let (xi, zi, ui, wi) = (xs[i], zs[i], us[i], ws[i]);
+                let [xi, zi, ui, wi] = star[i];
                 let (mut sw, mut sdiv, mut sc, mut scp) = (w0, 0.0, 0.0, 0.0);
-                for nb in ff.of(i) {
-                    let j = nb.j as usize;
-                    let dx = xi - xs[j];
-                    let dz = zi - zs[j];
-                    sw += nb.w();
-                    sdiv += ((ui - us[j]) * dx + (wi - ws[j]) * dz) * nb.f();
-                    let cij = kc * nb.c();
-                    sc += cij;
-                    scp += cij * p[j];
-                }
-                for nb in fw.of(i) {
-                    let j = nb.j as usize;
-                    let dx = xi - wx[j];
-                    let dz = zi - wz[j];
-                    sw += nb.w();
-                    sdiv += ((ui - wu[j]) * dx + (wi - ww[j]) * dz) * nb.f();
-                    let cij = kc * nb.c();
-                    sc += cij;
-                    scp += cij * wp[j];
+                // SAFETY (both visits): each particle is visited once, by the thread of its block.
+                unsafe {
+                    ff.visit(i, |j, w, f, lap| {
+                        let [xj, zj, uj, wj] = star[j];
+                        let dx = xi - xj;
+                        let dz = zi - zj;
+                        sw += w;
+                        sdiv += ((ui - uj) * dx + (wi - wj) * dz) * f;
+                        let cij = kc * lap;
+                        sc += cij;
+                        scp += cij * p[j];
+                    });
+                    fw.visit(i, |j, w, f, lap| {
+                        let dx = xi - wx[j];
+                        let dz = zi - wz[j];
+                        sw += w;
+                        sdiv += ((ui - wu[j]) * dx + (wi - ww[j]) * dz) * f;
+                        let cij = kc * lap;
+                        sc += cij;
+                        scp += cij * wp[j];
+                    });
                 }
                 let rho_num = c.m * sw;
                 *rn = rho_num;
@@ -916,7 +927,7 @@ impl Solver {
     /// the walls' pressure pairs, whose reaction is the wall part of the D13 tank force.
     fn correct(&mut self, dt: f64) {
         let c = &self.cfg;
-        let (xs, zs, p) = (&self.xs, &self.zs, &self.p);
+        let (star, p) = (&self.star, &self.p);
         let (wx, wz, wp) = (&self.wx, &self.wz, &self.wp);
         let (ff, fw) = (&self.nl.ff, &self.nl.fw);
         let km = c.m / (c.rho0 * c.rho0);
@@ -928,13 +939,14 @@ impl Solver {
             .enumerate()
             .with_min_len(blocks::min_len(self.x.len()))
             .for_each(|(i, ((us, ws), (fwx, fwz)))| {
-                let (xi, zi, pi) = (xs[i], zs[i], p[i]);
+                let ([xi, zi, _, _], pi) = (star[i], p[i]);
                 let (mut gx, mut gz) = (0.0, 0.0);
                 for nb in ff.of(i) {
                     let j = nb.j as usize;
+                    let [xj, zj, _, _] = star[j];
                     let s = (pi + p[j]) * nb.f();
-                    gx += s * (xi - xs[j]);
-                    gz += s * (zi - zs[j]);
+                    gx += s * (xi - xj);
+                    gz += s * (zi - zj);
                 }
                 let (mut hx, mut hz) = (0.0, 0.0);
                 for nb in fw.of(i) {
