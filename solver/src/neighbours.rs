@@ -61,6 +61,20 @@ impl List {
     }
 }
 
+/// Element `j` of a per-particle array, without the bounds check (the passes' neighbour loads).
+///
+/// # Safety
+/// `j < a.len()`. This holds for every index a neighbour list yields into the arrays of the
+/// point set it was built for (fluid or walls: the solver's per-particle arrays keep their length
+/// for its lifetime), and for the pair indices of the lists: both are checked at every candidate
+/// rebuild ([`Neighbours::rebuild_candidates`]).
+#[inline(always)]
+pub(crate) unsafe fn at<T: Copy>(a: &[T], j: usize) -> T {
+    debug_assert!(j < a.len());
+    // SAFETY: the caller's contract.
+    unsafe { *a.get_unchecked(j) }
+}
+
 /// Raw pointer that may be shared across threads: each thread writes a disjoint range.
 #[derive(Clone, Copy)]
 struct SharedMut<T>(*mut T);
@@ -327,7 +341,9 @@ impl Pairs {
                     // the long sqrt/div latency chains of independent pairs overlap (and vectorise)
                     let n = vals.len();
                     for ((r2, &i), &j) in r2.iter_mut().zip(a).zip(b) {
-                        let ([xi, zi], [xj, zj]) = (p[i as usize], q[j as usize]);
+                        // SAFETY: pair ends are checked at the rebuild (`Neighbours::check_indices`).
+                        let ([xi, zi], [xj, zj]) =
+                            unsafe { (at(p, i as usize), at(q, j as usize)) };
                         let dx = xi - xj;
                         let dz = zi - zj;
                         *r2 = dx * dx + dz * dz;
@@ -436,7 +452,8 @@ impl Fused<'_> {
         let (a, e) = (self.cand.off[i] as usize, self.cand.off[i + 1] as usize);
         let mut k = a;
         for (&j, &p) in self.cand.j[a..e].iter().zip(&self.src[a..e]) {
-            let v = self.val[p as usize];
+            // SAFETY: pair indices are checked at the rebuild (`Neighbours::check_indices`).
+            let v = unsafe { at(self.val, p as usize) };
             // SAFETY: slots a..e belong to particle i alone and k <= the current slot < e.
             unsafe {
                 self.nb.get().add(k).write(Nb {
@@ -535,16 +552,29 @@ impl Neighbours {
             self.cand_ff = Cand::new(xc.len(), self.cand_ff.cap * 3 / 2);
         }
         self.pair_ff();
-        if wx.is_empty() {
-            return;
+        if !wx.is_empty() {
+            while !gather(&mut self.cand_fw, xc, zc, &self.wall_grid, rc, false) {
+                self.cand_fw = Cand::new(xc.len(), self.cand_fw.cap * 3 / 2);
+            }
+            while !gather(&mut self.cand_wf, wx, wz, &self.fluid_grid, rc, false) {
+                self.cand_wf = Cand::new(wx.len(), self.cand_wf.cap * 3 / 2);
+            }
+            self.pair_fw();
         }
-        while !gather(&mut self.cand_fw, xc, zc, &self.wall_grid, rc, false) {
-            self.cand_fw = Cand::new(xc.len(), self.cand_fw.cap * 3 / 2);
-        }
-        while !gather(&mut self.cand_wf, wx, wz, &self.fluid_grid, rc, false) {
-            self.cand_wf = Cand::new(wx.len(), self.cand_wf.cap * 3 / 2);
-        }
-        self.pair_fw();
+        self.check_indices(xc.len(), wx.len());
+    }
+
+    /// The invariant behind the unchecked loads ([`at`]): every candidate indexes its point set
+    /// (nf fluid, nw wall particles), every slot its pair, every pair its two points.
+    fn check_indices(&self, nf: usize, nw: usize) {
+        let within = |v: &[u32], n: usize| v.iter().all(|&j| (j as usize) < n);
+        assert!(within(&self.cand_ff.j, nf) && within(&self.cand_fw.j, nw));
+        assert!(within(&self.cand_wf.j, nf));
+        let (ff, fw) = (&self.ff_pairs, &self.fw_pairs);
+        assert!(within(&self.ff_src, ff.val.len()) && within(&self.fw_src, fw.val.len()));
+        assert!(within(&self.wf_src, fw.val.len()));
+        assert!(within(&ff.a, nf) && within(&ff.b, nf) && within(&fw.a, nf) && within(&fw.b, nw));
+        assert!(self.pf.len() == nf && self.pw.len() == nw);
     }
 
     /// Distinct fluid–fluid pairs of the candidate lists (i < j, in slot order) and the pair of

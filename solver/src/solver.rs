@@ -16,7 +16,7 @@
 use crate::blocks;
 use crate::kernel::Wendland;
 use crate::lattice::Lattice;
-use crate::neighbours::Neighbours;
+use crate::neighbours::{at, Neighbours};
 use crate::scene::{DensityOption, ForceMethod, Scene, SceneErrors};
 use rayon::prelude::*;
 use std::fmt;
@@ -763,8 +763,10 @@ impl Solver {
                 if visc {
                     for nb in ff.of(i) {
                         let j = nb.j as usize;
-                        lu -= nb.c() * (u[i] - u[j]);
-                        lw -= nb.c() * (w[i] - w[j]);
+                        // SAFETY: list indices are within the fluid arrays (`at`).
+                        let (uj, wj) = unsafe { (at(u, j), at(w, j)) };
+                        lu -= nb.c() * (u[i] - uj);
+                        lw -= nb.c() * (w[i] - wj);
                     }
                     lu *= kv;
                     lw *= kv;
@@ -803,11 +805,12 @@ impl Solver {
                 let (mut sw, mut spw, mut sxw, mut szw) = (0.0, 0.0, 0.0, 0.0);
                 let (mut svw, mut su, mut sv) = (0.0, 0.0, 0.0);
                 let visit = |j: usize, w: f64, _: f64, _: f64| {
-                    let [xj, zj, uj, wj] = star[j];
+                    // SAFETY: list indices are within the fluid arrays (`at`).
+                    let ([xj, zj, uj, wj], pj) = unsafe { (at(star, j), at(p, j)) };
                     let dx = wx[k] - xj;
                     let dz = wz[k] - zj;
                     sw += w;
-                    spw += p[j] * w;
+                    spw += pj * w;
                     sxw += dx * w;
                     szw += dz * w;
                     if dx * dx + dz * dz <= rq2 {
@@ -860,26 +863,27 @@ impl Solver {
             .for_each(|(i, (pn, rn))| {
                 let [xi, zi, ui, wi] = star[i];
                 let (mut sw, mut sdiv, mut sc, mut scp) = (w0, 0.0, 0.0, 0.0);
-                // SAFETY (both visits): each particle is visited once, by the thread of its block.
+                // SAFETY (both visits): each particle is visited once, by the thread of its block;
+                // list indices are within the fluid and wall arrays (`at`).
                 unsafe {
                     ff.visit(i, |j, w, f, lap| {
-                        let [xj, zj, uj, wj] = star[j];
+                        let ([xj, zj, uj, wj], pj) = (at(star, j), at(p, j));
                         let dx = xi - xj;
                         let dz = zi - zj;
                         sw += w;
                         sdiv += ((ui - uj) * dx + (wi - wj) * dz) * f;
                         let cij = kc * lap;
                         sc += cij;
-                        scp += cij * p[j];
+                        scp += cij * pj;
                     });
                     fw.visit(i, |j, w, f, lap| {
-                        let dx = xi - wx[j];
-                        let dz = zi - wz[j];
+                        let dx = xi - at(wx, j);
+                        let dz = zi - at(wz, j);
                         sw += w;
-                        sdiv += ((ui - wu[j]) * dx + (wi - ww[j]) * dz) * f;
+                        sdiv += ((ui - at(wu, j)) * dx + (wi - at(ww, j)) * dz) * f;
                         let cij = kc * lap;
                         sc += cij;
-                        scp += cij * wp[j];
+                        scp += cij * at(wp, j);
                     });
                 }
                 let rho_num = c.m * sw;
@@ -915,7 +919,12 @@ impl Solver {
             .with_min_len(blocks::min_len(self.wx.len()))
             .for_each(|(k, wp)| {
                 if wsum[k] > 0.0 {
-                    let spw: f64 = wf.of(k).iter().map(|nb| p[nb.j as usize] * nb.w()).sum();
+                    // SAFETY: list indices are within the fluid arrays (`at`).
+                    let spw: f64 = wf
+                        .of(k)
+                        .iter()
+                        .map(|nb| unsafe { at(p, nb.j as usize) } * nb.w())
+                        .sum();
                     *wp = ((spw + wbody[k]) / wsum[k]).max(0.0);
                 } else {
                     *wp = 0.0;
@@ -943,20 +952,23 @@ impl Solver {
                 let (mut gx, mut gz) = (0.0, 0.0);
                 for nb in ff.of(i) {
                     let j = nb.j as usize;
-                    let [xj, zj, _, _] = star[j];
-                    let s = (pi + p[j]) * nb.f();
+                    // SAFETY: list indices are within the fluid arrays (`at`).
+                    let ([xj, zj, _, _], pj) = unsafe { (at(star, j), at(p, j)) };
+                    let s = (pi + pj) * nb.f();
                     gx += s * (xi - xj);
                     gz += s * (zi - zj);
                 }
                 let (mut hx, mut hz) = (0.0, 0.0);
                 for nb in fw.of(i) {
                     let j = nb.j as usize;
-                    let dx = xi - wx[j];
-                    let dz = zi - wz[j];
+                    // SAFETY: list indices are within the wall arrays (`at`).
+                    let ([xj, zj], pj) = unsafe { ([at(wx, j), at(wz, j)], at(wp, j)) };
+                    let dx = xi - xj;
+                    let dz = zi - zj;
                     if buffer && *us * dx + *ws * dz > 0.0 {
                         continue;
                     }
-                    let s = (pi + wp[j]) * nb.f();
+                    let s = (pi + pj) * nb.f();
                     hx += s * dx;
                     hz += s * dz;
                 }
