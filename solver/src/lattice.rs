@@ -33,9 +33,13 @@ impl Lattice {
             .initial
             .column_length
             .map_or(nx, |c| ((c / dx).round() as i64).clamp(1, nx));
+        // column by column (x-major): a particle's neighbours are within a few columns of
+        // nz indices, and the solver's two thread blocks (`crate::blocks`) are the left and the
+        // right half of the liquid, which carry the same work (row by row, the lower block held
+        // the wall pairs of the floor and the upper one the free surface with fewer neighbours)
         let mut fluid = Vec::with_capacity((nfx * nz) as usize);
-        for k in 0..nz {
-            for i in 0..nfx {
+        for i in 0..nfx {
+            for k in 0..nz {
                 fluid.push([(i as f64 + 0.5) * dx, (k as f64 + 0.5) * dz]);
             }
         }
@@ -64,6 +68,8 @@ impl Lattice {
                 }
             }
         }
+        // column by column too, for the same balance of the wall loops' two blocks
+        wall.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
         let normal = wall
             .iter()
             .map(|&[x, z]| {
