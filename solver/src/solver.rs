@@ -129,13 +129,16 @@ pub(crate) struct Screens {
 /// Scratch of one screen's stage (no allocation once sized).
 #[derive(Clone, Debug)]
 struct ScreenWork {
-    /// Per-ghost scratch: velocity, kernel sums, force per unit breadth.
+    /// Per-ghost scratch: velocity, kernel sums, and the reaction per unit kernel weight
+    /// -F_g / sum_f W_gf (F_g the ghost's force per unit breadth, N/m).
     u: Vec<f64>,
     sw: Vec<f64>,
     svw: Vec<f64>,
     fg: Vec<f64>,
     /// Fluid particles within the band of the screen.
     band: Vec<u32>,
+    /// Ghosts lo..hi within the screen kernel's reach of each band particle.
+    range: Vec<(u32, u32)>,
     /// Reaction acceleration times m of each band particle (applied in screen order).
     fi: Vec<f64>,
     /// Kernel weights of (band particle, ghost) pairs.
@@ -259,6 +262,7 @@ impl Solver {
                         svw: vec![0.0; ng],
                         fg: vec![0.0; ng],
                         band: Vec::with_capacity(nf),
+                        range: Vec::with_capacity(nf),
                         fi: Vec::with_capacity(nf),
                         wcache: Vec::with_capacity(nf * 64),
                     };
@@ -682,9 +686,11 @@ impl Solver {
                 };
                 // one kernel evaluation per (particle, ghost) pair, cached for the distribution below
                 sw.wcache.clear();
+                sw.range.clear();
                 for &i in &sw.band {
                     let i = i as usize;
                     let (lo, hi) = ghost_range(z[i]);
+                    sw.range.push((lo as u32, hi as u32));
                     let c0 = sw.wcache.len();
                     sw.wcache.resize(c0 + (hi - lo), 0.0);
                     let wgt = &mut sw.wcache[c0..];
@@ -712,23 +718,19 @@ impl Solver {
                     let acc = if have_prev { (ug - *up) / dt } else { 0.0 };
                     *up = ug;
                     let f = screen_force(cl[k], cm[k], area[k], rho0, ug, acc) * dzg;
-                    sw.fg[g] = f;
                     total += f;
+                    // the ghost's reaction per unit kernel weight: -F_s / sum_f' W_sf'
+                    sw.fg[g] = if sw.sw[g] > 0.0 { -f / sw.sw[g] } else { 0.0 };
                 }
                 *force = total;
                 // reaction -F_s W_sf / sum_f' W_sf' from every ghost onto the fluid
                 let mut c0 = 0;
                 sw.fi.clear();
-                for &i in &sw.band {
-                    let (lo, hi) = ghost_range(z[i as usize]);
+                for &(lo, hi) in &sw.range {
+                    let (lo, hi) = (lo as usize, hi as usize);
                     let wgt = &sw.wcache[c0..c0 + (hi - lo)];
                     c0 += hi - lo;
-                    let mut fi = 0.0;
-                    for ((&fg, &ssw), &wgt) in sw.fg[lo..hi].iter().zip(&sw.sw[lo..hi]).zip(wgt) {
-                        if ssw > 0.0 {
-                            fi -= fg * wgt / ssw;
-                        }
-                    }
+                    let fi: f64 = sw.fg[lo..hi].iter().zip(wgt).map(|(fr, w)| fr * w).sum();
                     sw.fi.push(fi);
                 }
             });
