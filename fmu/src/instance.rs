@@ -9,9 +9,10 @@
 use crate::ffi::*;
 use crate::model_description::guid;
 use crate::vars::{self, Causality, Kind, SceneLink, Value, LOG_CATEGORIES, VARIABLES};
+use rayon::prelude::*;
 use std::ffi::{CStr, CString};
 use std::path::{Path, PathBuf};
-use tld_solver::{BaseAccel, Scene, Screen, Solver, SolverState};
+use tld_solver::{BaseAccel, Scene, Screen, Solver, SolverState, StepError};
 
 /// Instance modes of the FMI 2.0 co-simulation state machine (spec §4.2.4, figure 9).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -148,6 +149,10 @@ pub struct Instance {
     scene_hash: u64,
     /// Output groups (forces, probes, containment) not yet evaluated since the last state change.
     outputs_dirty: [bool; 3],
+    /// The host read the wave heights since the last doStep: the next doStep evaluates them inside
+    /// the thread pool, the probes in parallel (D14), instead of on the host's thread at the read
+    /// (a host that never reads them pays nothing).
+    probes_read: bool,
     strings: Vec<CString>,
 }
 
@@ -180,6 +185,7 @@ impl Instance {
             scene: None,
             scene_hash: 0,
             outputs_dirty: [true; 3],
+            probes_read: false,
             strings: Vec::new(),
         };
         inst.reset_values();
@@ -508,15 +514,9 @@ impl Instance {
             vals.extend([("Fx", f.fx), ("Fz", f.fz)]);
             self.outputs_dirty[0] = false;
         }
-        if self.outputs_dirty[1] && wants(&["eta_left", "eta_center", "eta_right"]) {
-            let eta = s.probe_elevations();
-            vals.extend([
-                ("eta_left", eta.first().copied().unwrap_or(0.0)),
-                ("eta_center", eta.get(1).copied().unwrap_or(0.0)),
-                ("eta_right", eta.get(2).copied().unwrap_or(0.0)),
-            ]);
-            self.outputs_dirty[1] = false;
-        }
+        let want_eta = wants(&["eta_left", "eta_center", "eta_right"]);
+        self.probes_read |= want_eta;
+        let eta = (self.outputs_dirty[1] && want_eta).then(|| s.probe_elevations());
         if self.outputs_dirty[2] && wants(&["fluid_inside"]) {
             vals.push(("fluid_inside", s.fluid_inside()));
             self.outputs_dirty[2] = false;
@@ -524,6 +524,19 @@ impl Instance {
         for (n, x) in vals {
             self.values[vars::vr_of(n) as usize] = Value::Real(x);
         }
+        if let Some(eta) = eta {
+            self.set_eta(&eta);
+        }
+    }
+
+    /// Store the wave heights of the current state (probes 1–3, D14).
+    fn set_eta(&mut self, eta: &[f64]) {
+        let names = ["eta_left", "eta_center", "eta_right"];
+        for (k, n) in names.into_iter().enumerate() {
+            let x = eta.get(k).copied().unwrap_or(0.0);
+            self.values[vars::vr_of(n) as usize] = Value::Real(x);
+        }
+        self.outputs_dirty[1] = false;
     }
 
     fn var(&self, vr: Fmi2ValueReference, kind: Kind) -> Result<usize, String> {
@@ -725,9 +738,23 @@ impl Instance {
         // The whole doStep runs on one rayon worker (`rayon::scope` enters the pool once), so the
         // ~10 parallel loops of every SPH step fork from inside the pool instead of each being
         // injected from the host's thread and blocking it on a latch (DESIGN §6).
-        match rayon::scope(|_| solver.advance(h, BaseAccel { ax, az })) {
-            Ok(()) => {
+        let probes = std::mem::take(&mut self.probes_read);
+        let stepped: Result<Option<Vec<f64>>, StepError> = rayon::scope(|_| {
+            solver.advance(h, BaseAccel { ax, az })?;
+            // the same values the host would get at its read, computed here in parallel
+            Ok(probes.then(|| {
+                let xp = solver.probe_positions();
+                xp.par_iter()
+                    .map(|&x| solver.elevation_at(x))
+                    .collect::<Vec<f64>>()
+            }))
+        });
+        match stepped {
+            Ok(eta) => {
                 self.time = t + h;
+                if let Some(eta) = eta {
+                    self.set_eta(&eta);
+                }
                 Ok(())
             }
             Err(e) => {
@@ -1085,6 +1112,38 @@ mod tests {
         let mut bad = b.clone();
         bad[24] ^= 1; // inside the GUID
         assert!(SavedState::from_bytes(&bad).unwrap_err().contains("GUID"));
+    }
+
+    /// The wave heights a host reads are the same bits whether they were evaluated inside the
+    /// doStep (the host read them the step before) or at the read (it did not).
+    #[test]
+    fn eta_read_every_step_equals_eta_read_once() {
+        let eta = [
+            vars::vr_of("eta_left"),
+            vars::vr_of("eta_center"),
+            vars::vr_of("eta_right"),
+        ];
+        let run = |read_every_step: bool| {
+            let mut i = Instance::new("t", None, None, false);
+            i.set_real(&[vars::vr_of("dp")], &[0.014]).unwrap();
+            i.enter_initialization().unwrap();
+            i.exit_initialization().unwrap();
+            let mut out = [0.0; 3];
+            for k in 0..200 {
+                let t = k as f64 * 1e-3;
+                let ax = 0.5 * (5.0 * t).sin();
+                i.set_real(&[vars::vr_of("ax")], &[ax]).unwrap();
+                i.do_step(t, 1e-3).unwrap();
+                if read_every_step {
+                    i.get_real(&eta, &mut out).unwrap();
+                }
+            }
+            i.get_real(&eta, &mut out).unwrap();
+            out.map(f64::to_bits)
+        };
+        let (every, once) = (run(true), run(false));
+        assert_eq!(every, once);
+        assert!(f64::from_bits(every[0]) != 0.0);
     }
 
     #[test]
