@@ -4,8 +4,10 @@
 //!
 //! Pair quantities are symmetric, so each distinct candidate pair is evaluated once per step
 //! (fluid–fluid pairs i < j; fluid–wall pairs serve both the fw and the wf lists), in
-//! branch-free blocks that vectorise, and then copied into the per-particle lists in the
-//! candidate order (the lists are the same bits as evaluating every directed pair).
+//! branch-free f32 blocks that vectorise (exact zeros beyond the support). The first pass of the
+//! step that reads a list visits every candidate in candidate order and stores the neighbours
+//! for the later passes ([`Fused`]): the lists are the same bits as evaluating every directed pair.
+//! The passes load neighbour data unchecked ([`at`]); the indices are checked at every rebuild.
 //!
 //! Lists have a fixed capacity per particle (grown and rebuilt on overflow), so a build never
 //! allocates in the steady state and each particle's list is written by one thread only:
