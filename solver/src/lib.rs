@@ -23,5 +23,5 @@ mod solver;
 mod state;
 
 pub use scene::{DensityOption, ForceMethod, Initial, Scene, SceneErrors, SceneProblem, Screen};
-pub use solver::{BaseAccel, Force, Solver, StepError};
+pub use solver::{BaseAccel, Force, Solver, StepError, MAX_REFINEMENTS};
 pub use state::SolverState;
