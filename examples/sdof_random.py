@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT / "cosim" / "python"))
 import tld_cosim_master as m  # noqa: E402
 
 DEFAULT_FMU = ROOT / "target" / "fmu" / "TunedLiquidDamper.fmu"
-PRESET_DT = {"draft": 1e-3, "standard": 5e-4, "fine": 2.5e-4}
+PRESET_DT = {"draft": 1e-3, "standard": 5e-4, "fine": 5e-4}
 
 
 def bare_rms(ms, cs, ks, s0, f_lo, f_hi, n=200001):

@@ -625,7 +625,7 @@ pub fn write_outputs(case: &Case, r: &Report) -> Result<(), String> {
 pub fn cost_estimate(preset: Option<&str>) -> (f64, f64) {
     match preset {
         Some("draft") => (0.2, 0.6),
-        Some("fine") => (6.0, 15.0),
+        Some("fine") => (2.0, 4.0),
         _ => (1.0, 2.0),
     }
 }

@@ -179,7 +179,7 @@ enum Cmd {
         /// Seed of the noise phases.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Accuracy preset: draft (dp 10 mm, dt 1 ms), standard (7 mm, 0.5 ms) or fine (5 mm, 0.25 ms); the communication step is its dt.
+        /// Accuracy preset: draft (dp 10 mm, dt 1 ms), standard (7 mm, 0.5 ms) or fine (5 mm, 0.5 ms); the communication step is its dt.
         #[arg(long, default_value = "draft")]
         preset: String,
         /// Sampling interval of fluid_inside in simulated s.

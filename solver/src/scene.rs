@@ -355,7 +355,7 @@ pub const PRESETS: [Preset; 3] = [
     Preset {
         name: "fine",
         dp: 0.005,
-        dt: 2.5e-4,
+        dt: 5.0e-4,
     },
 ];
 
