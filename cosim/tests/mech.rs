@@ -197,8 +197,8 @@ fn t_zw() -> f64 {
 }
 
 /// The linear structure–TLD model under the thesis's band-limited force (Table 3.1 structure, T3
-/// with its screens, ζ_TLD iterated on the random amplitude): near its optimal damping (σ_F = 30 N,
-/// ζ_TLD ≈ 4.5 %) the squared MAF splits into two peaks around f_s; at σ_F = 165 N the screens'
+/// with its screens, ζ_TLD iterated on the random amplitude): below its optimal damping (σ_F = 30 N,
+/// ζ_TLD ≈ 4.5 %; the optimum is at σ_F ≈ 58 N, next test) the squared MAF splits into two peaks around f_s; at σ_F = 165 N the screens'
 /// amplitude-dependent damping (ζ_TLD ≈ 14 %) is far above optimal and the MAF is one peak near
 /// f_s (thesis §3.4.1: the MAF returns to a single peak as the excitation grows).
 #[test]
@@ -218,4 +218,43 @@ fn structure_tld_maf_splits_at_low_force_and_merges_at_high_force() {
     assert!(low.lower.0 < 0.53 && low.upper.0 > 0.57, "{low:?}");
     assert!(high.dip_ratio() > 0.95, "{high:?}");
     assert!(z_high > 2.0 * z_low);
+}
+
+/// The RMS force at which the amplitude-dependent screen damping is optimal: thesis §5.3 gives
+/// σ_F = 52.4 N for this structure–TLD system (Table 3.1 'Random' structure, T3 with Cl = 2.16 at
+/// 0.4 L / 0.6 L, mass ratio 1.9 %, tuning 98 %). In the linear model (ζ_TLD iterated on the
+/// random amplitude) the effective damping (eq. 5.11, bare σ_X analytic from the same flat
+/// spectrum) peaks at σ_F ≈ 58 N with ζ_TLD ≈ 6.9 % — Warburton's optimum for a random force on
+/// the structure, sqrt(μ (1 + 3μ/4) / (4 (1 + μ)(1 + μ/2))) = 6.8 % at μ = 1.9 %. The
+/// optimum is flat (ζ_eff within 1.5 % over 45–70 N), so 15 % is the tolerance; the thesis's
+/// 165 N case (Λ = σ_F / 52.4 N = 3.15) is over-damped by a factor of two.
+#[test]
+fn optimal_force_level_matches_the_thesis() {
+    let s = StructureTld::thesis_random_t3();
+    let zs = s.cs / (2.0 * (s.ks * s.ms).sqrt());
+    let zeta_eff = |sigma: f64| {
+        let s0 = sigma * sigma; // flat one-sided PSD over the 1 Hz band
+        let r = s.random_response(s0, 0.2, 1.2);
+        let (bare, _) = post::sdof_rms_flat(s.ms, s.cs, s.ks, s0, 0.2, 1.2);
+        (post::effective_damping(zs, bare, r.sigma_x), r.zeta_tld)
+    };
+    let (sigma_opt, (ze_opt, zt_opt)) = (0..=160)
+        .map(|i| 20.0 + 0.5 * i as f64)
+        .map(|sg| (sg, zeta_eff(sg)))
+        .fold((0.0, (0.0, 0.0)), |b, c| if c.1 .0 > b.1 .0 { c } else { b });
+    let mu = s.tank.m_eq() / s.ms;
+    let warburton = (mu * (1.0 + 0.75 * mu) / (4.0 * (1.0 + mu) * (1.0 + 0.5 * mu))).sqrt();
+    let (ze_165, zt_165) = zeta_eff(165.0);
+    eprintln!(
+        "optimum sigma_F {sigma_opt} N: zeta_eff {ze_opt:.4}, zeta_TLD {zt_opt:.4} (Warburton {warburton:.4}, mu {mu:.4}); 165 N: zeta_eff {ze_165:.4}, zeta_TLD {zt_165:.4}"
+    );
+    assert!(
+        (sigma_opt - 52.4f64).abs() < 0.15 * 52.4,
+        "optimal sigma_F {sigma_opt} N vs the thesis's 52.4 N"
+    );
+    assert!(
+        (zt_opt - warburton).abs() < 0.1 * warburton,
+        "{zt_opt} vs {warburton}"
+    );
+    assert!(zt_165 > 1.8 * zt_opt && ze_165 < 0.85 * ze_opt);
 }
