@@ -241,7 +241,10 @@ fn optimal_force_level_matches_the_thesis() {
     let (sigma_opt, (ze_opt, zt_opt)) = (0..=160)
         .map(|i| 20.0 + 0.5 * i as f64)
         .map(|sg| (sg, zeta_eff(sg)))
-        .fold((0.0, (0.0, 0.0)), |b, c| if c.1 .0 > b.1 .0 { c } else { b });
+        .fold(
+            (0.0, (0.0, 0.0)),
+            |b, c| if c.1 .0 > b.1 .0 { c } else { b },
+        );
     let mu = s.tank.m_eq() / s.ms;
     let warburton = (mu * (1.0 + 0.75 * mu) / (4.0 * (1.0 + mu) * (1.0 + 0.5 * mu))).sqrt();
     let (ze_165, zt_165) = zeta_eff(165.0);

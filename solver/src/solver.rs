@@ -1007,19 +1007,18 @@ impl Solver {
             .map(|(k, ((x, z), (u, w)))| {
                 let i0 = k * FINISH_CHUNK;
                 let r = i0..i0 + x.len();
-                finish_chunk(
-                    c,
-                    dt,
+                FinishChunk {
                     i0,
                     x,
                     z,
                     u,
                     w,
-                    &us[r.clone()],
-                    &ws[r.clone()],
-                    &fwx[r.clone()],
-                    &fwz[r],
-                )
+                    us: &us[r.clone()],
+                    ws: &ws[r.clone()],
+                    fwx: &fwx[r.clone()],
+                    fwz: &fwz[r],
+                }
+                .finish(c, dt)
             })
             .collect();
         let mut tot = FinishPart::default();
@@ -1095,84 +1094,100 @@ fn is_lost(c: &Config, x: f64, z: f64) -> bool {
     x < -d || x > c.length + d || z < -d || (c.ceiling && z > c.height + d)
 }
 
-/// [`Solver::finish`] for the particles i0.. of one chunk: new positions and velocities in
-/// place, reflection (D15), and the chunk's sums.
-#[allow(clippy::too_many_arguments)]
-fn finish_chunk(
-    c: &Config,
-    dt: f64,
+/// One chunk of [`Solver::finish`]: the particles `i0..i0 + x.len()`.
+struct FinishChunk<'a> {
+    /// Index of the chunk's first particle.
     i0: usize,
-    x: &mut [f64],
-    z: &mut [f64],
-    u: &mut [f64],
-    w: &mut [f64],
-    us: &[f64],
-    ws: &[f64],
-    fwx: &[f64],
-    fwz: &[f64],
-) -> FinishPart {
-    let (l, hh) = (c.length, c.height);
-    let mut part = FinishPart {
-        fwx: fwx.iter().sum(),
-        fwz: fwz.iter().sum(),
-        ..FinishPart::default()
-    };
-    for k in 0..x.len() {
-        if is_lost(c, x[k], z[k]) {
-            // D15: a particle past the wall layers (no reflection) is out of the liquid for
-            // good: parked where it left, at rest, out of the forces and the time-step guard.
-            u[k] = 0.0;
-            w[k] = 0.0;
-            part.lost += 1;
-            continue;
-        }
-        let (mut un, mut wn) = (us[k], ws[k]);
-        let mut xn = x[k] + 0.5 * dt * (u[k] + un);
-        let mut zn = z[k] + 0.5 * dt * (w[k] + wn);
-        if !(xn.is_finite() && zn.is_finite() && un.is_finite() && wn.is_finite()) {
-            part.error = Some(format!(
-                "non-finite state of fluid particle {} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged",
-                i0 + k
-            ));
-            return part;
-        }
-        if c.reflection {
-            let mut hit = false;
-            if xn < 0.0 {
-                xn = (-xn).min(0.5 * l);
-                un = un.abs();
-                hit = true;
-            } else if xn > l {
-                xn = (2.0 * l - xn).max(0.5 * l);
-                un = -un.abs();
-                hit = true;
+    /// Positions and velocities at t^n, updated in place to t^{n+1}.
+    x: &'a mut [f64],
+    z: &'a mut [f64],
+    u: &'a mut [f64],
+    w: &'a mut [f64],
+    /// Corrected velocities u^{n+1} (D10) before reflection.
+    us: &'a [f64],
+    ws: &'a [f64],
+    /// Wall pair forces on the particles (D13), per unit breadth.
+    fwx: &'a [f64],
+    fwz: &'a [f64],
+}
+
+impl FinishChunk<'_> {
+    /// New positions and velocities in place, reflection (D15), and the chunk's sums.
+    fn finish(self, c: &Config, dt: f64) -> FinishPart {
+        let FinishChunk {
+            i0,
+            x,
+            z,
+            u,
+            w,
+            us,
+            ws,
+            fwx,
+            fwz,
+        } = self;
+        let (l, hh) = (c.length, c.height);
+        let mut part = FinishPart {
+            fwx: fwx.iter().sum(),
+            fwz: fwz.iter().sum(),
+            ..FinishPart::default()
+        };
+        for k in 0..x.len() {
+            if is_lost(c, x[k], z[k]) {
+                // D15: a particle past the wall layers (no reflection) is out of the liquid for
+                // good: parked where it left, at rest, out of the forces and the time-step guard.
+                u[k] = 0.0;
+                w[k] = 0.0;
+                part.lost += 1;
+                continue;
             }
-            if zn < 0.0 {
-                zn = (-zn).min(0.5 * hh);
-                wn = wn.abs();
-                hit = true;
-            } else if c.ceiling && zn > hh {
-                zn = (2.0 * hh - zn).max(0.5 * hh);
-                wn = -wn.abs();
-                hit = true;
+            let (mut un, mut wn) = (us[k], ws[k]);
+            let mut xn = x[k] + 0.5 * dt * (u[k] + un);
+            let mut zn = z[k] + 0.5 * dt * (w[k] + wn);
+            if !(xn.is_finite() && zn.is_finite() && un.is_finite() && wn.is_finite()) {
+                part.error = Some(format!(
+                    "non-finite state of fluid particle {} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged",
+                    i0 + k
+                ));
+                return part;
             }
-            if hit {
-                part.reflections += 1;
+            if c.reflection {
+                let mut hit = false;
+                if xn < 0.0 {
+                    xn = (-xn).min(0.5 * l);
+                    un = un.abs();
+                    hit = true;
+                } else if xn > l {
+                    xn = (2.0 * l - xn).max(0.5 * l);
+                    un = -un.abs();
+                    hit = true;
+                }
+                if zn < 0.0 {
+                    zn = (-zn).min(0.5 * hh);
+                    wn = wn.abs();
+                    hit = true;
+                } else if c.ceiling && zn > hh {
+                    zn = (2.0 * hh - zn).max(0.5 * hh);
+                    wn = -wn.abs();
+                    hit = true;
+                }
+                if hit {
+                    part.reflections += 1;
+                }
             }
+            part.dpx += un - u[k];
+            part.dpz += wn - w[k];
+            let s2 = un * un + wn * wn;
+            if s2 > part.umax2 {
+                part.umax2 = s2;
+                part.worst = i0 + k;
+            }
+            x[k] = xn;
+            z[k] = zn;
+            u[k] = un;
+            w[k] = wn;
         }
-        part.dpx += un - u[k];
-        part.dpz += wn - w[k];
-        let s2 = un * un + wn * wn;
-        if s2 > part.umax2 {
-            part.umax2 = s2;
-            part.worst = i0 + k;
-        }
-        x[k] = xn;
-        z[k] = zn;
-        u[k] = un;
-        w[k] = wn;
+        part
     }
-    part
 }
 
 /// Morison force per unit height and breadth of one screen ghost (D12):
