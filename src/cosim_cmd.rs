@@ -429,7 +429,8 @@ pub fn write_outputs(case: &Case, r: &Report) -> Result<(), String> {
     let exc = if pend { "Xg [m]" } else { "F_ext [N]" };
     let mut t = Table::new(&[
         "t [s]",
-        if pend { "theta [rad]" } else { "X [m]" },
+        // the generalised coordinate: the pendulum angle, or the SDOF displacement (= X)
+        if pend { "theta [rad]" } else { "q [m]" },
         "X [m]",
         "Xd [m/s]",
         "Z [m]",
