@@ -11,7 +11,7 @@ mod fmu_support;
 
 use fmu_host::{FmuTld, Param};
 use std::time::Instant;
-use tld_cosim::mech::StructureTld;
+use tld_cosim::mech::{MechanicalTld, RectTank, ScreenDamping, StructureTld};
 use tld_cosim::{
     post, BandLimitedNoise, CoSimulation, PendulumKind, PendulumTmd, Sdof, SineBase, TldModel,
 };
@@ -117,7 +117,19 @@ fn sdof_tld_through_fmu_raises_effective_damping() {
 /// Squared MAF (H1 estimate) of the 'Random' SDOF + T3 TLD through the FMU at the `draft` preset
 /// under σ_F white noise (seed 1): `duration` s at a 1 ms communication step, the first `skip` s
 /// dropped, 82 s Hann segments; returns the peaks around f_s and the wall time.
-fn sdof_tld_maf(name: &str, sigma: f64, duration: f64, skip: f64) -> (post::SplitPeaks, f64) {
+/// What [`sdof_tld_maf`] measured on one record.
+struct MafRecord {
+    /// Peaks of the squared MAF (H1) around f_s.
+    peaks: post::SplitPeaks,
+    /// RMS structure displacement after the skipped start, m.
+    rms_x: f64,
+    /// The same with the linear equivalent mechanical TLD (quadratic screens) on the same record, m.
+    rms_x_mech: f64,
+    /// Wall time of the SPH run, s.
+    wall: f64,
+}
+
+fn sdof_tld_maf(name: &str, sigma: f64, duration: f64, skip: f64) -> MafRecord {
     let fmu = fmu_support::fmu();
     let (ms, cs, ks) = (4480.0, 31.0, 55100.0);
     let params = [("preset", Param::Str("draft".into()))];
@@ -135,7 +147,23 @@ fn sdof_tld_maf(name: &str, sigma: f64, duration: f64, skip: f64) -> (post::Spli
     let m = post::maf_estimate(&h.x()[i0..], &h.excitation()[i0..], fs, ks, 8192);
     let f_s = (ks / ms).sqrt() / (2.0 * std::f64::consts::PI);
     let peaks = post::split_peaks(&m.f, &m.h1, f_s, 0.45, 0.70).expect("MAF around f_s");
-    (peaks, wall)
+    let rms_x = post::rms(&h.x(), fs, skip);
+    let mech = MechanicalTld::new(RectTank::tait_t3(), 1, ScreenDamping::Quadratic);
+    let noise = BandLimitedNoise::thesis(sigma, 1);
+    let hm = tld_cosim::master::run(
+        Sdof::new(ms, cs, ks).with_force(noise),
+        mech,
+        1e-3,
+        duration,
+        10,
+    )
+    .expect("mechanical model");
+    MafRecord {
+        peaks,
+        rms_x,
+        rms_x_mech: post::rms(&hm.x(), hm.fs(), skip),
+        wall,
+    }
 }
 
 /// V7 through the FMU: the squared MAF of the SDOF–TLD splits into two peaks around f_s at a low
@@ -144,8 +172,12 @@ fn sdof_tld_maf(name: &str, sigma: f64, duration: f64, skip: f64) -> (post::Spli
 /// screens' amplitude-dependent damping, ζ_TLD ≈ 14 %, is far above optimal; the thesis, §3.4.1:
 /// "as the excitation force is increased … the MAF returns to a single peaked curve"). The peak
 /// frequencies of the split MAF agree with the linear model's under the same force spectrum
-/// within 1.5 frequency bins (bin 0.0122 Hz). Both records: 300 s at `draft`, statistics after
-/// 30 s, run concurrently.
+/// within 1.5 frequency bins (bin 0.0122 Hz). On the same force records the RMS structure
+/// displacement is within 15 % of the linear equivalent mechanical TLD's (quadratic screens;
+/// measured here 1.00 at 30 N and 1.09 at 165 N; on 400 s records 1.03 at 26 N to 1.10 at 165 N,
+/// docs/cosim.md), and the effective
+/// damping falls from 30 N to 165 N (past the thesis's optimal force level, 52.4 N).
+/// Both records: 300 s at `draft`, statistics after 30 s, run concurrently.
 #[test]
 fn sdof_tld_maf_splits_at_low_force_and_is_single_at_165_n() {
     let (low, high) = std::thread::scope(|sc| {
@@ -153,7 +185,17 @@ fn sdof_tld_maf_splits_at_low_force_and_is_single_at_165_n() {
         let high = sc.spawn(|| sdof_tld_maf("maf165", 165.0, 300.0, 30.0));
         (low.join().unwrap(), high.join().unwrap())
     });
-    let ((low, w1), (high, w2)) = (low, high);
+    let (w1, w2) = (low.wall, high.wall);
+    // the same force record (seed 1, scaled) with the TLD's linear equivalent mechanical model
+    let (r_low, r_high) = (low.rms_x / low.rms_x_mech, high.rms_x / high.rms_x_mech);
+    // eq. 5.11 with the analytic bare RMS, which scales with sigma_F: the ratio of the two levels
+    let damping_ratio = (high.rms_x / 165.0).powi(2) / (low.rms_x / 30.0).powi(2);
+    println!(
+        "RMS X through the FMU / mechanical model on the same record: 30 N {:.3e} / {:.3e} m ({r_low:.3}), \
+         165 N {:.3e} / {:.3e} m ({r_high:.3}); zeta_eff(30 N) / zeta_eff(165 N) = {damping_ratio:.3}",
+        low.rms_x, low.rms_x_mech, high.rms_x, high.rms_x_mech
+    );
+    let (low, high) = (low.peaks, high.peaks);
     // the linear model's peaks at 30 N on a fine grid (about 0.513 and 0.586 Hz)
     let model = StructureTld::thesis_random_t3();
     let zeta = model.random_response(30.0 * 30.0, 0.2, 1.2).zeta_tld;
@@ -180,6 +222,20 @@ fn sdof_tld_maf_splits_at_low_force_and_is_single_at_165_n() {
     assert!(
         high.dip_ratio() > 0.85,
         "165 N: not a single peak: {high:?}"
+    );
+    // Tait's equivalent mechanical model is the thesis's engineering reference for this tank
+    // (chapter 5); the SPH TLD's structure response stays within 15 % of it on the same record
+    for (sigma, r) in [(30.0, r_low), (165.0, r_high)] {
+        assert!(
+            (r - 1.0).abs() < 0.15,
+            "{sigma} N: RMS X SPH / mechanical = {r}"
+        );
+    }
+    // past the optimal force level (thesis §5.3: 52.4 N) the screens over-damp the TLD: the
+    // effective damping falls (linear model 3.30 % at 30 N, 2.90 % at 165 N: ratio 1.14)
+    assert!(
+        damping_ratio > 1.05,
+        "zeta_eff(30 N) / zeta_eff(165 N) = {damping_ratio}"
     );
 }
 
