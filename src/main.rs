@@ -221,7 +221,7 @@ fn main() {
             output_dt,
             snapshots,
         } => load_scene(&scene, Scene::default())
-            .and_then(|s| run::run(&s, duration, &out, output_dt, snapshots)),
+            .and_then(|s| run::run(&s, duration, &out, output_dt, snapshots).map(|_| ())),
         Cmd::Fmu { out } => {
             let out = out.unwrap_or_else(|| TunedLiquidDamper::package::target_dir().join("fmu"));
             TunedLiquidDamper::package_fmu(&out).map(|p| println!("wrote {}", p.display()))

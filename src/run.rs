@@ -20,13 +20,14 @@ pub fn progress(total: f64, what: &str) -> ProgressBar {
 }
 
 /// Run `scene` for its `excitation.duration` (or `duration` if given), writing into `out`.
+/// Returns how many steps were refined at the time-step limit ([`Solver::refinements`]).
 pub fn run(
     scene: &Scene,
     duration: Option<f64>,
     out: &Path,
     output_dt: f64,
     snapshots: f64,
-) -> Result<(), String> {
+) -> Result<u64, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut solver = Solver::new(scene).map_err(|e| e.to_string())?;
     let ax = SignalFn::new(&scene.excitation.ax)?;
@@ -65,7 +66,16 @@ pub fn run(
             ax: ax.at(t),
             az: az.at(t),
         };
-        solver.step(dt, a).map_err(|e| e.to_string())?;
+        // as the FMU's doStep: the step is halved (up to MAX_REFINEMENTS times) when a splash
+        // breaks the time-step limit; a failure keeps the record up to the failed step
+        if let Err(e) = solver.advance(dt, a) {
+            pb.finish_and_clear();
+            table.write(&out.join("history.csv"))?;
+            return Err(format!(
+                "{e} (the record up to that step is in {})",
+                out.join("history.csv").display()
+            ));
+        }
         if (k + 1) % per_out == 0 {
             let (f, fw) = (solver.force(), solver.force_walls());
             let mut row = vec![solver.time(), a.ax, a.az, f.fx, f.fz, fw.fx, fw.fz];
@@ -114,12 +124,13 @@ pub fn run(
     }
     plot::write(&out.join("history.svg"), &panels)?;
     println!(
-        "ran {duration} s simulated in {wall:.1} s wall ({:.3} wall-s per simulated s); fluid_inside = {:.4}; wrote {}/history.csv and history.svg",
+        "ran {duration} s simulated in {wall:.1} s wall ({:.3} wall-s per simulated s); fluid_inside = {:.4}; {} steps refined at the time-step limit; wrote {}/history.csv and history.svg",
         wall / duration,
         solver.fluid_inside(),
+        solver.refinements(),
         out.display()
     );
-    Ok(())
+    Ok(solver.refinements())
 }
 
 /// Particle snapshot: x, z, u, w, p of every fluid particle.
@@ -132,4 +143,45 @@ pub fn write_snapshot(solver: &Solver, path: &Path) -> Result<(), String> {
         t.push(vec![x[i], z[i], u[i], w[i], p[i]]);
     }
     t.write(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tld_solver::scene::Signal;
+
+    /// A hard resonant case whose fixed steps trip the time-step limit (the case of
+    /// `advance_refines_the_step_at_the_limit`) runs through: its steps are refined, as in the FMU.
+    #[test]
+    fn run_refines_at_the_time_step_limit_and_writes_the_record() {
+        let mut sc = Scene::default();
+        sc.numerics.dp = 0.014;
+        sc.numerics.dt = 1.2e-3;
+        let (l, h, g) = (sc.tank.length, sc.tank.depth, sc.liquid.g);
+        let k = std::f64::consts::PI / l;
+        let f1 = (g * k * (k * h).tanh()).sqrt() / (2.0 * std::f64::consts::PI);
+        sc.excitation.ax = Signal::SineDisplacement {
+            x0: 4.0 * 0.05 * l,
+            frequency: f1,
+        };
+        sc.excitation.duration = 2.0;
+        let dir = tempfile::tempdir().unwrap();
+        let refined =
+            run(&sc, None, dir.path(), 0.05, 0.0).expect("the run refines instead of failing");
+        assert!(
+            refined > 0,
+            "the case was chosen to trip the limit at the full step"
+        );
+        let text = std::fs::read_to_string(dir.path().join("history.csv")).unwrap();
+        let last: f64 = text
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(last > 2.0 - 0.05 - 1.2e-3, "the record ends at {last} s");
+    }
 }
