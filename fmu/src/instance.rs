@@ -374,7 +374,8 @@ impl Instance {
             return Ok(());
         }
         let scene = self.resolve_scene()?;
-        let solver = Solver::new(&scene).map_err(|e| describe_problems(&e.0))?;
+        let solver =
+            crate::pool::run(|| Solver::new(&scene)).map_err(|e| describe_problems(&e.0))?;
         if scene.probes.x.len() < 3 {
             self.log(
                 FMI2_WARNING,
@@ -735,11 +736,11 @@ impl Instance {
         }
         let solver = self.solver.as_mut().ok_or("no solver (internal error)")?;
         self.outputs_dirty = [true; 3];
-        // The whole doStep runs on one rayon worker (`rayon::scope` enters the pool once), so the
-        // ~10 parallel loops of every SPH step fork from inside the pool instead of each being
-        // injected from the host's thread and blocking it on a latch (DESIGN §6).
+        // The whole doStep runs inside the calling thread's pool, on the calling thread itself
+        // (`crate::pool`), so the ~10 parallel loops of every SPH step fork from the host's thread
+        // with no hand-over to a pool thread and back (DESIGN §6).
         let probes = std::mem::take(&mut self.probes_read);
-        let stepped: Result<Option<Vec<f64>>, StepError> = rayon::scope(|_| {
+        let stepped: Result<Option<Vec<f64>>, StepError> = crate::pool::run(|| {
             solver.advance(h, BaseAccel { ax, az })?;
             // the same values the host would get at its read, computed here in parallel
             Ok(probes.then(|| {
@@ -831,7 +832,7 @@ impl Instance {
             );
         }
         let solver = self.solver.as_mut().ok_or("no solver (internal error)")?;
-        solver.set_state(&st.solver)?;
+        crate::pool::run(|| solver.set_state(&st.solver))?;
         let mut k = 0;
         for (i, v) in VARIABLES.iter().enumerate() {
             if v.causality == Causality::Input {

@@ -8,6 +8,7 @@
 //! * [`model_description`] — the XML and its content-hash GUID;
 //! * [`instance`] — one instance: state machine, parameter precedence, logging, FMU states;
 //! * `exports` — the thin `extern "C"` layer (catch_unwind around every entry point);
+//! * [`pool`] — the thread pool of the solver's parallel loops, the host's thread as worker 0;
 //! * [`package`] — [`package::package_fmu`] builds the library and zips the `.fmu`.
 //!
 //! Interface contract (DESIGN §2): inputs `ax`, `az` (m/s2, absolute tank acceleration, gravity
@@ -22,6 +23,7 @@ pub mod ffi;
 pub mod instance;
 pub mod model_description;
 pub mod package;
+pub mod pool;
 pub mod vars;
 
 pub use model_description::{guid, model_description_xml, MODEL_IDENTIFIER};
