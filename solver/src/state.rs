@@ -72,15 +72,24 @@ impl Solver {
         let srcs: [&[f64]; 9] = [
             &self.x, &self.z, &self.u, &self.w, &self.p, &self.xs, &self.zs, xc, zc,
         ];
-        // copied by thread blocks: each thread copies the particles it works on (`crate::blocks`)
+        // copied by thread blocks, all arrays in one parallel loop: each thread copies the
+        // particles it works on (`crate::blocks`)
         let len = crate::blocks::min_len(self.x.len());
+        let mut blocks: Vec<Vec<(&mut [f64], &[f64])>> = Vec::new();
         for (dst, src) in st.arrays.iter_mut().zip(srcs) {
             dst.resize(src.len(), 0.0);
-            dst.par_iter_mut()
-                .zip(src)
-                .with_min_len(len)
-                .for_each(|(d, &s)| *d = s);
+            for (b, pair) in dst.chunks_mut(len).zip(src.chunks(len)).enumerate() {
+                if b == blocks.len() {
+                    blocks.push(Vec::with_capacity(9));
+                }
+                blocks[b].push(pair);
+            }
         }
+        blocks.into_par_iter().for_each(|pairs| {
+            for (d, s) in pairs {
+                d.copy_from_slice(s);
+            }
+        });
         match &self.screens {
             Some(s) => st.screen_prev.clone_from(&s.u_prev),
             None => st.screen_prev.clear(),
