@@ -9,7 +9,6 @@
 use crate::ffi::*;
 use crate::model_description::guid;
 use crate::vars::{self, Causality, Kind, SceneLink, Value, LOG_CATEGORIES, VARIABLES};
-use rayon::prelude::*;
 use std::ffi::{CStr, CString};
 use std::path::{Path, PathBuf};
 use tld_solver::{BaseAccel, Scene, Screen, Solver, SolverState, StepError};
@@ -743,12 +742,7 @@ impl Instance {
         let stepped: Result<Option<Vec<f64>>, StepError> = crate::pool::run(|| {
             solver.advance(h, BaseAccel { ax, az })?;
             // the same values the host would get at its read, computed here in parallel
-            Ok(probes.then(|| {
-                let xp = solver.probe_positions();
-                xp.par_iter()
-                    .map(|&x| solver.elevation_at(x))
-                    .collect::<Vec<f64>>()
-            }))
+            Ok(probes.then(|| solver.probe_elevations_par()))
         });
         match stepped {
             Ok(eta) => {

@@ -503,6 +503,15 @@ impl Solver {
             .collect()
     }
 
+    /// [`Solver::probe_elevations`] with the probes in parallel (the same values), for callers
+    /// already inside the thread pool, such as the FMU's doStep.
+    pub fn probe_elevations_par(&self) -> Vec<f64> {
+        self.probes
+            .par_iter()
+            .map(|&xp| self.elevation_at(xp))
+            .collect()
+    }
+
     /// Free-surface elevation at x = xp (D14): the highest z where sum_j m W(xp, z) >= 0.5 rho0,
     /// linearly interpolated, minus the still depth h.
     ///
