@@ -264,6 +264,9 @@ pub struct Excitation {
     pub duration: f64,
 }
 
+/// Longest accepted settling time `initial.settle` (s).
+pub const MAX_SETTLE: f64 = 60.0;
+
 /// Initial condition: at rest, flat, hydrostatic (DESIGN §2); optionally a dam-break column.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -271,6 +274,10 @@ pub struct Initial {
     /// Fluid initially only in 0 <= x <= column_length (m), e.g. a dam-break column (V2);
     /// `None` = the whole tank length.
     pub column_length: Option<f64>,
+    /// Settling time (s) before t = 0: the start lattice is run at rest with its velocities
+    /// damped, then the clock and the velocities are reset, so the run starts from the discrete
+    /// equilibrium instead of the square lattice. 0 (default) = start from the lattice.
+    pub settle: f64,
 }
 
 /// A complete scene. All sections are optional in TOML.
@@ -645,6 +652,13 @@ impl Scene {
                 );
             }
         }
+        let settle = self.initial.settle;
+        if !(settle.is_finite() && (0.0..=MAX_SETTLE).contains(&settle)) {
+            bad(
+                "initial.settle",
+                format!("settling time must be in [0, {MAX_SETTLE}] s, got {settle}"),
+            );
+        }
         if !(self.excitation.duration.is_finite() && self.excitation.duration >= 0.0) {
             bad(
                 "excitation.duration",
@@ -726,9 +740,16 @@ mod tests {
             ..Screen::default()
         });
         s.probes.x.push(2.0);
+        s.initial.settle = f64::NAN;
         let e = s.validate().unwrap_err();
         let fields: Vec<_> = e.0.iter().map(|p| p.field.as_str()).collect();
-        for f in ["numerics.dp", "tank.depth", "screens[0].x", "probes.x[3]"] {
+        for f in [
+            "numerics.dp",
+            "tank.depth",
+            "screens[0].x",
+            "probes.x[3]",
+            "initial.settle",
+        ] {
             assert!(fields.contains(&f), "missing {f} in {e}");
         }
     }

@@ -17,7 +17,7 @@ use crate::blocks;
 use crate::kernel::Wendland;
 use crate::lattice::Lattice;
 use crate::neighbours::{at, Neighbours};
-use crate::scene::{DensityOption, ForceMethod, Scene, SceneErrors};
+use crate::scene::{DensityOption, ForceMethod, Scene, SceneErrors, SceneProblem};
 use rayon::prelude::*;
 use std::fmt;
 
@@ -49,6 +49,11 @@ pub struct StepError {
     /// True when the step broke the limit dt <= cfl h / u_max (a smaller step may succeed).
     pub time_step_limit: bool,
 }
+
+/// Velocity damping time constant of the settling run (scene `initial.settle`), s. Measured on
+/// the V1 tank: 0.1 s damps the surface row's slow creep as well and leaves it unfinished
+/// (0.6–0.8 dp drift after the settle); 0.5 s lets it finish within 5 s (0.07–0.14 dp).
+pub const SETTLE_DAMPING: f64 = 0.5;
 
 /// How many times [`Solver::advance`] may halve its internal step when the time-step limit trips.
 pub const MAX_REFINEMENTS: u32 = 3;
@@ -321,7 +326,51 @@ impl Solver {
         s.force_walls = s.force_momentum;
         let (xc, zc) = (s.x.clone(), s.z.clone());
         s.rebuild_neighbours(&xc, &zc);
+        if scene.initial.settle > 0.0 {
+            s.settle(scene.initial.settle).map_err(|e| {
+                SceneErrors(vec![SceneProblem {
+                    field: "initial.settle".into(),
+                    reason: format!("the settling run failed: {e}"),
+                }])
+            })?;
+        }
         Ok(s)
+    }
+
+    /// Scene `initial.settle`: run the start lattice at rest for `duration` seconds with the
+    /// velocities damped (time constant [`SETTLE_DAMPING`]), then reset the clock, the
+    /// velocities and the counters, keeping the settled positions and pressures. The surface row
+    /// and the near-wall columns relax by up to ~2 dp from the square lattice in the first
+    /// seconds (docs/investigations/v1-max-drift.md); a settled start begins at the discrete
+    /// equilibrium instead.
+    fn settle(&mut self, duration: f64) -> Result<(), StepError> {
+        let dt = self.cfg.dt_max;
+        let keep = (-dt / SETTLE_DAMPING).exp();
+        for _ in 0..(duration / dt).round() as u64 {
+            self.step(dt, BaseAccel::default())?;
+            self.u
+                .iter_mut()
+                .chain(self.w.iter_mut())
+                .for_each(|v| *v *= keep);
+        }
+        self.u.fill(0.0);
+        self.w.fill(0.0);
+        self.time = 0.0;
+        self.steps = 0;
+        self.refinements = 0;
+        self.reflections = 0;
+        if let Some(sc) = self.screens.as_mut() {
+            sc.have_prev = false;
+            sc.u_prev.fill(0.0);
+            sc.force.fill(0.0);
+        }
+        let weight = -self.total_mass() * self.cfg.g * self.cfg.breadth;
+        self.force_momentum = Force {
+            fx: 0.0,
+            fz: weight,
+        };
+        self.force_walls = self.force_momentum;
+        Ok(())
     }
 
     /// Candidate-list build positions (state: a restore rebuilds identical lists from them).

@@ -57,9 +57,29 @@ fn v1_hydrostatic_tank_h12() {
     v1_hydrostatic_tank(1.2);
 }
 
+/// V1 from a settled start (scene `initial.settle` = 5 s: the lattice run at rest with damped
+/// velocities, then the clock reset): the scheme holds its discrete equilibrium — pressures within
+/// 3 % and no particle moves more than 0.5 dp over 10 s, at h/dp = 1.2 and 1.4. (From the square
+/// lattice itself the surface row and the near-wall columns relax by up to 2.5 dp, and at h/dp = 1.2
+/// the lattice is unstable: docs/investigations/v1-max-drift.md.)
+#[test]
+fn v1_hydrostatic_tank_settled_start_holds() {
+    for h_dp in [1.2, 1.4] {
+        let max = v1_hydrostatic_tank_from(h_dp, 5.0);
+        assert!(max < 0.5 * 0.01, "h/dp = {h_dp}: a particle moved {max} m");
+    }
+}
+
 fn v1_hydrostatic_tank(h_dp: f64) {
+    v1_hydrostatic_tank_from(h_dp, 0.0);
+}
+
+/// The V1 run after `settle` seconds of settling; asserts pressures, mean displacement and
+/// containment, returns the largest displacement (m).
+fn v1_hydrostatic_tank_from(h_dp: f64, settle: f64) -> f64 {
     {
-        let sc = hydrostatic_scene(h_dp);
+        let mut sc = hydrostatic_scene(h_dp);
+        sc.initial.settle = settle;
         let mut s = Solver::new(&sc).unwrap();
         let (x0, z0) = (s.positions().0.to_vec(), s.positions().1.to_vec());
         run_to(&mut s, 10.0, rest, |_| {});
@@ -76,13 +96,14 @@ fn v1_hydrostatic_tank(h_dp: f64) {
             .collect();
         let max = d.iter().copied().fold(0.0, f64::max);
         let mean = d.iter().sum::<f64>() / d.len() as f64;
-        println!("V1 h/dp = {h_dp}: mean |P - rho g (h - y)| / (rho g h) = {err:.4}, displacement mean {:.3} dp, max {:.3} dp", mean / 0.01, max / 0.01);
+        println!("V1 h/dp = {h_dp}, settled {settle} s: mean |P - rho g (h - y)| / (rho g h) = {err:.4}, displacement mean {:.3} dp, max {:.3} dp", mean / 0.01, max / 0.01);
         assert!(err < 0.03, "h/dp = {h_dp}: pressure error {err}");
         assert!(
             mean < 0.5 * 0.01,
             "h/dp = {h_dp}: mean displacement {mean} m"
         );
         assert_eq!(s.fluid_inside(), 1.0);
+        max
     }
 }
 
