@@ -275,3 +275,24 @@ def test_failed_step_reports_and_rolls_back(make_slave, vr):
     s.reset()
     init(s, vr)
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+
+
+def test_settled_start_from_a_scene_file(make_slave, vr, tmp_path):
+    """`[initial] settle` (docs/scene.md) through the `scene` parameter: the instance starts at
+    t = 0 at rest (Fx = 0, Fz = -rho g h L b, all liquid inside) with its surface where a lattice
+    start's surface row settles within the first second of rest (the probes read the same
+    level within 0.1 dp), instead of moving there during the run."""
+    scene = tmp_path / "settled.toml"
+    scene.write_text("[initial]\nsettle = 3.0\n")
+    s = make_slave(name="settled")
+    init(s, vr, strings={"scene": str(scene)})
+    start = outputs(s, vr)
+    weight = -1000 * 9.81 * 0.119 * 0.966 * 0.966
+    assert start[0] == 0.0
+    assert start[1] == pytest.approx(weight, rel=1e-3)
+    assert start[5] == 1.0
+    lattice = make_slave(name="lattice")
+    init(lattice, vr)
+    at_rest = drive(lattice, vr, 0.0, 100, 0.01, amp=0.0)[-1]
+    print(f"eta at the settled start {start[2:5]} m; lattice start after 1 s at rest {at_rest[2:5]} m")
+    assert np.abs(np.array(start[2:5]) - at_rest[2:5]).max() < 0.1 * COARSE["dp"]
