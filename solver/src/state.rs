@@ -72,24 +72,32 @@ impl Solver {
         let srcs: [&[f64]; 9] = [
             &self.x, &self.z, &self.u, &self.w, &self.p, &self.xs, &self.zs, xc, zc,
         ];
-        // copied by thread blocks, all arrays in one parallel loop: each thread copies the
-        // particles it works on (`crate::blocks`)
+        // copied by thread blocks, all arrays in one parallel loop (no allocation): each thread
+        // copies the particles it works on (`crate::blocks`); every array has the fluid's length
         let len = crate::blocks::min_len(self.x.len());
-        let mut blocks: Vec<Vec<(&mut [f64], &[f64])>> = Vec::new();
         for (dst, src) in st.arrays.iter_mut().zip(srcs) {
             dst.resize(src.len(), 0.0);
-            for (b, pair) in dst.chunks_mut(len).zip(src.chunks(len)).enumerate() {
-                if b == blocks.len() {
-                    blocks.push(Vec::with_capacity(9));
-                }
-                blocks[b].push(pair);
-            }
         }
-        blocks.into_par_iter().for_each(|pairs| {
-            for (d, s) in pairs {
-                d.copy_from_slice(s);
-            }
-        });
+        let [d0, d1, d2, d3, d4, d5, d6, d7, d8] = &mut st.arrays;
+        (
+            d0.par_chunks_mut(len),
+            d1.par_chunks_mut(len),
+            d2.par_chunks_mut(len),
+            d3.par_chunks_mut(len),
+            d4.par_chunks_mut(len),
+            d5.par_chunks_mut(len),
+            d6.par_chunks_mut(len),
+            d7.par_chunks_mut(len),
+            d8.par_chunks_mut(len),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(b, (c0, c1, c2, c3, c4, c5, c6, c7, c8))| {
+                let i0 = b * len;
+                for (c, s) in [c0, c1, c2, c3, c4, c5, c6, c7, c8].into_iter().zip(srcs) {
+                    c.copy_from_slice(&s[i0..i0 + c.len()]);
+                }
+            });
         match &self.screens {
             Some(s) => st.screen_prev.clone_from(&s.u_prev),
             None => st.screen_prev.clear(),
