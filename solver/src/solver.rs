@@ -318,12 +318,7 @@ impl Solver {
             nl,
             cfg,
         };
-        let weight = -s.total_mass() * s.cfg.g * s.cfg.breadth;
-        s.force_momentum = Force {
-            fx: 0.0,
-            fz: weight,
-        };
-        s.force_walls = s.force_momentum;
+        s.set_forces_at_rest();
         let (xc, zc) = (s.x.clone(), s.z.clone());
         s.rebuild_neighbours(&xc, &zc);
         if scene.initial.settle > 0.0 {
@@ -364,13 +359,18 @@ impl Solver {
             sc.u_prev.fill(0.0);
             sc.force.fill(0.0);
         }
+        self.set_forces_at_rest();
+        Ok(())
+    }
+
+    /// Both D13 force estimates of the liquid at rest: Fx = 0, Fz = −(liquid weight) (DESIGN §2).
+    fn set_forces_at_rest(&mut self) {
         let weight = -self.total_mass() * self.cfg.g * self.cfg.breadth;
         self.force_momentum = Force {
             fx: 0.0,
             fz: weight,
         };
         self.force_walls = self.force_momentum;
-        Ok(())
     }
 
     /// Candidate-list build positions (state: a restore rebuilds identical lists from them).
