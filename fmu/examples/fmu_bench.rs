@@ -8,7 +8,7 @@ use tld_solver::{BaseAccel, Scene, Solver};
 use TunedLiquidDamper::exports::*;
 use TunedLiquidDamper::ffi::*;
 use TunedLiquidDamper::testing::{vrs, RawInstance};
-use TunedLiquidDamper::vars::vr_of;
+use TunedLiquidDamper::vars::{AX, FX, FZ};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -40,7 +40,7 @@ fn main() {
     let instance = RawInstance::initialised(c"bench", &[]);
     let c = instance.component();
     // the timed loops call the exports directly: the FMI layer is what they measure
-    let (vax, vfx, vfz) = (vr_of("ax"), vr_of("Fx"), vr_of("Fz"));
+    let (vax, vfx, vfz) = (AX.0, FX.0, FZ.0);
     let all = vrs(&[
         "Fx",
         "Fz",

@@ -1,4 +1,5 @@
-//! The 64-bit checksum that seals a serialized FMU state (docs/fmu.md, "FMU state format").
+//! The 64-bit checksum that seals a serialized FMU state (docs/fmu.md, "FMU state format"),
+//! and the FNV-1a content hash of the GUID and of the scene fingerprint.
 //!
 //! The bytes are read as little-endian 64-bit words (the last one zero-padded) and spread over
 //! four lanes, word k to lane k mod 4; each lane absorbs its words as
@@ -55,6 +56,25 @@ pub fn checksum(bytes: &[u8]) -> u64 {
     lanes
         .iter()
         .fold(mix(bytes.len() as u64), |h, &lane| mix(h ^ lane))
+}
+
+/// The FNV-1a offset basis.
+pub const FNV_OFFSET_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// 64-bit FNV-1a of `bytes` from the offset basis: the content hash of a resolved scene (the
+/// fingerprint of saved states) and, from two bases, of the model description (the GUID).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    fnv1a_from(bytes, FNV_OFFSET_BASIS)
+}
+
+/// 64-bit FNV-1a of `bytes` from the given basis.
+pub fn fnv1a_from(bytes: &[u8], basis: u64) -> u64 {
+    let mut h = basis;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
 }
 
 #[cfg(test)]

@@ -1,7 +1,9 @@
 //! The 34 FMI 2.0 co-simulation entry points (`fmi2Functions.h`), a thin layer over
-//! [`crate::instance::Instance`] (DESIGN §2, §8: "keep our FMI layer that thin").
+//! [`crate::Component`] (DESIGN §2, §8: "keep our FMI layer that thin").
 //!
-//! Every entry point runs inside `catch_unwind`: a panic becomes `fmi2Fatal` with a log line and
+//! Every entry point that takes an instance names its [`Function`]: the mode table
+//! ([`crate::shell::modes`]) is checked before the call reaches the instance. Every entry point
+//! runs inside `catch_unwind`: a panic becomes `fmi2Fatal` with a log line and
 //! the instance is marked fatal; it never unwinds into the host, and the panic message goes to
 //! the instance's logger only (the panic hook stays silent inside the FMU, see
 //! [`install_panic_hook`]). Instance and state pointers are looked up in the registries of live
@@ -13,9 +15,12 @@
 
 use crate::ffi::*;
 use crate::handles;
-use crate::instance::{c_str, Category, Instance, Mode};
 use crate::model_description::guid;
+use crate::shell::logging::Category;
+use crate::shell::modes::Function;
+use crate::Component;
 use std::cell::Cell;
+use std::ffi::CStr;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{Mutex, Once};
@@ -96,37 +101,32 @@ fn panic_report(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Run `f` on the instance behind `c`, translating errors and panics (see module docs). A
-/// pointer that is not a live instance gives fmi2Error without being read.
-fn with_instance(
+/// Run `f` on the instance behind `c` as the entry point `function`, translating errors and
+/// panics (see module docs). A pointer that is not a live instance gives fmi2Error without being
+/// read; a call the mode table does not allow in the instance's mode gives fmi2Error (fmi2Fatal
+/// once fatal) with a log line, without running `f` ([`Component::permit`]).
+pub(crate) fn with_instance(
     c: Fmi2Component,
-    func: &str,
-    f: impl FnOnce(&mut Instance) -> Result<Fmi2Status, String>,
+    function: Function,
+    f: impl FnOnce(&mut Component) -> Result<Fmi2Status, String>,
 ) -> Fmi2Status {
     if c.is_null() || !handles::is_instance(c) {
         return FMI2_ERROR;
     }
     let _inside = InFmi::enter();
-    let inst = c as *mut Instance;
+    let inst = c as *mut Component;
     let r = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: `c` is a live instance (registered by fmi2Instantiate, not yet freed).
         let i = unsafe { &mut *inst };
         if !i.is_live() {
             return FMI2_ERROR;
         }
-        if i.mode == Mode::Fatal {
-            i.log(
-                FMI2_FATAL,
-                Category::Fatal,
-                &format!(
-                    "{func}: the instance had a fatal error; only fmi2FreeInstance is allowed"
-                ),
-            );
-            return FMI2_FATAL;
+        if let Err(status) = i.permit(function) {
+            return status;
         }
         match f(i) {
             Ok(s) => s,
-            Err(msg) => i.error(func, &msg),
+            Err(msg) => i.error(function, &msg),
         }
     }));
     match r {
@@ -136,24 +136,38 @@ fn with_instance(
             let _ = catch_unwind(AssertUnwindSafe(|| {
                 // SAFETY: as above; the instance memory is still valid after the unwind.
                 let i = unsafe { &mut *inst };
-                i.mode = Mode::Fatal;
-                i.log(
-                    FMI2_FATAL,
-                    Category::Fatal,
-                    &format!("{func}: internal error (panic): {msg}"),
-                );
+                i.fatal(function, &format!("internal error (panic): {msg}"));
             }));
             FMI2_FATAL
         }
     }
 }
 
-/// Log that `func` cannot report what was asked and return fmi2Discard (FMI 2.0 §2.1.3, §4.2.3:
-/// "fmi2Discard is returned also if the slave is not able to return the required status
+/// Log that `function` cannot report what was asked and return fmi2Discard (FMI 2.0 §2.1.3,
+/// §4.2.3: "fmi2Discard is returned also if the slave is not able to return the required status
 /// information"); the message follows the logging settings like a warning.
-fn discard(i: &Instance, func: &str, msg: &str) -> Result<Fmi2Status, String> {
-    i.log(FMI2_DISCARD, Category::Warning, &format!("{func}: {msg}"));
+fn discard(i: &Component, function: Function, msg: &str) -> Result<Fmi2Status, String> {
+    i.log().log(
+        FMI2_DISCARD,
+        Category::Warning,
+        &format!("{}: {msg}", function.name()),
+    );
     Ok(FMI2_DISCARD)
+}
+
+/// Read a C string argument (NULL → None, invalid UTF-8 → error).
+///
+/// # Safety
+/// `p` must be NULL or point to a NUL-terminated string.
+unsafe fn c_str<'a>(p: Fmi2String) -> Result<Option<&'a str>, String> {
+    if p.is_null() {
+        return Ok(None);
+    }
+    // SAFETY: caller guarantees a NUL-terminated string.
+    unsafe { CStr::from_ptr(p) }
+        .to_str()
+        .map(Some)
+        .map_err(|_| "string argument is not valid UTF-8".to_string())
 }
 
 /// Build a slice from a C array, allowing NULL when the length is 0.
@@ -214,7 +228,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     n: usize,
     categories: *const Fmi2String,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SetDebugLogging", |i| {
+    with_instance(c, Function::SetDebugLogging, |i| {
         // SAFETY: host contract.
         let cats = unsafe { slice(categories, n) }?;
         let mut names = Vec::with_capacity(n);
@@ -260,7 +274,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             .ok()
             .flatten()
             .map(str::to_string);
-        let inst = Instance::new(&name, resources.as_deref(), callbacks, logging_on != 0);
+        let inst = Component::new(&name, resources.as_deref(), callbacks, logging_on != 0);
         // SAFETY: host contract.
         let given = unsafe { c_str(fmu_guid) };
         let problem = if fmu_type != FMI2_CO_SIMULATION {
@@ -279,7 +293,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         };
         match problem {
             Some(p) => {
-                inst.error("fmi2Instantiate", &p);
+                inst.log().error("fmi2Instantiate", &p);
                 std::ptr::null_mut()
             }
             None => {
@@ -299,11 +313,16 @@ pub unsafe extern "C" fn fmi2Instantiate(
 /// `c` from fmi2Instantiate (or NULL).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
-    if c.is_null() {
+    if c.is_null() || !handles::is_instance(c) {
         return;
     }
     let _inside = InFmi::enter();
+    let inst = c as *mut Component;
     let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: a live instance (registered, not yet freed).
+        if unsafe { &*inst }.permit(Function::FreeInstance).is_err() {
+            return;
+        }
         let Some(states) = handles::remove_instance(c) else {
             return;
         };
@@ -311,7 +330,6 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
             // SAFETY: unregistered states of this instance, freed once.
             unsafe { handles::drop_state(s) };
         }
-        let inst = c as *mut Instance;
         // SAFETY: a live instance, now unregistered: freed once.
         unsafe { (*inst).kill() };
         drop(unsafe { Box::from_raw(inst) });
@@ -331,7 +349,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     stop_time_defined: Fmi2Boolean,
     stop_time: Fmi2Real,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SetupExperiment", |i| {
+    with_instance(c, Function::SetupExperiment, |i| {
         i.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time))
             .map(ok)
     })
@@ -343,7 +361,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 /// `c` from fmi2Instantiate.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    with_instance(c, "fmi2EnterInitializationMode", |i| {
+    with_instance(c, Function::EnterInitializationMode, |i| {
         i.enter_initialization().map(ok)
     })
 }
@@ -354,7 +372,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2St
 /// `c` from fmi2Instantiate.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    with_instance(c, "fmi2ExitInitializationMode", |i| {
+    with_instance(c, Function::ExitInitializationMode, |i| {
         i.exit_initialization().map(ok)
     })
 }
@@ -365,7 +383,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Sta
 /// `c` from fmi2Instantiate.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
-    with_instance(c, "fmi2Terminate", |i| i.terminate().map(ok))
+    with_instance(c, Function::Terminate, |i| i.terminate().map(ok))
 }
 
 /// fmi2Reset.
@@ -374,7 +392,7 @@ pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
 /// `c` from fmi2Instantiate.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
-    with_instance(c, "fmi2Reset", |i| i.reset().map(ok))
+    with_instance(c, Function::Reset, |i| i.reset().map(ok))
 }
 
 /// fmi2GetReal.
@@ -388,7 +406,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetReal", |i| {
+    with_instance(c, Function::GetReal, |i| {
         // SAFETY: host contract.
         let (vrs, out) = unsafe { (slice(vr, nvr)?, slice_mut(value, nvr)?) };
         i.get_real(vrs, out).map(ok)
@@ -406,7 +424,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
     nvr: usize,
     _value: *mut Fmi2Integer,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetInteger", |i| {
+    with_instance(c, Function::GetInteger, |i| {
         // SAFETY: host contract.
         let vrs = unsafe { slice(vr, nvr)? };
         i.no_integers(vrs).map(ok)
@@ -424,7 +442,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     nvr: usize,
     value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetBoolean", |i| {
+    with_instance(c, Function::GetBoolean, |i| {
         // SAFETY: host contract.
         let (vrs, out) = unsafe { (slice(vr, nvr)?, slice_mut(value, nvr)?) };
         let mut b = vec![false; nvr];
@@ -447,7 +465,7 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     value: *mut Fmi2String,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetString", |i| {
+    with_instance(c, Function::GetString, |i| {
         // SAFETY: host contract.
         let (vrs, out) = unsafe { (slice(vr, nvr)?, slice_mut(value, nvr)?) };
         let strings = i.get_string(vrs)?;
@@ -470,7 +488,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const Fmi2Real,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SetReal", |i| {
+    with_instance(c, Function::SetReal, |i| {
         // SAFETY: host contract.
         let (vrs, vals) = unsafe { (slice(vr, nvr)?, slice(value, nvr)?) };
         i.set_real(vrs, vals).map(ok)
@@ -488,7 +506,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     nvr: usize,
     _value: *const Fmi2Integer,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SetInteger", |i| {
+    with_instance(c, Function::SetInteger, |i| {
         // SAFETY: host contract.
         let vrs = unsafe { slice(vr, nvr)? };
         i.no_integers(vrs).map(ok)
@@ -506,7 +524,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const Fmi2Boolean,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SetBoolean", |i| {
+    with_instance(c, Function::SetBoolean, |i| {
         // SAFETY: host contract.
         let (vrs, vals) = unsafe { (slice(vr, nvr)?, slice(value, nvr)?) };
         let b: Vec<bool> = vals.iter().map(|&x| x != 0).collect();
@@ -525,7 +543,7 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     value: *const Fmi2String,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SetString", |i| {
+    with_instance(c, Function::SetString, |i| {
         // SAFETY: host contract.
         let (vrs, vals) = unsafe { (slice(vr, nvr)?, slice(value, nvr)?) };
         let mut strings = Vec::with_capacity(nvr);
@@ -544,7 +562,7 @@ pub unsafe extern "C" fn fmi2SetString(
 /// Host contract: `state` points to a writable `fmi2FMUstate`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
-    with_instance(c, "fmi2GetFMUstate", |i| {
+    with_instance(c, Function::GetFmuState, |i| {
         if state.is_null() {
             return Err("NULL FMUstate pointer".into());
         }
@@ -568,7 +586,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
 /// Host contract: `c` from fmi2Instantiate.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
-    with_instance(c, "fmi2SetFMUstate", |i| {
+    with_instance(c, Function::SetFmuState, |i| {
         // SAFETY: looked up among the live states.
         let s = unsafe { handles::state(state) }?;
         i.set_state(&s.state).map(ok)
@@ -585,7 +603,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: Fmi2Component,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2FreeFMUstate", |_| {
+    with_instance(c, Function::FreeFmuState, |_| {
         if state.is_null() {
             return Ok(FMI2_OK);
         }
@@ -609,7 +627,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     state: Fmi2FmuState,
     size: *mut usize,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SerializedFMUstateSize", |_| {
+    with_instance(c, Function::SerializedFmuStateSize, |_| {
         if size.is_null() {
             return Err("NULL size pointer".into());
         }
@@ -633,7 +651,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     bytes: *mut Fmi2Byte,
     size: usize,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SerializeFMUstate", |_| {
+    with_instance(c, Function::SerializeFmuState, |_| {
         // SAFETY: looked up among the live states.
         let s = unsafe { handles::state(state) }?;
         let n = s.state.encoded_len();
@@ -661,7 +679,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2DeSerializeFMUstate", |_| {
+    with_instance(c, Function::DeSerializeFmuState, |_| {
         if state.is_null() {
             return Err("NULL FMUstate pointer".into());
         }
@@ -669,7 +687,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         let b = unsafe { slice(bytes as *const u8, size)? };
         // SAFETY: host contract.
         let slot = unsafe { &mut *state };
-        let s = crate::instance::SavedState::from_bytes(b)?;
+        let s = Component::state_from_bytes(b)?;
         if slot.is_null() {
             *slot = handles::new_state(c, s) as Fmi2FmuState;
         } else {
@@ -694,7 +712,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     _dv_known: *const Fmi2Real,
     _dv_unknown: *mut Fmi2Real,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetDirectionalDerivative", |_| {
+    with_instance(c, Function::GetDirectionalDerivative, |_| {
         Err("not provided by this FMU (providesDirectionalDerivative=false)".into())
     })
 }
@@ -711,7 +729,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     _order: *const Fmi2Integer,
     _value: *const Fmi2Real,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2SetRealInputDerivatives", |_| {
+    with_instance(c, Function::SetRealInputDerivatives, |_| {
         Err("not supported (canInterpolateInputs=false): inputs are held over a step".into())
     })
 }
@@ -728,7 +746,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     _order: *const Fmi2Integer,
     _value: *mut Fmi2Real,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetRealOutputDerivatives", |_| {
+    with_instance(c, Function::GetRealOutputDerivatives, |_| {
         Err("not supported (maxOutputDerivativeOrder=0)".into())
     })
 }
@@ -744,16 +762,17 @@ pub unsafe extern "C" fn fmi2DoStep(
     step: Fmi2Real,
     _no_set_prior: Fmi2Boolean,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2DoStep", |i| i.do_step(current, step).map(ok))
+    with_instance(c, Function::DoStep, |i| i.do_step(current, step).map(ok))
 }
 
-/// fmi2CancelStep: doStep is synchronous, there is nothing to cancel.
+/// fmi2CancelStep: doStep is synchronous, there is nothing to cancel (allowed in no mode: only
+/// in stepInProgress, which this FMU never enters).
 ///
 /// # Safety
 /// `c` from fmi2Instantiate.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
-    with_instance(c, "fmi2CancelStep", |_| {
+    with_instance(c, Function::CancelStep, |_| {
         Err("not supported: fmi2DoStep never returns fmi2Pending".into())
     })
 }
@@ -769,10 +788,10 @@ pub unsafe extern "C" fn fmi2GetStatus(
     s: Fmi2StatusKind,
     _value: *mut Fmi2Status,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetStatus", |i| {
+    with_instance(c, Function::GetStatus, |i| {
         discard(
             i,
-            "fmi2GetStatus",
+            Function::GetStatus,
             &format!(
                 "status kind {s} is not available: fmi2DoStep is synchronous (never fmi2Pending)"
             ),
@@ -791,11 +810,11 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     s: Fmi2StatusKind,
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetRealStatus", |i| {
+    with_instance(c, Function::GetRealStatus, |i| {
         if s != FMI2_LAST_SUCCESSFUL_TIME {
             return discard(
                 i,
-                "fmi2GetRealStatus",
+                Function::GetRealStatus,
                 &format!("status kind {s} is not available (only fmi2LastSuccessfulTime)"),
             );
         }
@@ -818,10 +837,10 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     s: Fmi2StatusKind,
     _value: *mut Fmi2Integer,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetIntegerStatus", |i| {
+    with_instance(c, Function::GetIntegerStatus, |i| {
         discard(
             i,
-            "fmi2GetIntegerStatus",
+            Function::GetIntegerStatus,
             &format!("status kind {s} is not available (FMI 2.0 has no Integer status)"),
         )
     })
@@ -838,11 +857,11 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     s: Fmi2StatusKind,
     value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetBooleanStatus", |i| {
+    with_instance(c, Function::GetBooleanStatus, |i| {
         if s != FMI2_TERMINATED {
             return discard(
                 i,
-                "fmi2GetBooleanStatus",
+                Function::GetBooleanStatus,
                 &format!("status kind {s} is not available (only fmi2Terminated)"),
             );
         }
@@ -866,10 +885,10 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     s: Fmi2StatusKind,
     _value: *mut Fmi2String,
 ) -> Fmi2Status {
-    with_instance(c, "fmi2GetStringStatus", |i| {
+    with_instance(c, Function::GetStringStatus, |i| {
         discard(
             i,
-            "fmi2GetStringStatus",
+            Function::GetStringStatus,
             &format!(
                 "status kind {s} is not available: fmi2DoStep is synchronous (never fmi2Pending)"
             ),
@@ -881,13 +900,13 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 mod tests {
     use super::*;
     use crate::testing::RawInstance;
-    use crate::vars::vr_of;
+    use crate::vars::{AX, FX};
 
     #[test]
     fn panic_becomes_fatal() {
-        let inst = Box::into_raw(Box::new(Instance::new("p", None, None, false))) as Fmi2Component;
+        let inst = Box::into_raw(Box::new(Component::new("p", None, None, false))) as Fmi2Component;
         handles::add_instance(inst);
-        let s = with_instance(inst, "test", |_| panic!("boom"));
+        let s = with_instance(inst, Function::SetupExperiment, |_| panic!("boom"));
         assert_eq!(s, FMI2_FATAL);
         // Fatal instances refuse further calls but can be freed.
         assert_eq!(unsafe { fmi2EnterInitializationMode(inst) }, FMI2_FATAL);
@@ -954,7 +973,9 @@ mod tests {
                 )
             };
             assert_eq!(
-                with_instance(c, "fmi2DoStep", |_| panic!("boom on the host thread")),
+                with_instance(c, Function::SetupExperiment, |_| panic!(
+                    "boom on the host thread"
+                )),
                 FMI2_FATAL
             );
             unsafe { fmi2FreeInstance(c) };
@@ -969,7 +990,7 @@ mod tests {
                     0,
                 )
             };
-            let s = with_instance(c, "fmi2DoStep", |_| {
+            let s = with_instance(c, Function::SetupExperiment, |_| {
                 crate::pool::run(|| {
                     use rayon::prelude::*;
                     (0..1000).into_par_iter().with_max_len(1).for_each(|k| {
@@ -1005,7 +1026,7 @@ mod tests {
             "{stdout}\n{stderr}"
         );
         assert!(
-            stdout.contains("LOGGED fmi2DoStep: internal error (panic): boom on the host thread (at fmu/src/exports.rs:"),
+            stdout.contains("LOGGED fmi2SetupExperiment: internal error (panic): boom on the host thread (at fmu/src/exports.rs:"),
             "{stdout}"
         );
         assert!(
@@ -1065,7 +1086,7 @@ mod tests {
     fn instances_run_concurrently_in_threads() {
         let run = |ax: f64| -> Vec<u64> {
             let c = RawInstance::initialised(c"t", &[("dp", 0.014), ("dt", 1e-3)]);
-            let (vax, vfx) = (vr_of("ax"), vr_of("Fx"));
+            let (vax, vfx) = (AX.0, FX.0);
             (0..5)
                 .map(|k| {
                     c.set_real(&[vax], &[ax]);

@@ -7,7 +7,7 @@
 //! (with a log line when the instance is live) instead of crashing the host. The cookies of the
 //! handles are a second check on top.
 
-use crate::instance::SavedState;
+use crate::FmuState;
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Mutex, MutexGuard};
 
@@ -29,7 +29,7 @@ const STATE_COOKIE: u64 = 0x544c_4453_5441_5445;
 pub struct StateHandle {
     cookie: u64,
     /// The saved state.
-    pub state: SavedState,
+    pub state: FmuState,
 }
 
 /// Register a new instance.
@@ -61,7 +61,7 @@ pub fn remove_instance(c: *mut std::ffi::c_void) -> Option<Vec<*mut StateHandle>
 }
 
 /// A new state handle made by instance `owner`, registered.
-pub fn new_state(owner: *mut std::ffi::c_void, state: SavedState) -> *mut StateHandle {
+pub fn new_state(owner: *mut std::ffi::c_void, state: FmuState) -> *mut StateHandle {
     let p = Box::into_raw(Box::new(StateHandle {
         cookie: STATE_COOKIE,
         state,

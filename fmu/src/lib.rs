@@ -3,12 +3,19 @@
 //! A `cdylib` (`TunedLiquidDamper.so`) exporting the 34 FMI 2.0 co-simulation functions around
 //! [`tld_solver::Solver`], plus the packaging of `TunedLiquidDamper.fmu` (DESIGN §1, §2).
 //!
-//! * [`vars`] — the variable table, the single source of truth for get/set dispatch, parameter
-//!   mapping onto the [`tld_solver::Scene`] and the generated `modelDescription.xml`;
+//! * [`shell`] — the generic FMI shell, which knows nothing of tanks: the mode table of the FMI
+//!   functions ([`shell::modes`]), value storage by typed value reference and the get/set
+//!   dispatch, logging through the host's callback ([`shell::logging`]), resource locations
+//!   ([`shell::resources`]), the serialized FMU state ([`shell::state_format`]);
+//! * [`tld_model`] — the model behind the shell: parameters → [`tld_solver::Scene`], the solver
+//!   built at initialization, doStep, the outputs, the solver's part of a state;
+//! * [`vars`] — the variable table with its typed value-reference constants, the single source
+//!   of truth for names, value references, get/set dispatch, parameter mapping onto the scene
+//!   and the generated `modelDescription.xml`;
 //! * [`model_description`] — the XML and its content-hash GUID;
-//! * [`instance`] — one instance: state machine, parameter precedence, logging, FMU states;
-//! * [`checksum`] — the checksum that seals serialized FMU states;
-//! * `exports` — the thin `extern "C"` layer (catch_unwind around every entry point);
+//! * [`checksum`] — the checksum that seals serialized FMU states, the FNV-1a content hash;
+//! * `exports` — the thin `extern "C"` layer (catch_unwind around every entry point, the mode
+//!   table checked first);
 //! * [`handles`] — the registries of live instances and FMU states;
 //! * [`pool`] — the thread pool of the solver's parallel loops, the host's thread as worker 0;
 //! * [`package`] — [`package::package_fmu`] builds the library and zips the `.fmu`;
@@ -26,13 +33,20 @@ pub mod checksum;
 pub mod exports;
 pub mod ffi;
 pub mod handles;
-pub mod instance;
 pub mod model_description;
 pub mod package;
 pub mod pool;
+pub mod shell;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
+pub mod tld_model;
 pub mod vars;
+
+/// One instance of this FMU: the generic shell over the tuned-liquid-damper model.
+pub type Component = shell::Instance<tld_model::TldModel>;
+
+/// A saved state of this FMU (what an `fmi2FMUstate` holds).
+pub type FmuState = shell::state_format::SavedState<tld_solver::SolverState>;
 
 pub use model_description::{guid, model_description_xml, MODEL_IDENTIFIER};
 pub use package::{build_library, package_fmu, package_fmu_with_library};

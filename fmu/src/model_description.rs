@@ -5,7 +5,10 @@
 //! the interface (a name, a unit, a start value, a description) gives a new GUID, and a host that
 //! pairs an old modelDescription.xml with a new binary is refused at fmi2Instantiate.
 
-use crate::vars::{Causality, Kind, Start, LOG_CATEGORIES, UNITS, VARIABLES};
+use crate::checksum::{fnv1a, fnv1a_from};
+use crate::shell::logging::LOG_CATEGORIES;
+use crate::shell::scalar::{Causality, Kind, Start};
+use crate::vars::{UNITS, VARIABLES};
 use std::fmt::Write;
 use std::sync::OnceLock;
 
@@ -115,11 +118,8 @@ fn xml_with_guid(guid: &str) -> String {
     }
     let _ = writeln!(w, "  </ModelVariables>");
     let _ = writeln!(w, "  <ModelStructure>");
-    let unknown = |w: &mut String, i: usize, deps: &[&str]| {
-        let idx: Vec<String> = deps
-            .iter()
-            .map(|d| (crate::vars::vr_of(d) + 1).to_string())
-            .collect();
+    let unknown = |w: &mut String, i: usize, deps: &[usize]| {
+        let idx: Vec<String> = deps.iter().map(|d| (d + 1).to_string()).collect();
         let kinds: Vec<&str> = deps.iter().map(|_| "dependent").collect();
         if idx.is_empty() {
             let _ = writeln!(w, r#"      <Unknown index="{}" dependencies=""/>"#, i + 1);
@@ -133,20 +133,24 @@ fn xml_with_guid(guid: &str) -> String {
             );
         }
     };
+    let direct = |v: &crate::shell::scalar::Var<_>| -> Vec<usize> {
+        v.depends_on.iter().map(|&d| d as usize).collect()
+    };
     let _ = writeln!(w, "    <Outputs>");
     for (i, v) in VARIABLES
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
     {
-        unknown(w, i, v.depends_on);
+        unknown(w, i, &direct(v));
     }
     let _ = writeln!(w, "    </Outputs>");
     // At initialization every output is computed from the parameters alone (the scene at rest).
-    let params: Vec<&str> = VARIABLES
+    let params: Vec<usize> = VARIABLES
         .iter()
-        .filter(|v| v.causality == Causality::Parameter)
-        .map(|v| v.name)
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Parameter)
+        .map(|(i, _)| i)
         .collect();
     let _ = writeln!(w, "    <InitialUnknowns>");
     for (i, v) in VARIABLES
@@ -154,10 +158,8 @@ fn xml_with_guid(guid: &str) -> String {
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
     {
-        let deps: Vec<&str> = v
-            .depends_on
-            .iter()
-            .copied()
+        let deps: Vec<usize> = direct(v)
+            .into_iter()
             .chain(params.iter().copied())
             .collect();
         unknown(w, i, &deps);
@@ -168,20 +170,10 @@ fn xml_with_guid(guid: &str) -> String {
     x
 }
 
-/// FNV-1a over `bytes` from the given offset basis.
-fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
-    let mut h = basis;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
 /// 128-bit content hash formatted as a GUID `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`.
 fn guid_of(text: &str) -> String {
-    let a = fnv1a(text.as_bytes(), 0xcbf2_9ce4_8422_2325);
-    let b = fnv1a(text.as_bytes(), a ^ 0x9e37_79b9_7f4a_7c15);
+    let a = fnv1a(text.as_bytes());
+    let b = fnv1a_from(text.as_bytes(), a ^ 0x9e37_79b9_7f4a_7c15);
     format!(
         "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
         a >> 32,

@@ -1,11 +1,93 @@
 //! The FMI 2.0 call sequence on this crate's exported functions, for its tests, examples and
 //! benchmarks (feature `testing`; not part of the shipped FMU's interface): instantiate, set up,
-//! initialise with Real parameters, step, read, free. Each call asserts `fmi2OK`.
+//! initialise with Real parameters, step, read, free (each call asserts `fmi2OK`); an instance
+//! whose log messages are collected; an internal error on demand.
 
 use crate::exports::*;
 use crate::ffi::*;
-use crate::vars::vr_of;
-use std::ffi::{CStr, CString};
+use crate::shell::modes::Function;
+use crate::vars::VARIABLES;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::sync::Mutex;
+
+/// Messages an instance logged: (status, category, text).
+pub type Log = Mutex<Vec<(Fmi2Status, String, String)>>;
+
+/// The host logger of [`instantiate_logged`], called by the FMU as logger(env, name, status,
+/// category, "%s", text). A variadic call passes its first variadic argument like a sixth fixed
+/// one on x86-64 and aarch64, so a six-argument function receives the text.
+unsafe extern "C" fn collect(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: Fmi2Status,
+    category: *const c_char,
+    _format: *const c_char,
+    text: *const c_char,
+) {
+    // SAFETY: env is the Log of the instance (see `instantiate_logged`); strings are
+    // NUL-terminated.
+    unsafe {
+        let log = &*(env as *const Log);
+        let cat = CStr::from_ptr(category).to_string_lossy().into_owned();
+        let msg = CStr::from_ptr(text).to_string_lossy().into_owned();
+        log.lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push((status, cat, msg));
+    }
+}
+
+/// `fmi2Instantiate` as a co-simulation of this FMU with logging on, `resources` as the
+/// fmuResourceLocation, and a logger that collects every message into the returned log, which
+/// must outlive the instance.
+pub fn instantiate_logged(name: &str, resources: Option<&str>) -> (Fmi2Component, Box<Log>) {
+    let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
+    // SAFETY: a six-argument extern "C" function called as the variadic logger (see `collect`).
+    let logger = unsafe {
+        std::mem::transmute::<
+            *const (),
+            unsafe extern "C" fn(
+                *mut c_void,
+                *const c_char,
+                Fmi2Status,
+                *const c_char,
+                *const c_char,
+                ...
+            ),
+        >(collect as *const ())
+    };
+    let callbacks = Fmi2CallbackFunctions {
+        logger: Some(logger),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: &*log as *const Log as *mut c_void,
+    };
+    let guid = CString::new(crate::guid()).expect("GUID without NUL");
+    let name = CString::new(name).expect("name without NUL");
+    let resources = resources.map(|r| CString::new(r).expect("resources without NUL"));
+    // SAFETY: valid strings and callbacks; the log outlives the instance (the caller's duty).
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            FMI2_CO_SIMULATION,
+            guid.as_ptr(),
+            resources.as_ref().map_or(std::ptr::null(), |r| r.as_ptr()),
+            &callbacks,
+            FMI2_FALSE,
+            FMI2_TRUE,
+        )
+    };
+    assert!(!c.is_null(), "fmi2Instantiate returned NULL");
+    (c, log)
+}
+
+/// An internal error (a panic) inside fmi2Reset on `c`, caught at the C boundary as any panic
+/// inside the FMU: the instance becomes fatal; returns the status (fmi2Fatal).
+pub fn make_fatal(c: Fmi2Component) -> Fmi2Status {
+    crate::exports::with_instance(c, Function::Reset, |_| {
+        panic!("an internal error on demand")
+    })
+}
 
 /// One co-simulation instance, freed on drop.
 pub struct RawInstance(Fmi2Component);
@@ -80,6 +162,13 @@ impl Drop for RawInstance {
         // SAFETY: a live instance, freed once.
         unsafe { fmi2FreeInstance(self.0) }
     }
+}
+
+/// The value reference of the variable `name`, as a host finds it in the model description
+/// (panics if there is none). The FMU itself uses the constants of [`crate::vars`].
+pub fn vr_of(name: &str) -> Fmi2ValueReference {
+    let i = VARIABLES.iter().position(|v| v.name == name);
+    i.unwrap_or_else(|| panic!("no variable {name}")) as Fmi2ValueReference
 }
 
 /// The value references of `names`.

@@ -1,155 +1,78 @@
 //! The variable table (DESIGN §2): the single source of truth for the FMU interface.
 //!
 //! [`VARIABLES`] drives the value storage of an instance, the get/set dispatch in
-//! `fmi2Get*`/`fmi2Set*`, the mapping of parameters onto a [`Scene`], and the generated
-//! `modelDescription.xml` (names, value references, causality, units, descriptions, start values,
-//! ModelStructure). The value reference of a variable is its index in the table.
+//! `fmi2Get*`/`fmi2Set*`, the mapping of parameters onto a [`Scene`] ([`SceneLink`]), and the
+//! generated `modelDescription.xml` (names, value references, causality, units, descriptions,
+//! start values, ModelStructure). The value reference of a variable is its index in the table;
+//! the same table generates one typed constant per variable ([`AX`], [`FX`], [`SCREENS`], ...),
+//! through which the model reads and writes values, so no variable is looked up by name.
 
-use tld_solver::Scene;
+use crate::ffi::Fmi2ValueReference;
+use crate::shell::scalar::{BooleanVr, RealVr, StringVr, TypedVr, Var};
+use tld_solver::{Scene, Screen};
 
-/// FMI base type of a variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// `fmi2Real`.
-    Real,
-    /// `fmi2Boolean`.
-    Boolean,
-    /// `fmi2String`.
-    String,
-}
+/// The types of the table's rows and the log categories the model description declares, for
+/// readers of the table.
+pub use crate::shell::{
+    logging::LOG_CATEGORIES,
+    scalar::{Causality, Kind, Start},
+};
 
-/// FMI causality (with the variability this FMU gives it).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    /// `causality="input" variability="continuous"`, settable between steps.
-    Input,
-    /// `causality="output" variability="continuous" initial="calculated"`.
-    Output,
-    /// `causality="parameter" variability="fixed" initial="exact"`: settable until
-    /// fmi2ExitInitializationMode.
-    Parameter,
-}
-
-/// A start (or current) value.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Value {
-    /// Real value.
-    Real(f64),
-    /// Boolean value.
-    Boolean(bool),
-    /// String value.
-    String(String),
-}
-
-/// Start value as a constant in the table.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Start {
-    /// Real start value.
-    Real(f64),
-    /// Boolean start value.
-    Boolean(bool),
-    /// String start value.
-    Str(&'static str),
-    /// No start value (calculated outputs).
-    None,
-}
-
-impl Start {
-    /// The run-time value this start value initialises (outputs start at 0 / false / "").
-    pub fn value(&self, kind: Kind) -> Value {
-        match (self, kind) {
-            (Start::Real(x), _) => Value::Real(*x),
-            (Start::Boolean(b), _) => Value::Boolean(*b),
-            (Start::Str(s), _) => Value::String((*s).to_string()),
-            (Start::None, Kind::Real) => Value::Real(0.0),
-            (Start::None, Kind::Boolean) => Value::Boolean(false),
-            (Start::None, Kind::String) => Value::String(String::new()),
-        }
-    }
-}
-
-/// Where a parameter lands in the [`Scene`], and how its effective value is read back.
+/// Where a parameter lands in the [`Scene`], how its effective value is read back, and the
+/// dotted scene field its validation problems carry (`Scene::validate`).
 #[derive(Clone, Copy)]
 pub enum SceneLink {
-    /// Not a scene scalar (inputs, outputs, and the string parameters handled by `params`).
+    /// Not a parameter (inputs, outputs).
     None,
-    /// A Real scene field: setter, getter, dotted field name reported by `Scene::validate`.
+    /// A Real scene field: setter, getter, field name.
     Real(fn(&mut Scene, f64), fn(&Scene) -> f64, &'static str),
     /// A Boolean scene field.
     Boolean(fn(&mut Scene, bool), fn(&Scene) -> bool, &'static str),
-    /// A string parameter interpreted by `params` (screens, scene, preset); the scene-field
-    /// prefix its validation problems carry (e.g. `screens`).
-    Special(&'static str),
+    /// A Real field of every screen: set on each, read back from the first (the start value
+    /// when there are no screens).
+    ScreenReal(fn(&mut Screen, f64), fn(&Screen) -> f64, &'static str),
+    /// The screen positions, fractions of L as text (`parse_screens`).
+    Screens(&'static str),
+    /// The accuracy preset (overrides dp and dt).
+    Preset(&'static str),
+    /// The scene the other parameters override: TOML text or a file (`scene_source`).
+    Scene(&'static str),
 }
 
-impl std::fmt::Debug for SceneLink {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl SceneLink {
+    /// The scene field, if any.
+    pub const fn field(&self) -> Option<&'static str> {
         match self {
-            SceneLink::None => write!(f, "None"),
-            SceneLink::Real(_, _, n) | SceneLink::Boolean(_, _, n) | SceneLink::Special(n) => {
-                write!(f, "{n}")
+            SceneLink::None => None,
+            SceneLink::Real(_, _, f)
+            | SceneLink::Boolean(_, _, f)
+            | SceneLink::ScreenReal(_, _, f)
+            | SceneLink::Screens(f)
+            | SceneLink::Preset(f)
+            | SceneLink::Scene(f) => Some(f),
+        }
+    }
+
+    /// The base type of the variables this link can serve (`None`: any).
+    const fn kind(&self) -> Option<Kind> {
+        match self {
+            SceneLink::None => None,
+            SceneLink::Real(..) | SceneLink::ScreenReal(..) => Some(Kind::Real),
+            SceneLink::Boolean(..) => Some(Kind::Boolean),
+            SceneLink::Screens(_) | SceneLink::Preset(_) | SceneLink::Scene(_) => {
+                Some(Kind::String)
             }
         }
     }
 }
 
-/// One scalar variable of the FMU.
-#[derive(Clone, Debug)]
-pub struct Var {
-    /// Variable name (fixed contract, DESIGN §2).
-    pub name: &'static str,
-    /// Base type.
-    pub kind: Kind,
-    /// Causality.
-    pub causality: Causality,
-    /// Unit name (declared in UnitDefinitions), if any.
-    pub unit: Option<&'static str>,
-    /// Description shown by hosts.
-    pub description: &'static str,
-    /// Start value (required for inputs and parameters).
-    pub start: Start,
-    /// Names of the inputs an output depends on directly (ModelStructure). None here: the
-    /// outputs are those of the last completed internal step, so ax, az set at a communication
-    /// point act only through the next doStep (docs/fmu.md).
-    pub depends_on: &'static [&'static str],
-    /// Mapping onto the scene (parameters only).
-    pub link: SceneLink,
-}
-
-macro_rules! real_param {
-    ($name:expr, $unit:expr, $start:expr, $desc:expr, $field:expr, |$s:ident, $v:ident| $set:expr, |$g:ident| $get:expr) => {
-        Var {
-            name: $name,
-            kind: Kind::Real,
-            causality: Causality::Parameter,
-            unit: $unit,
-            description: $desc,
-            start: Start::Real($start),
-            depends_on: &[],
-            link: SceneLink::Real(|$s: &mut Scene, $v: f64| $set, |$g: &Scene| $get, $field),
-        }
-    };
-}
-
-const fn output(
-    name: &'static str,
-    unit: &'static str,
-    description: &'static str,
-    depends_on: &'static [&'static str],
-) -> Var {
-    Var {
-        name,
-        kind: Kind::Real,
-        causality: Causality::Output,
-        unit: Some(unit),
-        description,
-        start: Start::None,
-        depends_on,
-        link: SceneLink::None,
+impl std::fmt::Debug for SceneLink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.field().unwrap_or("None"))
     }
 }
 
-const fn input(name: &'static str, description: &'static str) -> Var {
+const fn input(name: &'static str, description: &'static str) -> Var<SceneLink> {
     Var {
         name,
         kind: Kind::Real,
@@ -162,81 +85,179 @@ const fn input(name: &'static str, description: &'static str) -> Var {
     }
 }
 
-/// The FMU's variables in value-reference order (DESIGN §2; defaults = thesis T3 tank, Table 3.2).
-pub static VARIABLES: &[Var] = &[
-    input("ax", "Absolute horizontal acceleration of the tank along L (m/s2)"),
-    input("az", "Absolute vertical acceleration of the tank, up positive, gravity excluded (m/s2)"),
-    output("Fx", "N", "Horizontal force of the liquid (walls + screens) on the tank, times breadth b; rigid liquid: -m_w ax", &[]),
-    output("Fz", "N", "Vertical force of the liquid on the tank, up positive; at rest -rho g h L b", &[]),
-    output("eta_left", "m", "Free-surface elevation above the still level at x = 0.05 L (default probe 1, D14)", &[]),
-    output("eta_center", "m", "Free-surface elevation above the still level at x = 0.5 L (default probe 2, D14)", &[]),
-    output("eta_right", "m", "Free-surface elevation above the still level at x = 0.95 L (default probe 3, D14)", &[]),
-    output("fluid_inside", "1", "Fraction of fluid particles inside the tank box (containment health, 1 = all)", &[]),
-    real_param!("L", Some("m"), 0.966, "Tank interior length along the excitation", "tank.length",
-        |s, v| s.tank.length = v, |s| s.tank.length),
-    real_param!("b", Some("m"), 0.966, "Tank breadth across the excitation (2-D forces are multiplied by it)", "tank.breadth",
-        |s, v| s.tank.breadth = v, |s| s.tank.breadth),
-    real_param!("h", Some("m"), 0.119, "Still-water depth", "tank.depth",
-        |s, v| s.tank.depth = v, |s| s.tank.depth),
-    real_param!("H", Some("m"), 0.42, "Tank interior height (side walls; lid height when ceiling)", "tank.height",
-        |s, v| s.tank.height = v, |s| s.tank.height),
+const fn output(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    depends_on: &'static [Fmi2ValueReference],
+) -> Var<SceneLink> {
     Var {
-        name: "ceiling",
-        kind: Kind::Boolean,
-        causality: Causality::Parameter,
-        unit: None,
-        description: "A lid at H (limited freeboard); false = open top",
-        start: Start::Boolean(false),
-        depends_on: &[],
-        link: SceneLink::Boolean(|s, v| s.tank.ceiling = v, |s| s.tank.ceiling, "tank.ceiling"),
-    },
+        name,
+        kind: Kind::Real,
+        causality: Causality::Output,
+        unit: Some(unit),
+        description,
+        start: Start::None,
+        depends_on,
+        link: SceneLink::None,
+    }
+}
+
+const fn parameter(
+    name: &'static str,
+    kind: Kind,
+    unit: Option<&'static str>,
+    start: Start,
+    description: &'static str,
+    link: SceneLink,
+) -> Var<SceneLink> {
     Var {
-        name: "screens",
-        kind: Kind::String,
+        name,
+        kind,
         causality: Causality::Parameter,
-        unit: None,
-        description: "Screen positions as comma-separated fractions of L, e.g. \"0.4,0.6\"; empty = no screens",
-        start: Start::Str("0.4,0.6"),
+        unit,
+        description,
+        start,
         depends_on: &[],
-        link: SceneLink::Special("screens[].x"),
-    },
-    real_param!("Cl", Some("1"), 2.16, "Screen pressure-loss coefficient (all screens, D12)", "screens[].cl",
-        |s, v| s.screens.iter_mut().for_each(|sc| sc.cl = v), |s| s.screens.first().map_or(2.16, |sc| sc.cl)),
-    real_param!("Cm", Some("1"), 0.0, "Screen added-mass coefficient (all screens, D12)", "screens[].cm",
-        |s, v| s.screens.iter_mut().for_each(|sc| sc.cm = v), |s| s.screens.first().map_or(0.0, |sc| sc.cm)),
-    real_param!("dp", Some("m"), 0.007, "Particle spacing (overridden by preset)", "numerics.dp",
-        |s, v| s.numerics.dp = v, |s| s.numerics.dp),
-    real_param!("h_dp", Some("1"), 1.4, "Smoothing length over particle spacing h/dp (D1)", "numerics.h_dp",
-        |s, v| s.numerics.h_dp = v, |s| s.numerics.h_dp),
-    real_param!("dt", Some("s"), 5.0e-4, "Internal SPH time step: the liquid advances on its own grid of steps dt, whatever the communication steps (overridden by preset)", "numerics.dt",
-        |s, v| s.numerics.dt = v, |s| s.numerics.dt),
-    real_param!("rho", Some("kg/m3"), 1000.0, "Liquid density", "liquid.rho",
-        |s, v| s.liquid.rho = v, |s| s.liquid.rho),
-    real_param!("nu", Some("m2/s"), 1.0e-6, "Kinematic viscosity (0 switches viscosity off)", "liquid.nu",
-        |s, v| s.liquid.nu = v, |s| s.liquid.nu),
-    real_param!("g", Some("m/s2"), 9.81, "Gravitational acceleration along -z", "liquid.g",
-        |s, v| s.liquid.g = v, |s| s.liquid.g),
-    Var {
-        name: "scene",
-        kind: Kind::String,
-        causality: Causality::Parameter,
-        unit: None,
-        description: "Optional scene file (TOML): a name in the FMU's resources/ or an absolute path; scalars set by the host override it",
-        start: Start::Str(""),
-        depends_on: &[],
-        link: SceneLink::Special("scene"),
-    },
-    Var {
-        name: "preset",
-        kind: Kind::String,
-        causality: Causality::Parameter,
-        unit: None,
-        description: "Accuracy preset draft, standard or fine (overrides dp and dt); empty = use dp and dt",
-        start: Start::Str(""),
-        depends_on: &[],
-        link: SceneLink::Special("numerics.preset"),
-    },
-];
+        link,
+    }
+}
+
+const fn real(
+    name: &'static str,
+    unit: &'static str,
+    start: f64,
+    description: &'static str,
+    link: SceneLink,
+) -> Var<SceneLink> {
+    parameter(
+        name,
+        Kind::Real,
+        Some(unit),
+        Start::Real(start),
+        description,
+        link,
+    )
+}
+
+const fn boolean(
+    name: &'static str,
+    start: bool,
+    description: &'static str,
+    link: SceneLink,
+) -> Var<SceneLink> {
+    parameter(
+        name,
+        Kind::Boolean,
+        None,
+        Start::Boolean(start),
+        description,
+        link,
+    )
+}
+
+const fn string(
+    name: &'static str,
+    start: &'static str,
+    description: &'static str,
+    link: SceneLink,
+) -> Var<SceneLink> {
+    parameter(
+        name,
+        Kind::String,
+        None,
+        Start::Str(start),
+        description,
+        link,
+    )
+}
+
+/// One row per variable, `CONSTANT: TypeOfReference = constructor("name", ...)`, in
+/// value-reference order: generates the typed constants and the table, and checks at compile
+/// time that each constant's type and each row's link match the row's base type.
+macro_rules! variables {
+    ($($konst:ident: $ty:ident = $ctor:ident($name:literal $(, $arg:expr)*);)*) => {
+        #[allow(non_camel_case_types, clippy::upper_case_acronyms, dead_code)]
+        #[repr(u32)]
+        enum Index {
+            $($konst,)*
+        }
+
+        $(
+            #[doc = concat!("Value reference of `", $name, "`.")]
+            pub const $konst: $ty = $ty(Index::$konst as u32);
+        )*
+
+        const TABLE: &[Var<SceneLink>] = &[$($ctor($name $(, $arg)*),)*];
+
+        const _: () = {
+            $(
+                assert!(
+                    TABLE[$konst.0 as usize].kind as u8 == <$ty as TypedVr>::KIND as u8,
+                    concat!("the constant of ", $name, " has another base type")
+                );
+            )*
+            let mut i = 0;
+            while i < TABLE.len() {
+                if let Some(k) = TABLE[i].link.kind() {
+                    assert!(k as u8 == TABLE[i].kind as u8, "a link of another base type");
+                }
+                i += 1;
+            }
+        };
+    };
+}
+
+// Defaults = thesis T3 tank, Table 3.2 (`Scene::t3_with_screens()`).
+variables! {
+    AX: RealVr = input("ax", "Absolute horizontal acceleration of the tank along L (m/s2)");
+    AZ: RealVr = input("az", "Absolute vertical acceleration of the tank, up positive, gravity excluded (m/s2)");
+    FX: RealVr = output("Fx", "N", "Horizontal force of the liquid (walls + screens) on the tank, times breadth b; rigid liquid: -m_w ax", &[]);
+    FZ: RealVr = output("Fz", "N", "Vertical force of the liquid on the tank, up positive; at rest -rho g h L b", &[]);
+    ETA_LEFT: RealVr = output("eta_left", "m", "Free-surface elevation above the still level at x = 0.05 L (default probe 1, D14)", &[]);
+    ETA_CENTER: RealVr = output("eta_center", "m", "Free-surface elevation above the still level at x = 0.5 L (default probe 2, D14)", &[]);
+    ETA_RIGHT: RealVr = output("eta_right", "m", "Free-surface elevation above the still level at x = 0.95 L (default probe 3, D14)", &[]);
+    FLUID_INSIDE: RealVr = output("fluid_inside", "1", "Fraction of fluid particles inside the tank box (containment health, 1 = all)", &[]);
+    L: RealVr = real("L", "m", 0.966, "Tank interior length along the excitation",
+        SceneLink::Real(|s, v| s.tank.length = v, |s| s.tank.length, "tank.length"));
+    B: RealVr = real("b", "m", 0.966, "Tank breadth across the excitation (2-D forces are multiplied by it)",
+        SceneLink::Real(|s, v| s.tank.breadth = v, |s| s.tank.breadth, "tank.breadth"));
+    H_DEPTH: RealVr = real("h", "m", 0.119, "Still-water depth",
+        SceneLink::Real(|s, v| s.tank.depth = v, |s| s.tank.depth, "tank.depth"));
+    H_TANK: RealVr = real("H", "m", 0.42, "Tank interior height (side walls; lid height when ceiling)",
+        SceneLink::Real(|s, v| s.tank.height = v, |s| s.tank.height, "tank.height"));
+    CEILING: BooleanVr = boolean("ceiling", false, "A lid at H (limited freeboard); false = open top",
+        SceneLink::Boolean(|s, v| s.tank.ceiling = v, |s| s.tank.ceiling, "tank.ceiling"));
+    SCREENS: StringVr = string("screens", "0.4,0.6", "Screen positions as comma-separated fractions of L, e.g. \"0.4,0.6\"; empty = no screens",
+        SceneLink::Screens("screens[].x"));
+    CL: RealVr = real("Cl", "1", 2.16, "Screen pressure-loss coefficient (all screens, D12)",
+        SceneLink::ScreenReal(|sc, v| sc.cl = v, |sc| sc.cl, "screens[].cl"));
+    CM: RealVr = real("Cm", "1", 0.0, "Screen added-mass coefficient (all screens, D12)",
+        SceneLink::ScreenReal(|sc, v| sc.cm = v, |sc| sc.cm, "screens[].cm"));
+    DP: RealVr = real("dp", "m", 0.007, "Particle spacing (overridden by preset)",
+        SceneLink::Real(|s, v| s.numerics.dp = v, |s| s.numerics.dp, "numerics.dp"));
+    H_DP: RealVr = real("h_dp", "1", 1.4, "Smoothing length over particle spacing h/dp (D1)",
+        SceneLink::Real(|s, v| s.numerics.h_dp = v, |s| s.numerics.h_dp, "numerics.h_dp"));
+    DT: RealVr = real("dt", "s", 5.0e-4, "Internal SPH time step: the liquid advances on its own grid of steps dt, whatever the communication steps (overridden by preset)",
+        SceneLink::Real(|s, v| s.numerics.dt = v, |s| s.numerics.dt, "numerics.dt"));
+    RHO: RealVr = real("rho", "kg/m3", 1000.0, "Liquid density",
+        SceneLink::Real(|s, v| s.liquid.rho = v, |s| s.liquid.rho, "liquid.rho"));
+    NU: RealVr = real("nu", "m2/s", 1.0e-6, "Kinematic viscosity (0 switches viscosity off)",
+        SceneLink::Real(|s, v| s.liquid.nu = v, |s| s.liquid.nu, "liquid.nu"));
+    G: RealVr = real("g", "m/s2", 9.81, "Gravitational acceleration along -z",
+        SceneLink::Real(|s, v| s.liquid.g = v, |s| s.liquid.g, "liquid.g"));
+    SCENE: StringVr = string("scene", "", "Optional scene file (TOML): a name in the FMU's resources/ or an absolute path; scalars set by the host override it",
+        SceneLink::Scene("scene"));
+    PRESET: StringVr = string("preset", "",
+        "Accuracy preset draft, standard or fine (overrides dp and dt); empty = use dp and dt",
+        SceneLink::Preset("numerics.preset"));
+}
+
+/// The FMU's variables in value-reference order.
+pub static VARIABLES: &[Var<SceneLink>] = TABLE;
+
+/// The wave-height outputs, probes 1–3 (D14).
+pub const ETA: [RealVr; 3] = [ETA_LEFT, ETA_CENTER, ETA_RIGHT];
 
 /// Units declared in UnitDefinitions: name and SI base-unit exponents (kg, m, s).
 pub static UNITS: &[(&str, [i32; 3])] = &[
@@ -248,37 +269,6 @@ pub static UNITS: &[(&str, [i32; 3])] = &[
     ("m2/s", [0, 2, -1]),
     ("s", [0, 0, 1]),
 ];
-
-/// Log categories declared in the model description (FMI 2.0 §2.2.4) with their descriptions.
-pub static LOG_CATEGORIES: &[(&str, &str)] = &[
-    (
-        "logEvents",
-        "Mode changes, parameter resolution, scene summary, state save/restore",
-    ),
-    ("logStatusWarning", "Warnings"),
-    (
-        "logStatusError",
-        "Errors: wrong call order, invalid parameters or inputs, failed steps",
-    ),
-    (
-        "logStatusFatal",
-        "Fatal errors: internal panics caught at the C boundary",
-    ),
-    ("logAll", "Everything"),
-];
-
-/// Value reference (= table index) of a variable by name.
-pub fn vr(name: &str) -> Option<u32> {
-    VARIABLES
-        .iter()
-        .position(|v| v.name == name)
-        .map(|i| i as u32)
-}
-
-/// Value reference of a variable that must exist (panics otherwise; for internal constants).
-pub fn vr_of(name: &str) -> u32 {
-    vr(name).unwrap_or_else(|| panic!("no variable {name}"))
-}
 
 /// The variable named by a dotted scene field of `Scene::validate` (e.g. `tank.depth` → `h`,
 /// `screens[1].x` → `screens`), if the FMU exposes it.
@@ -300,14 +290,10 @@ pub fn var_for_scene_field(field: &str) -> Option<&'static str> {
             _ => norm.push(c),
         }
     }
-    VARIABLES.iter().find_map(|v| match v.link {
-        SceneLink::Real(_, _, f) | SceneLink::Boolean(_, _, f) | SceneLink::Special(f)
-            if f == norm =>
-        {
-            Some(v.name)
-        }
-        _ => None,
-    })
+    VARIABLES
+        .iter()
+        .find(|v| v.link.field() == Some(norm.as_str()))
+        .map(|v| v.name)
 }
 
 #[cfg(test)]
@@ -322,10 +308,14 @@ mod tests {
         assert_eq!(names.len(), VARIABLES.len());
         let t3 = Scene::t3_with_screens();
         for v in VARIABLES {
-            if let (SceneLink::Real(_, get, _), Start::Real(x)) = (v.link, v.start) {
+            let effective = match v.link {
+                SceneLink::Real(_, get, _) => Some(get(&t3)),
+                SceneLink::ScreenReal(_, get, _) => Some(get(&t3.screens[0])),
+                _ => None,
+            };
+            if let (Some(x), Start::Real(start)) = (effective, v.start) {
                 assert_eq!(
-                    get(&t3),
-                    x,
+                    x, start,
                     "start of {} differs from Scene::t3_with_screens()",
                     v.name
                 );
@@ -337,10 +327,26 @@ mod tests {
                     v.name
                 );
             }
-            for d in v.depends_on {
-                assert_eq!(VARIABLES[vr_of(d) as usize].causality, Causality::Input);
+            for &d in v.depends_on {
+                assert_eq!(VARIABLES[d as usize].causality, Causality::Input);
             }
+            assert_eq!(
+                v.causality == Causality::Parameter,
+                v.link.field().is_some(),
+                "{}: parameters and only they have a scene link",
+                v.name
+            );
         }
+    }
+
+    #[test]
+    fn constants_name_their_rows() {
+        assert_eq!(VARIABLES[AX.index()].name, "ax");
+        assert_eq!(VARIABLES[FLUID_INSIDE.index()].name, "fluid_inside");
+        assert_eq!(VARIABLES[H_DEPTH.index()].name, "h");
+        assert_eq!(VARIABLES[H_TANK.index()].name, "H");
+        assert_eq!(VARIABLES[PRESET.index()].name, "preset");
+        assert_eq!(PRESET.index(), VARIABLES.len() - 1);
     }
 
     #[test]

@@ -6,7 +6,7 @@
 
 use std::time::{Duration, Instant};
 use TunedLiquidDamper::testing::RawInstance;
-use TunedLiquidDamper::vars::vr_of;
+use TunedLiquidDamper::vars::{AX, FX};
 
 /// Threads of this process.
 fn threads() -> usize {
@@ -18,7 +18,7 @@ fn threads() -> usize {
 /// Instantiate, initialise a coarse T3, do two steps, free; returns Fx after them.
 fn instance_lifetime() -> f64 {
     let c = RawInstance::initialised(c"threads", &[("dp", 0.02), ("dt", 1e-3)]);
-    let (ax, fx) = (vr_of("ax"), vr_of("Fx"));
+    let (ax, fx) = (AX.0, FX.0);
     for k in 0..2 {
         c.set_real(&[ax], &[0.5]);
         c.do_step(k as f64 * 2e-3, 2e-3);

@@ -9,43 +9,19 @@
 
 #![cfg(target_os = "linux")]
 
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::CString;
 use std::os::unix::process::ExitStatusExt;
 use std::process::{Command, Stdio};
-use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use TunedLiquidDamper::exports::*;
 use TunedLiquidDamper::ffi::*;
-use TunedLiquidDamper::{guid, vars::vr_of};
+use TunedLiquidDamper::testing::{instantiate_logged, vr_of, Log};
 
 /// Environment variable that selects the case a child process runs.
 const CHILD_CASE: &str = "TLD_ROBUSTNESS_CASE";
 
 /// Address-space limit of the child processes: 8 GiB.
 const LIMIT_KIB: u64 = 8 << 20;
-
-/// Messages an instance logged: (status, category, text).
-type Log = Mutex<Vec<(Fmi2Status, String, String)>>;
-
-/// The host logger, called by the FMU as logger(env, name, status, category, "%s", text). A
-/// variadic call passes its first variadic argument like a sixth fixed one on x86-64 and
-/// aarch64, so a six-argument function receives the text.
-unsafe extern "C" fn logger(
-    env: *mut c_void,
-    _name: *const c_char,
-    status: Fmi2Status,
-    category: *const c_char,
-    _format: *const c_char,
-    text: *const c_char,
-) {
-    // SAFETY: env is the Log of the instance (see `Fmu::new`); strings are NUL-terminated.
-    unsafe {
-        let log = &*(env as *const Log);
-        let cat = CStr::from_ptr(category).to_string_lossy().into_owned();
-        let msg = CStr::from_ptr(text).to_string_lossy().into_owned();
-        log.lock().unwrap().push((status, cat, msg));
-    }
-}
 
 /// One FMU instance with a log collector, freed on drop.
 struct Fmu {
@@ -59,39 +35,7 @@ impl Fmu {
     }
 
     fn with_resources(name: &str, resources: Option<&str>) -> Fmu {
-        let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
-        // SAFETY: a six-argument extern "C" function called as the variadic logger (see `logger`).
-        let lg: unsafe extern "C" fn(
-            *mut c_void,
-            *const c_char,
-            Fmi2Status,
-            *const c_char,
-            *const c_char,
-            ...
-        ) = unsafe { std::mem::transmute(logger as *const ()) };
-        let callbacks = Fmi2CallbackFunctions {
-            logger: Some(lg),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Log as *mut c_void,
-        };
-        let g = CString::new(guid()).unwrap();
-        let n = CString::new(name).unwrap();
-        let r = resources.map(|r| CString::new(r).unwrap());
-        // SAFETY: valid strings and callbacks; the log outlives the instance.
-        let c = unsafe {
-            fmi2Instantiate(
-                n.as_ptr(),
-                FMI2_CO_SIMULATION,
-                g.as_ptr(),
-                r.as_ref().map_or(std::ptr::null(), |r| r.as_ptr()),
-                &callbacks,
-                0,
-                1,
-            )
-        };
-        assert!(!c.is_null(), "fmi2Instantiate");
+        let (c, log) = instantiate_logged(name, resources);
         Fmu { c, log }
     }
 

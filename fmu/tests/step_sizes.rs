@@ -2,16 +2,17 @@
 //! steps shorter than dt, non-multiples of dt and irregular sequences of steps advance the same
 //! SPH as regular steps; outputs are those of the last completed internal step (no direct
 //! feedthrough from ax, az); a state saved inside a pending internal step replays bit for bit.
-//! Driven through `Instance` (the safe Rust side of the FMI calls), the draft preset.
+//! Driven through `Component` (the safe Rust side of the FMI calls), the draft preset.
 
 use std::f64::consts::PI;
-use TunedLiquidDamper::instance::{Instance, SavedState};
-use TunedLiquidDamper::vars::vr_of;
+use TunedLiquidDamper::shell::scalar::TypedVr;
+use TunedLiquidDamper::vars::{AX, AZ, DP, DT, ETA_CENTER, ETA_LEFT, ETA_RIGHT, FX, FZ, PRESET};
+use TunedLiquidDamper::Component as Instance;
 
 /// A draft-preset T3 instance (dp = 10 mm, dt = 1 ms), initialised at t = 0.
 fn draft() -> Instance {
     let mut i = Instance::new("steps", None, None, false);
-    i.set_string(&[vr_of("preset")], &["draft".into()]).unwrap();
+    i.set_string(&[PRESET.vr()], &["draft".into()]).unwrap();
     i.enter_initialization().unwrap();
     i.exit_initialization().unwrap();
     i
@@ -19,7 +20,7 @@ fn draft() -> Instance {
 
 /// Fx, Fz, eta_left, eta_center, eta_right.
 fn outputs(i: &mut Instance) -> [f64; 5] {
-    let vrs = ["Fx", "Fz", "eta_left", "eta_center", "eta_right"].map(vr_of);
+    let vrs = [FX, FZ, ETA_LEFT, ETA_CENTER, ETA_RIGHT].map(|v| v.vr());
     let mut out = [0.0; 5];
     i.get_real(&vrs, &mut out).unwrap();
     out
@@ -74,7 +75,7 @@ fn run(i: &mut Instance, steps: &[f64]) -> Vec<(f64, [f64; 5])> {
     let mut t = 0.0;
     let mut rec = Vec::with_capacity(steps.len());
     for &h in steps {
-        i.set_real(&[vr_of("ax")], &[ax(t)]).unwrap();
+        i.set_real(&[AX.vr()], &[ax(t)]).unwrap();
         i.do_step(t, h)
             .unwrap_or_else(|e| panic!("doStep at t = {t} s by {h} s: {e}"));
         t += h;
@@ -200,8 +201,7 @@ fn inputs_set_without_a_step_leave_the_outputs() {
     let mut i = draft();
     run(&mut i, &[0.01; 5]);
     let before = outputs(&mut i);
-    i.set_real(&[vr_of("ax"), vr_of("az")], &[3.0, -2.0])
-        .unwrap();
+    i.set_real(&[AX.vr(), AZ.vr()], &[3.0, -2.0]).unwrap();
     assert_eq!(outputs(&mut i).map(f64::to_bits), before.map(f64::to_bits));
     let xml = TunedLiquidDamper::model_description_xml();
     let outputs_block = &xml[xml.find("<Outputs>").unwrap()..xml.find("</Outputs>").unwrap()];
@@ -231,7 +231,7 @@ fn a_state_saved_inside_an_internal_step_replays_bit_for_bit() {
         let mut t = t_cut;
         let mut rec = Vec::new();
         for &h in &steps[cut..] {
-            i.set_real(&[vr_of("ax")], &[ax(t)]).unwrap();
+            i.set_real(&[AX.vr()], &[ax(t)]).unwrap();
             i.do_step(t, h).unwrap();
             t += h;
             rec.push(outputs(i).map(f64::to_bits));
@@ -240,7 +240,7 @@ fn a_state_saved_inside_an_internal_step_replays_bit_for_bit() {
     };
     let straight = tail(&mut a);
     let mut b = draft();
-    b.set_state(&SavedState::from_bytes(&bytes).unwrap())
+    b.set_state(&Instance::state_from_bytes(&bytes).unwrap())
         .unwrap();
     assert_eq!(tail(&mut b), straight);
     assert!(!head.is_empty());
@@ -253,8 +253,7 @@ fn a_state_saved_inside_an_internal_step_replays_bit_for_bit() {
 #[test]
 fn a_do_step_beyond_the_step_bound_is_refused_at_once() {
     let mut i = Instance::new("tiny-dt", None, None, false);
-    i.set_real(&[vr_of("dp"), vr_of("dt")], &[0.014, 1e-9])
-        .unwrap();
+    i.set_real(&[DP.vr(), DT.vr()], &[0.014, 1e-9]).unwrap();
     i.enter_initialization().unwrap();
     i.exit_initialization().unwrap();
     let started = std::time::Instant::now();
@@ -291,7 +290,7 @@ fn one_value_held_over_an_internal_step_is_used_exactly() {
             let mut rec = Vec::new();
             for n in 0..50 {
                 let t0 = n as f64 * 0.01;
-                i.set_real(&[vr_of("ax")], &[ax(t0)]).unwrap();
+                i.set_real(&[AX.vr()], &[ax(t0)]).unwrap();
                 let per = (0.01 / cut.iter().sum::<f64>()).round() as usize;
                 let mut t = t0;
                 for &h in cut.iter().cycle().take(per * cut.len()) {
