@@ -38,7 +38,7 @@ def main():
     fmu = pathlib.Path(a.fmu)
     if not fmu.exists():
         print(f"{fmu} missing: packaging it")
-        subprocess.run(["cargo", "run", "--release", "-q", "-p", "tld-fmu", "--bin", "tld-fmu-package", "--", str(fmu.parent)], cwd=ROOT, check=True)
+        subprocess.run(["cargo", "run", "--release", "-q", "-p", "tld-package", "--", str(fmu.parent)], cwd=ROOT, check=True)
 
     w = 2 * np.pi * a.frequency
     t = np.arange(0.0, a.duration + a.step / 2, a.step)

@@ -277,7 +277,7 @@ impl FmuTld {
         logging_on: bool,
     ) -> Result<Self, String> {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let dir = TunedLiquidDamper::package::target_dir()
+        let dir = tld_package::target_dir()
             .join("fmu_host")
             .join(format!("{}-{n}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -542,13 +542,13 @@ impl Drop for FmuTld {
     }
 }
 
-/// The packaged FMU `target/fmu/TunedLiquidDamper.fmu`, built (`package_fmu`, which runs
-/// `cargo build --release -p tld-fmu`) when `rebuild` or when it is missing.
+/// The packaged FMU `target/fmu/TunedLiquidDamper.fmu`, built ([`tld_package::package_fmu`])
+/// when `rebuild` or when it is missing.
 pub fn ensure_fmu(rebuild: bool) -> Result<PathBuf, String> {
-    let out = TunedLiquidDamper::package::target_dir().join("fmu");
+    let out = tld_package::default_out_dir();
     let path = out.join("TunedLiquidDamper.fmu");
     if rebuild || !path.is_file() {
-        return TunedLiquidDamper::package_fmu(&out);
+        return tld_package::package_fmu(&out);
     }
     Ok(path)
 }

@@ -17,7 +17,7 @@ struct Cli {
 enum Cmd {
     /// Run a scene standalone with its [excitation]: writes history.csv (t [s], ax, az [m/s2], Fx, Fz [N], eta [m], fluid_inside) and history.svg.
     Run(cli::run::RunArgs),
-    /// Build the FMI 2.0 Co-Simulation FMU: writes target/fmu/TunedLiquidDamper.fmu (modelDescription.xml, binaries/linux64/TunedLiquidDamper.so, resources/, documentation/).
+    /// Build the FMI 2.0 Co-Simulation FMU: writes target/fmu/TunedLiquidDamper.fmu (modelDescription.xml, binaries/linux64/TunedLiquidDamper.so, resources/, documentation/). The library is built without debug info in target/fmu-build, for glibc 2.17 when cargo-zigbuild is on PATH or in .venv/bin (./test.sh installs it), else natively; TLD_FMU_BUILD=auto|portable|native.
     Fmu(cli::fmu::FmuArgs),
     /// Accuracy–cost study (docs/accuracy-cost.md): dp x dt grid on T3 — (a) free-sloshing period vs eq. 2.24, (b) a resonant sweep point vs the finest run, (c) SDOF–TLD RMS displacement vs the finest run; appends to OUT/accuracy-cost.csv, writes a markdown table and a Pareto plot (error vs wall-s per simulated s).
     Study(cli::study::StudyArgs),

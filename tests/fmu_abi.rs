@@ -112,7 +112,7 @@ fn callback_struct_layout_matches_the_header() {
 
 #[test]
 fn shared_library_exports_all_34_functions() {
-    let lib = unsafe { libloading::Library::new(fmu_support::library()) }.expect("dlopen");
+    let lib = unsafe { libloading::Library::new(fmu_support::shipped_library()) }.expect("dlopen");
     for name in NAMES.iter().chain(&["fmi2Instantiate"]) {
         let sym: Result<libloading::Symbol<unsafe extern "C" fn()>, _> =
             unsafe { lib.get(name.as_bytes()) };

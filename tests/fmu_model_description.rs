@@ -1,8 +1,11 @@
 //! The checked-in `modelDescription/` files must equal what the variable table generates
-//! (docs/fmu.md). Regenerate with
-//! `cargo run --release -p tld-fmu --bin tld-fmu-package -- --update-model-description`.
+//! (docs/fmu.md), and the packaged `modelDescription.xml` must be the checked-in one plus its
+//! `generationDateAndTime`. Regenerate with
+//! `cargo run --release -p tld-package -- --update-model-description`.
 
-use TunedLiquidDamper::package::checked_in_files;
+use tld_package::checked_in_files;
+
+mod fmu_support;
 
 #[test]
 fn checked_in_model_description_is_current() {
@@ -13,22 +16,51 @@ fn checked_in_model_description_is_current() {
         let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(
             on_disk == generated,
-            "{} is stale: regenerate it with `cargo run --release -p tld-fmu --bin tld-fmu-package -- --update-model-description`",
+            "{} is stale: regenerate it with `cargo run --release -p tld-package -- --update-model-description`",
             path.display()
         );
     }
+}
+
+/// The packaged modelDescription.xml carries `generationDateAndTime` (an `xs:dateTime` in UTC,
+/// `YYYY-MM-DDThh:mm:ssZ`), and without that attribute it is the checked-in file (same GUID).
+#[test]
+fn packaged_model_description_is_the_checked_in_one_dated() {
+    let packaged = String::from_utf8(fmu_support::fmu_entry("modelDescription.xml")).unwrap();
+    let key = " generationDateAndTime=\"";
+    let start = packaged
+        .find(key)
+        .expect("generationDateAndTime in the packaged XML")
+        + key.len();
+    let len = packaged[start..].find('"').expect("closing quote");
+    let date = &packaged[start..start + len];
+    let shape_ok = date.len() == 20
+        && date.char_indices().all(|(i, c)| match i {
+            4 | 7 => c == '-',
+            10 => c == 'T',
+            13 | 16 => c == ':',
+            19 => c == 'Z',
+            _ => c.is_ascii_digit(),
+        });
+    assert!(shape_ok, "generationDateAndTime = {date:?}");
+    let undated = packaged.replacen(&format!("{key}{date}\""), "", 1);
+    let checked_in = tld_package::workspace_root().join("modelDescription/modelDescription.xml");
+    assert!(
+        undated == std::fs::read_to_string(&checked_in).unwrap_or_default(),
+        "the packaged modelDescription.xml without its date differs from {}",
+        checked_in.display()
+    );
 }
 
 /// The checked-in default scene must describe `Scene::t3_with_screens()`; compared as a parsed
 /// scene, so new solver fields with defaults do not make it stale.
 #[test]
 fn checked_in_default_scene_is_the_fmu_default() {
-    let path = TunedLiquidDamper::package::workspace_root()
-        .join("modelDescription/resources/default_scene.toml");
+    let path = tld_package::workspace_root().join("modelDescription/resources/default_scene.toml");
     let scene = tld_solver::Scene::from_file(&path).expect("default scene parses");
     assert!(
         scene == tld_solver::Scene::t3_with_screens(),
-        "{} differs from Scene::t3_with_screens(): regenerate it with `cargo run --release -p tld-fmu --bin tld-fmu-package -- --update-model-description`",
+        "{} differs from Scene::t3_with_screens(): regenerate it with `cargo run --release -p tld-package -- --update-model-description`",
         path.display()
     );
 }

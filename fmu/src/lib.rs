@@ -1,7 +1,8 @@
 //! # tld-fmu — the tuned liquid damper as an FMI 2.0 Co-Simulation FMU
 //!
 //! A `cdylib` (`TunedLiquidDamper.so`) exporting the 34 FMI 2.0 co-simulation functions around
-//! [`tld_solver::Solver`], plus the packaging of `TunedLiquidDamper.fmu` (DESIGN §1, §2).
+//! [`tld_solver::Solver`]. Building and packaging `TunedLiquidDamper.fmu` is the separate crate
+//! `tld-package` (`packager/`), so nothing of it is shipped.
 //!
 //! * [`vars`] — the variable table, the single source of truth for get/set dispatch, parameter
 //!   mapping onto the [`tld_solver::Scene`] and the generated `modelDescription.xml`;
@@ -11,7 +12,6 @@
 //! * `exports` — the thin `extern "C"` layer (catch_unwind around every entry point);
 //! * [`handles`] — the registries of live instances and FMU states;
 //! * [`pool`] — the thread pool of the solver's parallel loops, the host's thread as worker 0;
-//! * [`package`] — [`package::package_fmu`] builds the library and zips the `.fmu`;
 //! * `testing` (feature `testing`) — the FMI call sequence for this crate's tests and benchmarks.
 //!
 //! Interface contract (DESIGN §2): inputs `ax`, `az` (m/s2, absolute tank acceleration, gravity
@@ -28,11 +28,9 @@ pub mod ffi;
 pub mod handles;
 pub mod instance;
 pub mod model_description;
-pub mod package;
 pub mod pool;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
 pub mod vars;
 
 pub use model_description::{guid, model_description_xml, MODEL_IDENTIFIER};
-pub use package::{build_library, package_fmu, package_fmu_with_library};

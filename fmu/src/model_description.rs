@@ -4,6 +4,12 @@
 //! The GUID is a 128-bit hash of the XML written with an empty `guid` attribute, so any change of
 //! the interface (a name, a unit, a start value, a description) gives a new GUID, and a host that
 //! pairs an old modelDescription.xml with a new binary is refused at fmi2Instantiate.
+//!
+//! The `generationDateAndTime` attribute is the one part that is not the interface: it is added
+//! when an `.fmu` is written ([`model_description_xml_generated_at`]), is left out of the text the
+//! GUID hashes, and is absent from [`model_description_xml`] (the checked-in
+//! `modelDescription/modelDescription.xml`), so the GUID and that file stay the same from one
+//! packaging to the next.
 
 use crate::vars::{Causality, Kind, Start, LOG_CATEGORIES, UNITS, VARIABLES};
 use std::fmt::Write;
@@ -36,15 +42,19 @@ fn real(x: f64) -> String {
     format!("{x:?}")
 }
 
-fn xml_with_guid(guid: &str) -> String {
+/// The XML with the given `guid` attribute and, if given, a `generationDateAndTime` attribute.
+fn xml_with_guid(guid: &str, generated_at: Option<&str>) -> String {
     let mut x = String::new();
     let w = &mut x;
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         w,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{guid}" description="{}" generationTool="tld-fmu {}" version="{}" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{guid}" description="{}" generationTool="tld-fmu {}"{} version="{}" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
         esc("Tuned liquid damper: 2-D explicit ISPH sloshing tank with damping screens (base acceleration in, liquid force and wave heights out)"),
         env!("CARGO_PKG_VERSION"),
+        generated_at
+            .map(|d| format!(r#" generationDateAndTime="{}""#, esc(d)))
+            .unwrap_or_default(),
         env!("CARGO_PKG_VERSION"),
     );
     let _ = writeln!(
@@ -200,8 +210,8 @@ struct Generated {
 fn generated() -> &'static Generated {
     static G: OnceLock<Generated> = OnceLock::new();
     G.get_or_init(|| {
-        let guid = guid_of(&xml_with_guid(""));
-        let xml = xml_with_guid(&guid);
+        let guid = guid_of(&xml_with_guid("", None));
+        let xml = xml_with_guid(&guid, None);
         Generated { guid, xml }
     })
 }
@@ -211,9 +221,16 @@ pub fn guid() -> &'static str {
     &generated().guid
 }
 
-/// The complete `modelDescription.xml` text, generated from the variable table.
+/// The complete `modelDescription.xml` text, generated from the variable table, without a
+/// `generationDateAndTime` (the text of the checked-in file).
 pub fn model_description_xml() -> &'static str {
     &generated().xml
+}
+
+/// [`model_description_xml`] with `generationDateAndTime="{date_time}"` (an `xs:dateTime` such as
+/// `2024-05-01T12:00:00Z`): the text written into an `.fmu`. Same GUID.
+pub fn model_description_xml_generated_at(date_time: &str) -> String {
+    xml_with_guid(guid(), Some(date_time))
 }
 
 #[cfg(test)]
@@ -226,5 +243,17 @@ mod tests {
         assert_eq!(g.len(), 38);
         assert!(model_description_xml().contains(&format!("guid=\"{g}\"")));
         assert_ne!(guid_of("a"), guid_of("b"));
+    }
+
+    #[test]
+    fn generation_date_is_one_attribute_outside_the_guid() {
+        let dated = model_description_xml_generated_at("2024-05-01T12:00:00Z");
+        let attr = r#" generationDateAndTime="2024-05-01T12:00:00Z""#;
+        assert!(dated.contains(&format!(
+            r#"generationTool="tld-fmu {}"{attr} "#,
+            env!("CARGO_PKG_VERSION")
+        )));
+        assert_eq!(dated.replacen(attr, "", 1), model_description_xml());
+        assert!(!model_description_xml().contains("generationDateAndTime"));
     }
 }

@@ -74,7 +74,7 @@ def resolve_fmu(fmu=None, study=None):
     path = fmu or (study.fmu if study else None) or os.environ.get("TLD_FMU") or os.path.join("target", "fmu", "TunedLiquidDamper.fmu")
     if not os.path.isfile(path):
         raise FileNotFoundError(f"FMU not found: {path} (give --fmu, set TLD_FMU, or package it: "
-                                f"cargo run --release -p tld-fmu --bin tld-fmu-package -- target/fmu)")
+                                f"cargo run --release -p tld-package -- target/fmu)")
     return os.path.abspath(path)
 
 

@@ -41,7 +41,7 @@ pub fn main(a: DemoArgs) -> Result<(), String> {
         out: a.out,
     };
     let mut case = tld::demo::case(&o)?;
-    println!("packaging the FMU (cargo build --release -p tld-fmu) …");
+    println!("packaging the FMU (its library is built in target/fmu-build) …");
     let fmu = tld::fmu_host::ensure_fmu(true)?;
     println!("FMU: {}", fmu.display());
     let (lo, hi) = cost_estimate(o.preset.as_deref());

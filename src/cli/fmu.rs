@@ -11,10 +11,8 @@ pub struct FmuArgs {
 }
 
 pub fn main(a: FmuArgs) -> Result<(), String> {
-    let out = a
-        .out
-        .unwrap_or_else(|| TunedLiquidDamper::package::target_dir().join("fmu"));
-    let path = TunedLiquidDamper::package_fmu(&out)?;
+    let out = a.out.unwrap_or_else(tld_package::default_out_dir);
+    let path = tld_package::package_fmu(&out)?;
     println!("wrote {}", path.display());
     Ok(())
 }

@@ -22,7 +22,7 @@ def fmu_path():
     path = os.environ.get("TLD_FMU")
     if path:
         return path
-    subprocess.run(["cargo", "run", "--release", "-q", "-p", "tld-fmu", "--bin", "tld-fmu-package", "--", "target/fmu"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "run", "--release", "-q", "-p", "tld-package", "--", "target/fmu"], cwd=ROOT, check=True)
     return str(ROOT / "target" / "fmu" / "TunedLiquidDamper.fmu")
 
 

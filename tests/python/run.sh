@@ -1,20 +1,20 @@
 #!/usr/bin/env bash
-# Python tests of the FMU: creates .venv (if missing) with tests/python/requirements.txt and the
-# study package (pip install ./python), packages target/fmu/TunedLiquidDamper.fmu, runs pytest on
-# tests/python.
+# Python tests of the FMU: sets up .venv (tools/env.sh) with tests/python/requirements.txt and the
+# study package (pip install ./python), runs pytest on tests/python with the FMU $TLD_FMU
+# (./test.sh packages it; when unset, packaged here into target/fmu).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 if [ ! -f tests/python/requirements.txt ]; then echo "no python tests yet"; exit 0; fi
-PYTHON_BIN="${PYTHON:-python3}"
-if [ ! -x .venv/bin/python ]; then
-  echo "creating .venv with $("$PYTHON_BIN" --version)"
-  "$PYTHON_BIN" -m venv .venv
-fi
+source tools/env.sh
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 .venv/bin/python -m pip install --quiet --disable-pip-version-check ./python
-echo "packaging the FMU"
-cargo run --release --quiet -p tld-fmu --bin tld-fmu-package -- target/fmu
-export TLD_FMU="$PWD/target/fmu/TunedLiquidDamper.fmu"
+if [ -z "${TLD_FMU:-}" ]; then
+  echo "packaging the FMU"
+  fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"
+  cargo run --release --quiet -p tld-package -- "$fmu_dir"
+  TLD_FMU="$(cd "$fmu_dir" && pwd)/TunedLiquidDamper.fmu"
+  export TLD_FMU
+fi
 set +e
 .venv/bin/python -m pytest -q -p no:cacheprovider tests/python "$@"
 rc=$?

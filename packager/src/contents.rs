@@ -1,39 +1,21 @@
-//! Packaging of `TunedLiquidDamper.fmu` (DESIGN §2): a zip with
-//! `modelDescription.xml`, `binaries/linux64/TunedLiquidDamper.so`, `resources/default_scene.toml`
-//! and `documentation/index.html`, all generated from this crate (the variable table).
+//! The files of `TunedLiquidDamper.fmu` besides the library: `modelDescription.xml` (generated from
+//! the FMU's variable table, dated at packaging), `resources/default_scene.toml` and
+//! `documentation/index.html`; the zip that holds them; the checked-in copies under
+//! `modelDescription/`.
 
-use crate::model_description::{guid, model_description_xml, MODEL_IDENTIFIER};
-use crate::vars::{Causality, Kind, Start, LOG_CATEGORIES, VARIABLES};
+use crate::date::UtcDateTime;
+use crate::paths::workspace_root;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use tld_solver::Scene;
+use TunedLiquidDamper::model_description::{
+    guid, model_description_xml, model_description_xml_generated_at,
+};
+use TunedLiquidDamper::vars::{Causality, Kind, Start, LOG_CATEGORIES, VARIABLES};
+use TunedLiquidDamper::MODEL_IDENTIFIER;
 
 /// Name of the default scene file in `resources/`.
 pub const DEFAULT_SCENE_FILE: &str = "default_scene.toml";
-
-/// The workspace root (the parent of this crate's manifest directory).
-pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."))
-}
-
-/// The cargo target directory: `$CARGO_TARGET_DIR`, else `<workspace>/target`.
-pub fn target_dir() -> PathBuf {
-    match std::env::var_os("CARGO_TARGET_DIR") {
-        Some(d) => {
-            let d = PathBuf::from(d);
-            if d.is_absolute() {
-                d
-            } else {
-                workspace_root().join(d)
-            }
-        }
-        None => workspace_root().join("target"),
-    }
-}
 
 /// The resource file `resources/default_scene.toml`: the FMU's default scene
 /// (`Scene::t3_with_screens()`), a template for the `scene` parameter.
@@ -141,39 +123,9 @@ An internal panic returns fmi2Fatal; it never crosses into the host.</li>
     )
 }
 
-/// Build the cdylib with `cargo build --release -p tld-fmu --lib` (cargo from `$CARGO`, else
-/// `cargo` on PATH) and return the path of `libTunedLiquidDamper.so` in the target directory.
-pub fn build_library() -> Result<PathBuf, String> {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status = Command::new(&cargo)
-        .args(["build", "--release", "-p", "tld-fmu", "--lib"])
-        .current_dir(workspace_root())
-        .status()
-        .map_err(|e| format!("cannot run {}: {e}", cargo.to_string_lossy()))?;
-    if !status.success() {
-        return Err(format!(
-            "cargo build --release -p tld-fmu failed ({status})"
-        ));
-    }
-    let lib = target_dir()
-        .join("release")
-        .join(format!("lib{MODEL_IDENTIFIER}.so"));
-    if lib.is_file() {
-        Ok(lib)
-    } else {
-        Err(format!("built, but {} is missing", lib.display()))
-    }
-}
-
-/// Build the shared library and write `<out_dir>/TunedLiquidDamper.fmu` (DESIGN §2; the CLI
-/// `tld fmu` calls this with `target/fmu`). Returns the path of the .fmu.
-pub fn package_fmu(out_dir: &Path) -> Result<PathBuf, String> {
-    let lib = build_library()?;
-    package_fmu_with_library(&lib, out_dir)
-}
-
-/// Write `<out_dir>/TunedLiquidDamper.fmu` around an already built `libTunedLiquidDamper.so`.
-pub fn package_fmu_with_library(lib: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+/// Write `<out_dir>/TunedLiquidDamper.fmu` around an already built `libTunedLiquidDamper.so`, with
+/// `generated` as the modelDescription's `generationDateAndTime` and the entries' zip time stamps.
+pub fn write_fmu(lib: &Path, out_dir: &Path, generated: UtcDateTime) -> Result<PathBuf, String> {
     let so = std::fs::read(lib).map_err(|e| format!("cannot read {}: {e}", lib.display()))?;
     std::fs::create_dir_all(out_dir)
         .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
@@ -185,13 +137,24 @@ pub fn package_fmu_with_library(lib: &Path, out_dir: &Path) -> Result<PathBuf, S
     let file =
         std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
     let mut zip = zip::ZipWriter::new(file);
-    let opts = zip::write::SimpleFileOptions::default()
+    let mut opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .unix_permissions(0o644);
+    // Zip time stamps are local-time fields from 1980 on: the UTC packaging time where it fits.
+    if let Ok(t) = zip::DateTime::from_date_and_time(
+        u16::try_from(generated.year).unwrap_or(0),
+        generated.month as u8,
+        generated.day as u8,
+        generated.hour as u8,
+        generated.minute as u8,
+        generated.second as u8,
+    ) {
+        opts = opts.last_modified_time(t);
+    }
     let entries: [(String, Vec<u8>); 4] = [
         (
             "modelDescription.xml".into(),
-            model_description_xml().as_bytes().to_vec(),
+            model_description_xml_generated_at(&generated.xs_date_time()).into_bytes(),
         ),
         (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), so),
         (
@@ -215,7 +178,8 @@ pub fn package_fmu_with_library(lib: &Path, out_dir: &Path) -> Result<PathBuf, S
 }
 
 /// The checked-in files under `modelDescription/` and their generated contents:
-/// `modelDescription.xml` and `resources/default_scene.toml`.
+/// `modelDescription.xml` (the packaged one without its `generationDateAndTime`) and
+/// `resources/default_scene.toml`.
 pub fn checked_in_files() -> Vec<(PathBuf, String)> {
     let dir = workspace_root().join("modelDescription");
     vec![
@@ -239,4 +203,57 @@ pub fn write_checked_in_files() -> Result<(), String> {
         std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Read;
+
+    fn entries(fmu: &Path) -> Vec<(String, Vec<u8>)> {
+        let mut z = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+        (0..z.len())
+            .map(|i| {
+                let mut e = z.by_index(i).unwrap();
+                let mut b = Vec::new();
+                e.read_to_end(&mut b).unwrap();
+                (e.name().to_string(), b)
+            })
+            .collect()
+    }
+
+    /// Same library and packaging time → the same bytes; the entries are the FMI layout and the
+    /// modelDescription carries the packaging time.
+    #[test]
+    fn packaging_is_deterministic_for_a_given_time() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        let lib = dir.join("lib.so");
+        std::fs::write(&lib, b"not really a library").unwrap();
+        let at = crate::date::UtcDateTime::from_unix(1_700_000_000);
+        let a = write_fmu(&lib, &dir.join("a"), at).unwrap();
+        let b = write_fmu(&lib, &dir.join("b"), at).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+        let e = entries(&a);
+        let names: Vec<&str> = e.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "modelDescription.xml",
+                "binaries/linux64/TunedLiquidDamper.so",
+                "resources/default_scene.toml",
+                "documentation/index.html"
+            ]
+        );
+        let xml = String::from_utf8(e[0].1.clone()).unwrap();
+        assert!(xml.contains(r#"generationDateAndTime="2023-11-14T22:13:20Z""#));
+        assert_eq!(e[1].1, b"not really a library");
+        let later = write_fmu(
+            &lib,
+            &dir.join("c"),
+            crate::date::UtcDateTime::from_unix(1_800_000_000),
+        )
+        .unwrap();
+        assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&later).unwrap());
+    }
 }
