@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Pendulum TMD-TLD on a shake table through the TunedLiquidDamper FMU in FMPy (thesis chapter 6, Table 6.1;
-DESIGN §5 V8): the Python twin of examples/pendulum_tmd.rs.
+validation V8 in docs/validation.md): the Python twin of examples/pendulum_tmd.rs.
 
 Table 6.1 System 2: total mass 1251 kg (the pendulum mass excludes the water, which acts through Fz), tank
 0.889 m x 0.785 m, depth 113 mm, f_TMD = 0.60 Hz, zeta_TMD = 0.43 %, damping elements at 25/50/75 % of L.

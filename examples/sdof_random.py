@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """SDOF-TLD under band-limited white noise through the TunedLiquidDamper FMU in FMPy (thesis chapter 3;
-DESIGN §5 V7): the Python twin of examples/sdof_random.rs and `tld demo`.
+validation V7 in docs/validation.md): the Python twin of examples/sdof_random.rs and `tld demo`.
 
 The 'Random' structure of Table 3.1 (Ms = 4480 kg, Cs = 31 N s/m, Ks = 55 100 N/m) carries the T3 TLD (FMU
 defaults, screens at 0.4 L and 0.6 L) under sigma_F = 165 N white noise on 0.2-1.2 Hz. The staggered master is

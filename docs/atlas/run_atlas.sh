@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Frequency-response atlas (docs/atlas.md): one SPH sweep per Table 2.1 depth/tank, draft preset
 # (dp = 0.01 m, dt = 1e-3 s); the mechanical model beside it. T3 ran with 7 frequencies 0.85..1.15 x 30 s;
-# the others (session time) with 5 frequencies 0.9..1.1 x 25 s: BETA=0.9:1.1:5 DUR=25.
+# the others (to keep them affordable) with 5 frequencies 0.9..1.1 x 25 s: BETA=0.9:1.1:5 DUR=25.
 # love2013_hL0200/0250 and love2010_L1524 ran later on an idle machine with 7 x 30 s (the defaults):
 #   bash docs/atlas/run_atlas.sh love2013_hL0200_X0052 love2013_hL0250_X0052 love2010_L1524_hL0183_X0050
 # Usage: bash docs/atlas/run_atlas.sh [NAME...]  (from the repository root; binary: target/release/tld;

@@ -1,4 +1,4 @@
-"""The TunedLiquidDamper FMU seen from FMPy (DESIGN §2, issue 3).
+"""The TunedLiquidDamper FMU seen from FMPy (the contract of docs/fmu.md).
 
 Coarse numerics (dp = 14 mm, dt = 1 ms) and short runs: these tests check the FMI behaviour.
 """
