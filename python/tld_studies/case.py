@@ -57,7 +57,8 @@ def summarise(rec, st, fs_skip, sigma_bare, freeboard, fluid_inside):
         r[f"peak_{p}"] = post.peak(rec[p], fs, skip)
     max_eta = max(post.peak(rec[p], fs, 0.0) for p in ("eta_left", "eta_center", "eta_right"))
     r["max_eta"] = max_eta
-    r["max_eta_over_G"] = max_eta / freeboard
+    # An open tank has no freeboard to exceed: the ratio is undefined (an empty cell), not 0.
+    r["max_eta_over_G"] = max_eta / freeboard if math.isfinite(freeboard) else math.nan
     r["fluid_inside"] = fluid_inside
     if isinstance(st, structure.Sdof):
         r["zeta_s"] = st.zeta

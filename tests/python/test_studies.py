@@ -232,3 +232,14 @@ def test_the_same_study_on_a_separate_scheduler_and_workers_gives_the_same_table
                 except subprocess.TimeoutExpired:
                     proc.kill()
     same_bits(table_of(tmp_path / "out"), table_of(smoke[0]))
+
+
+def test_an_open_tank_has_no_freeboard_ratio():
+    from tld_studies.case import summarise
+
+    t = [0.05 * k for k in range(40)]
+    rec = {"t": t, "X": [0.0] * 40, "ax": [0.0] * 40,
+           "eta_left": [0.01] * 40, "eta_center": [0.0] * 40, "eta_right": [-0.02] * 40}
+    closed = summarise(rec, None, 0.0, None, 0.04, 1.0)
+    assert closed["max_eta_over_G"] == pytest.approx(0.5)
+    assert math.isnan(summarise(rec, None, 0.0, None, math.inf, 1.0)["max_eta_over_G"])
