@@ -1,7 +1,8 @@
 //! # tld-fmu — the tuned liquid damper as an FMI 2.0 Co-Simulation FMU
 //!
 //! A `cdylib` (`TunedLiquidDamper.so`) exporting the 34 FMI 2.0 co-simulation functions around
-//! [`tld_solver::Solver`], plus the packaging of `TunedLiquidDamper.fmu` (DESIGN §1, §2).
+//! [`tld_solver::Solver`]. Building and packaging `TunedLiquidDamper.fmu` is the separate crate
+//! `tld-package` (`packager/`), so nothing of it is shipped.
 //!
 //! * [`shell`] — the generic FMI shell, which knows nothing of tanks: the mode table of the FMI
 //!   functions ([`shell::modes`]), value storage by typed value reference and the get/set
@@ -18,7 +19,6 @@
 //!   table checked first);
 //! * [`handles`] — the registries of live instances and FMU states;
 //! * [`pool`] — the thread pool of the solver's parallel loops, the host's thread as worker 0;
-//! * [`package`] — [`package::package_fmu`] builds the library and zips the `.fmu`;
 //! * `testing` (feature `testing`) — the FMI call sequence for this crate's tests and benchmarks.
 //!
 //! Interface contract (DESIGN §2): inputs `ax`, `az` (m/s2, absolute tank acceleration, gravity
@@ -34,7 +34,6 @@ pub mod exports;
 pub mod ffi;
 pub mod handles;
 pub mod model_description;
-pub mod package;
 pub mod pool;
 pub mod shell;
 #[cfg(any(test, feature = "testing"))]
@@ -49,4 +48,3 @@ pub type Component = shell::Instance<tld_model::TldModel>;
 pub type FmuState = shell::state_format::SavedState<tld_solver::SolverState>;
 
 pub use model_description::{guid, model_description_xml, MODEL_IDENTIFIER};
-pub use package::{build_library, package_fmu, package_fmu_with_library};
