@@ -7,8 +7,8 @@ use std::time::Instant;
 use tld_solver::{BaseAccel, Scene, Solver};
 use TunedLiquidDamper::exports::*;
 use TunedLiquidDamper::ffi::*;
-use TunedLiquidDamper::testing::{vrs, RawInstance};
-use TunedLiquidDamper::vars::{AX, FX, FZ};
+use TunedLiquidDamper::testing::RawInstance;
+use TunedLiquidDamper::vars::{AX, ETA_CENTER, ETA_LEFT, ETA_RIGHT, FLUID_INSIDE, FX, FZ};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -41,14 +41,7 @@ fn main() {
     let c = instance.component();
     // the timed loops call the exports directly: the FMI layer is what they measure
     let (vax, vfx, vfz) = (AX.0, FX.0, FZ.0);
-    let all = vrs(&[
-        "Fx",
-        "Fz",
-        "eta_left",
-        "eta_center",
-        "eta_right",
-        "fluid_inside",
-    ]);
+    let all = [FX, FZ, ETA_LEFT, ETA_CENTER, ETA_RIGHT, FLUID_INSIDE].map(|v| v.0);
     let ax = |k: usize| 0.3 * (k as f64 * dt * 2.0 * std::f64::consts::PI * 0.55).sin();
     let mut t_direct = Vec::new();
     let mut t_fmi = Vec::new();

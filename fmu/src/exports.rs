@@ -1,5 +1,5 @@
 //! The 34 FMI 2.0 co-simulation entry points (`fmi2Functions.h`), a thin layer over
-//! [`crate::Component`] (DESIGN §2, §8: "keep our FMI layer that thin").
+//! [`crate::Component`] (the interface: docs/fmu.md).
 //!
 //! Every entry point that takes an instance names its [`Function`]: the mode table
 //! ([`crate::shell::modes`]) is checked before the call reaches the instance. Every entry point

@@ -1,9 +1,9 @@
 //! The FMI 2.0 C types this FMU needs, written out by hand (`fmi2TypesPlatform.h`,
 //! `fmi2FunctionTypes.h`) so the shipped cdylib does not depend on bindgen.
 //!
-//! The aliases follow the C header one to one (DESIGN §1: "the shipped cdylib may use its own
-//! `#[repr(C)]` FMI types"); `tests/fmu_abi.rs` assigns every exported function to the matching
-//! `fmi_sys::fmi2::fmi2…TYPE` pointer type, so a signature mismatch is a compile error there.
+//! The aliases follow the C header one to one; `tests/fmu_abi.rs` assigns every exported function
+//! to the matching `fmi_sys::fmi2::fmi2…TYPE` pointer type, so a signature mismatch is a compile
+//! error there.
 
 use std::os::raw::{c_char, c_int, c_uint, c_void};
 

@@ -21,7 +21,7 @@
 //! * [`pool`] — the thread pool of the solver's parallel loops, the host's thread as worker 0;
 //! * `testing` (feature `testing`) — the FMI call sequence for this crate's tests and benchmarks.
 //!
-//! Interface contract (DESIGN §2): inputs `ax`, `az` (m/s2, absolute tank acceleration, gravity
+//! Interface (docs/fmu.md, "Variables"): inputs `ax`, `az` (m/s2, absolute tank acceleration, gravity
 //! excluded); outputs `Fx`, `Fz` (N, liquid on tank, times b; `Fz = -rho g h L b` at rest),
 //! `eta_left`, `eta_center`, `eta_right` (m, D14 probes at 0.05 L, 0.5 L, 0.95 L),
 //! `fluid_inside` (1); parameters `L b h H ceiling screens Cl Cm dp h_dp dt rho nu g scene preset`.

@@ -1,5 +1,5 @@
 //! `modelDescription.xml` generated from the variable table ([`crate::vars::VARIABLES`]),
-//! and the GUID derived from it (DESIGN §2).
+//! and the GUID derived from it (docs/fmu.md, "Variables").
 //!
 //! The GUID is a 128-bit hash of the XML written with an empty `guid` attribute, so any change of
 //! the interface (a name, a unit, a start value, a description) gives a new GUID, and a host that

@@ -1,4 +1,4 @@
-//! Where the solver's parallel loops run (DESIGN §6).
+//! Where the solver's parallel loops run (docs/fmu.md, "Threads").
 //!
 //! A host calls fmi2DoStep from its own thread. The first host thread that calls into a solver
 //! (fmi2ExitInitializationMode, normally) becomes the library's *owner thread*: it gets a rayon
@@ -12,10 +12,10 @@
 //!   instances creates no threads.
 //! * As soon as a second host thread calls in, every thread, the owner included, switches for
 //!   good to one *shared* pool (built then, sized the same way): the call is handed to a pool
-//!   thread and the caller waits, as before this module existed. Instances stepped concurrently
-//!   from several threads thus share `RAYON_NUM_THREADS` (or one per core) threads; one pool per
-//!   host thread would put twice as many busy threads as cores on the machine (measured: two
-//!   concurrent co-simulations 1.65 times slower). The owner's pool then idles.
+//!   thread and the caller waits. Instances stepped concurrently from several threads thus share
+//!   `RAYON_NUM_THREADS` (or one per core) threads; one pool per host thread would put twice as
+//!   many busy threads as cores on the machine (measured: two concurrent co-simulations 1.65
+//!   times slower). The owner's pool then idles.
 //! * The owner's pool is thread-local: when the owner thread ends, its workers exit. What stays is
 //!   rayon's small bookkeeping of that thread (a `use_current_thread` worker keeps its pool's
 //!   registry alive), and a later thread uses the shared pool.

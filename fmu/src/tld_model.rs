@@ -1,4 +1,4 @@
-//! The tuned-liquid-damper model behind the FMI shell (DESIGN §2): the parameters become a
+//! The tuned-liquid-damper model behind the FMI shell (docs/fmu.md): the parameters become a
 //! [`Scene`], fmi2ExitInitializationMode builds the [`Solver`] at rest, fmi2DoStep advances it
 //! on its own grid of internal steps, and the outputs are read from it lazily.
 
@@ -73,7 +73,7 @@ impl Model for TldModel {
     type State = SolverState;
 
     fn variables() -> &'static [Var<SceneLink>] {
-        VARIABLES
+        &VARIABLES
     }
 
     /// Resolve the parameters into a scene ([`scene_of`]), validate it (every problem at once,
@@ -187,7 +187,7 @@ impl Model for TldModel {
         }
         // The whole doStep runs inside the calling thread's pool, on the calling thread itself
         // (`crate::pool`), so the ~10 parallel loops of every SPH step fork from the host's thread
-        // with no hand-over to a pool thread and back (DESIGN §6).
+        // with no hand-over to a pool thread and back (docs/fmu.md, "Threads").
         let probes = self.probes_read;
         let stepped: Result<(u64, Option<Vec<f64>>), StepError> = crate::pool::run(|| {
             let completed = solver.advance(h, BaseAccel { ax, az })?;
@@ -286,7 +286,7 @@ pub fn parse_screens(s: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
-/// The scene the parameters describe (precedence, DESIGN §2): the `scene` parameter — TOML
+/// The scene the parameters describe (docs/fmu.md, "Parameter precedence"): the `scene` parameter — TOML
 /// text or a file ([`scene_source`]) — (or `Scene::t3_with_screens()` without one) is the
 /// base; every scalar parameter the host set overrides it (without a scene every parameter
 /// applies, so the defaults of the variable table rule); a non-empty `preset` finally
@@ -397,7 +397,7 @@ mod tests {
 
     /// The values of a fresh instance with the host settings `f` applied.
     fn values(f: impl FnOnce(&mut Values)) -> Values {
-        let mut v = Values::start(VARIABLES);
+        let mut v = Values::start(&VARIABLES);
         f(&mut v);
         v
     }

@@ -1,4 +1,4 @@
-//! The variable table (DESIGN §2): the single source of truth for the FMU interface.
+//! The variable table (docs/fmu.md, "Variables"): the single source of truth for the FMU interface.
 //!
 //! [`VARIABLES`] drives the value storage of an instance, the get/set dispatch in
 //! `fmi2Get*`/`fmi2Set*`, the mapping of parameters onto a [`Scene`] ([`SceneLink`]), and the
@@ -9,6 +9,7 @@
 
 use crate::ffi::Fmi2ValueReference;
 use crate::shell::scalar::{BooleanVr, RealVr, StringVr, TypedVr, Var};
+use std::sync::LazyLock;
 use tld_solver::{Scene, Screen};
 
 /// The types of the table's rows and the log categories the model description declares, for
@@ -50,6 +51,30 @@ impl SceneLink {
             | SceneLink::Screens(f)
             | SceneLink::Preset(f)
             | SceneLink::Scene(f) => Some(f),
+        }
+    }
+
+    /// The start value of a parameter with this link: its value in `defaults` (the first
+    /// screen's for a per-screen field, a default screen's when there is none; the positions of
+    /// the screens as text; no preset as ""). The `scene` parameter starts empty (= `defaults`).
+    fn start_in(&self, defaults: &Scene) -> Start {
+        match self {
+            SceneLink::None => Start::None,
+            SceneLink::Real(_, get, _) => Start::Real(get(defaults)),
+            SceneLink::Boolean(_, get, _) => Start::Boolean(get(defaults)),
+            SceneLink::ScreenReal(_, get, _) => {
+                Start::Real(get(defaults.screens.first().unwrap_or(&Screen::default())))
+            }
+            SceneLink::Screens(_) => {
+                let xs: Vec<String> = defaults.screens.iter().map(|s| s.x.to_string()).collect();
+                // built once per process (the table is a static)
+                Start::Str(Box::leak(xs.join(",").into_boxed_str()))
+            }
+            SceneLink::Preset(_) => match &defaults.numerics.preset {
+                Some(p) => Start::Str(Box::leak(p.clone().into_boxed_str())),
+                None => Start::Str(""),
+            },
+            SceneLink::Scene(_) => Start::Str(""),
         }
     }
 
@@ -103,11 +128,12 @@ const fn output(
     }
 }
 
+/// A parameter; its start value is the value of the default scene (`Scene::t3_with_screens()`,
+/// see [`VARIABLES`]), so the defaults are written once, in the solver's scene.
 const fn parameter(
     name: &'static str,
     kind: Kind,
     unit: Option<&'static str>,
-    start: Start,
     description: &'static str,
     link: SceneLink,
 ) -> Var<SceneLink> {
@@ -117,7 +143,7 @@ const fn parameter(
         causality: Causality::Parameter,
         unit,
         description,
-        start,
+        start: Start::None,
         depends_on: &[],
         link,
     }
@@ -126,50 +152,18 @@ const fn parameter(
 const fn real(
     name: &'static str,
     unit: &'static str,
-    start: f64,
     description: &'static str,
     link: SceneLink,
 ) -> Var<SceneLink> {
-    parameter(
-        name,
-        Kind::Real,
-        Some(unit),
-        Start::Real(start),
-        description,
-        link,
-    )
+    parameter(name, Kind::Real, Some(unit), description, link)
 }
 
-const fn boolean(
-    name: &'static str,
-    start: bool,
-    description: &'static str,
-    link: SceneLink,
-) -> Var<SceneLink> {
-    parameter(
-        name,
-        Kind::Boolean,
-        None,
-        Start::Boolean(start),
-        description,
-        link,
-    )
+const fn boolean(name: &'static str, description: &'static str, link: SceneLink) -> Var<SceneLink> {
+    parameter(name, Kind::Boolean, None, description, link)
 }
 
-const fn string(
-    name: &'static str,
-    start: &'static str,
-    description: &'static str,
-    link: SceneLink,
-) -> Var<SceneLink> {
-    parameter(
-        name,
-        Kind::String,
-        None,
-        Start::Str(start),
-        description,
-        link,
-    )
+const fn string(name: &'static str, description: &'static str, link: SceneLink) -> Var<SceneLink> {
+    parameter(name, Kind::String, None, description, link)
 }
 
 /// One row per variable, `CONSTANT: TypeOfReference = constructor("name", ...)`, in
@@ -208,7 +202,6 @@ macro_rules! variables {
     };
 }
 
-// Defaults = thesis T3 tank, Table 3.2 (`Scene::t3_with_screens()`).
 variables! {
     AX: RealVr = input("ax", "Absolute horizontal acceleration of the tank along L (m/s2)");
     AZ: RealVr = input("az", "Absolute vertical acceleration of the tank, up positive, gravity excluded (m/s2)");
@@ -218,43 +211,61 @@ variables! {
     ETA_CENTER: RealVr = output("eta_center", "m", "Free-surface elevation above the still level at x = 0.5 L (default probe 2, D14)", &[]);
     ETA_RIGHT: RealVr = output("eta_right", "m", "Free-surface elevation above the still level at x = 0.95 L (default probe 3, D14)", &[]);
     FLUID_INSIDE: RealVr = output("fluid_inside", "1", "Fraction of fluid particles inside the tank box (containment health, 1 = all)", &[]);
-    L: RealVr = real("L", "m", 0.966, "Tank interior length along the excitation",
+    L: RealVr = real("L", "m", "Tank interior length along the excitation",
         SceneLink::Real(|s, v| s.tank.length = v, |s| s.tank.length, "tank.length"));
-    B: RealVr = real("b", "m", 0.966, "Tank breadth across the excitation (2-D forces are multiplied by it)",
+    B: RealVr = real("b", "m", "Tank breadth across the excitation (2-D forces are multiplied by it)",
         SceneLink::Real(|s, v| s.tank.breadth = v, |s| s.tank.breadth, "tank.breadth"));
-    H_DEPTH: RealVr = real("h", "m", 0.119, "Still-water depth",
+    H_DEPTH: RealVr = real("h", "m", "Still-water depth",
         SceneLink::Real(|s, v| s.tank.depth = v, |s| s.tank.depth, "tank.depth"));
-    H_TANK: RealVr = real("H", "m", 0.42, "Tank interior height (side walls; lid height when ceiling)",
+    H_TANK: RealVr = real("H", "m", "Tank interior height (side walls; lid height when ceiling)",
         SceneLink::Real(|s, v| s.tank.height = v, |s| s.tank.height, "tank.height"));
-    CEILING: BooleanVr = boolean("ceiling", false, "A lid at H (limited freeboard); false = open top",
+    CEILING: BooleanVr = boolean("ceiling", "A lid at H (limited freeboard); false = open top",
         SceneLink::Boolean(|s, v| s.tank.ceiling = v, |s| s.tank.ceiling, "tank.ceiling"));
-    SCREENS: StringVr = string("screens", "0.4,0.6", "Screen positions as comma-separated fractions of L, e.g. \"0.4,0.6\"; empty = no screens",
+    SCREENS: StringVr = string("screens", "Screen positions as comma-separated fractions of L, e.g. \"0.4,0.6\"; empty = no screens",
         SceneLink::Screens("screens[].x"));
-    CL: RealVr = real("Cl", "1", 2.16, "Screen pressure-loss coefficient (all screens, D12)",
+    CL: RealVr = real("Cl", "1", "Screen pressure-loss coefficient (all screens, D12)",
         SceneLink::ScreenReal(|sc, v| sc.cl = v, |sc| sc.cl, "screens[].cl"));
-    CM: RealVr = real("Cm", "1", 0.0, "Screen added-mass coefficient (all screens, D12)",
+    CM: RealVr = real("Cm", "1", "Screen added-mass coefficient (all screens, D12)",
         SceneLink::ScreenReal(|sc, v| sc.cm = v, |sc| sc.cm, "screens[].cm"));
-    DP: RealVr = real("dp", "m", 0.007, "Particle spacing (overridden by preset)",
+    DP: RealVr = real("dp", "m", "Particle spacing (overridden by preset)",
         SceneLink::Real(|s, v| s.numerics.dp = v, |s| s.numerics.dp, "numerics.dp"));
-    H_DP: RealVr = real("h_dp", "1", 1.4, "Smoothing length over particle spacing h/dp (D1)",
+    H_DP: RealVr = real("h_dp", "1", "Smoothing length over particle spacing h/dp (D1)",
         SceneLink::Real(|s, v| s.numerics.h_dp = v, |s| s.numerics.h_dp, "numerics.h_dp"));
-    DT: RealVr = real("dt", "s", 5.0e-4, "Internal SPH time step: the liquid advances on its own grid of steps dt, whatever the communication steps (overridden by preset)",
+    DT: RealVr = real("dt", "s", "Internal SPH time step: the liquid advances on its own grid of steps dt, whatever the communication steps (overridden by preset)",
         SceneLink::Real(|s, v| s.numerics.dt = v, |s| s.numerics.dt, "numerics.dt"));
-    RHO: RealVr = real("rho", "kg/m3", 1000.0, "Liquid density",
+    RHO: RealVr = real("rho", "kg/m3", "Liquid density",
         SceneLink::Real(|s, v| s.liquid.rho = v, |s| s.liquid.rho, "liquid.rho"));
-    NU: RealVr = real("nu", "m2/s", 1.0e-6, "Kinematic viscosity (0 switches viscosity off)",
+    NU: RealVr = real("nu", "m2/s", "Kinematic viscosity (0 switches viscosity off)",
         SceneLink::Real(|s, v| s.liquid.nu = v, |s| s.liquid.nu, "liquid.nu"));
-    G: RealVr = real("g", "m/s2", 9.81, "Gravitational acceleration along -z",
+    G: RealVr = real("g", "m/s2", "Gravitational acceleration along -z",
         SceneLink::Real(|s, v| s.liquid.g = v, |s| s.liquid.g, "liquid.g"));
-    SCENE: StringVr = string("scene", "", "Optional scene file (TOML): a name in the FMU's resources/ or an absolute path; scalars set by the host override it",
+    SCENE: StringVr = string("scene", "Optional scene file (TOML): a name in the FMU's resources/ or an absolute path; scalars set by the host override it",
         SceneLink::Scene("scene"));
-    PRESET: StringVr = string("preset", "",
-        "Accuracy preset draft, standard or fine (overrides dp and dt); empty = use dp and dt",
+    PRESET: StringVr = string("preset", "Accuracy preset draft, standard or fine (overrides dp and dt); empty = use dp and dt",
         SceneLink::Preset("numerics.preset"));
 }
 
-/// The FMU's variables in value-reference order.
-pub static VARIABLES: &[Var<SceneLink>] = TABLE;
+/// The scene whose values are the start values of the parameters: the thesis T3 tank with
+/// screens at 0.4 L and 0.6 L (Table 3.2 of the thesis).
+pub fn default_scene() -> Scene {
+    Scene::t3_with_screens()
+}
+
+/// The FMU's variables in value-reference order: the rows of the table, each parameter starting
+/// at its value in [`default_scene`] (so every default is written once, in the solver's scene).
+pub static VARIABLES: LazyLock<Vec<Var<SceneLink>>> = LazyLock::new(|| {
+    let defaults = default_scene();
+    TABLE
+        .iter()
+        .map(|v| match v.causality {
+            Causality::Parameter => Var {
+                start: v.link.start_in(&defaults),
+                ..v.clone()
+            },
+            _ => v.clone(),
+        })
+        .collect()
+});
 
 /// The wave-height outputs, probes 1–3 (D14).
 pub const ETA: [RealVr; 3] = [ETA_LEFT, ETA_CENTER, ETA_RIGHT];
@@ -301,25 +312,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn names_unique_and_starts_match_t3_with_screens() {
+    fn names_unique_units_declared_inputs_and_parameters_start_with_their_type() {
         let mut names: Vec<_> = VARIABLES.iter().map(|v| v.name).collect();
         names.sort();
         names.dedup();
         assert_eq!(names.len(), VARIABLES.len());
-        let t3 = Scene::t3_with_screens();
-        for v in VARIABLES {
-            let effective = match v.link {
-                SceneLink::Real(_, get, _) => Some(get(&t3)),
-                SceneLink::ScreenReal(_, get, _) => Some(get(&t3.screens[0])),
-                _ => None,
+        for v in VARIABLES.iter() {
+            let start_kind = match v.start {
+                Start::Real(_) => Some(Kind::Real),
+                Start::Boolean(_) => Some(Kind::Boolean),
+                Start::Str(_) => Some(Kind::String),
+                Start::None => None,
             };
-            if let (Some(x), Start::Real(start)) = (effective, v.start) {
-                assert_eq!(
-                    x, start,
-                    "start of {} differs from Scene::t3_with_screens()",
-                    v.name
-                );
-            }
+            let expected = (v.causality != Causality::Output).then_some(v.kind);
+            assert_eq!(start_kind, expected, "start of {}", v.name);
             if let Some(u) = v.unit {
                 assert!(
                     UNITS.iter().any(|(n, _)| *n == u),
@@ -337,6 +343,23 @@ mod tests {
                 v.name
             );
         }
+    }
+
+    /// The start values are those of the default scene, the per-screen ones those of its first
+    /// screen, the positions its screens' as text.
+    #[test]
+    fn parameters_start_at_the_default_scene() {
+        let s = default_scene();
+        let start = |vr: usize| VARIABLES[vr].start;
+        assert_eq!(start(L.index()), Start::Real(s.tank.length));
+        assert_eq!(start(CEILING.index()), Start::Boolean(s.tank.ceiling));
+        assert_eq!(start(CL.index()), Start::Real(s.screens[0].cl));
+        assert_eq!(start(CM.index()), Start::Real(s.screens[0].cm));
+        assert_eq!(start(SCREENS.index()), Start::Str("0.4,0.6"));
+        assert_eq!(start(PRESET.index()), Start::Str(""));
+        assert_eq!(start(SCENE.index()), Start::Str(""));
+        assert_eq!(start(AX.index()), Start::Real(0.0));
+        assert_eq!(start(FX.index()), Start::None);
     }
 
     #[test]

@@ -445,8 +445,7 @@ impl<M: Model> Instance<M> {
         let model = self.ensure_model()?;
         if st.fingerprint != model.fingerprint() {
             return Err(
-                "the saved state belongs to different parameters (scene) than this instance's"
-                    .into(),
+                "the saved state belongs to different parameters than this instance's".into(),
             );
         }
         model.restore(&st.payload)?;

@@ -67,7 +67,9 @@ impl Resources {
     pub fn at(location: Option<&str>, log: &Logger) -> Resources {
         match location {
             None | Some("") => {
-                log.event("no fmuResourceLocation given: scene files need an absolute path");
+                log.event(
+                    "no fmuResourceLocation given: files named by parameters need an absolute path",
+                );
                 Resources::default()
             }
             Some(uri) => match resource_dir_from_uri(uri) {
@@ -76,7 +78,9 @@ impl Resources {
                     Resources { dir: Some(dir) }
                 }
                 Err(e) => {
-                    log.warning(&format!("{e}; scene files need an absolute path"));
+                    log.warning(&format!(
+                        "{e}; files named by parameters need an absolute path"
+                    ));
                     Resources::default()
                 }
             },

@@ -161,7 +161,7 @@ impl<P: Payload> SavedState<P> {
     pub fn from_bytes(b: &[u8], n_inputs: usize) -> Result<SavedState<P>, String> {
         let mut r = Reader { b, pos: 0 };
         if r.take(8)? != STATE_MAGIC {
-            return Err("not a TunedLiquidDamper FMU state (bad magic)".into());
+            return Err("not a state of this FMU (bad magic)".into());
         }
         let version = r.u32()?;
         if version != STATE_VERSION {
