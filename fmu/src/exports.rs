@@ -939,22 +939,8 @@ mod tests {
     fn a_caught_panic_goes_to_the_logger_not_to_stderr() {
         const CASE: &str = "TLD_PANIC_HOOK_CHILD";
         if std::env::var(CASE).is_ok() {
-            // SAFETY: a six-argument extern "C" function called as the variadic logger.
-            let logger = unsafe {
-                std::mem::transmute::<
-                    *const (),
-                    unsafe extern "C" fn(
-                        *mut std::ffi::c_void,
-                        *const c_char,
-                        Fmi2Status,
-                        *const c_char,
-                        *const c_char,
-                        ...
-                    ),
-                >(print_logger as *const ())
-            };
             let cb = Fmi2CallbackFunctions {
-                logger: Some(logger),
+                logger: crate::testing::as_fmi_logger(print_logger),
                 allocate_memory: None,
                 free_memory: None,
                 step_finished: None,

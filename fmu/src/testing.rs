@@ -13,9 +13,7 @@ use std::sync::Mutex;
 /// Messages an instance logged: (status, category, text).
 pub type Log = Mutex<Vec<(Fmi2Status, String, String)>>;
 
-/// The host logger of [`instantiate_logged`], called by the FMU as logger(env, name, status,
-/// category, "%s", text). A variadic call passes its first variadic argument like a sixth fixed
-/// one on x86-64 and aarch64, so a six-argument function receives the text.
+/// The host logger of [`instantiate_logged`] ([`as_fmi_logger`]).
 unsafe extern "C" fn collect(
     env: *mut c_void,
     _name: *const c_char,
@@ -36,13 +34,22 @@ unsafe extern "C" fn collect(
     }
 }
 
-/// `fmi2Instantiate` as a co-simulation of this FMU with logging on, `resources` as the
-/// fmuResourceLocation, and a logger that collects every message into the returned log, which
-/// must outlive the instance.
-pub fn instantiate_logged(name: &str, resources: Option<&str>) -> (Fmi2Component, Box<Log>) {
-    let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
-    // SAFETY: a six-argument extern "C" function called as the variadic logger (see `collect`).
-    let logger = unsafe {
+/// A host logger of six fixed arguments: env, instance name, status, category, format, and the
+/// message text (the FMU calls its logger with the format "%s" and the text).
+pub type TextLogger = unsafe extern "C" fn(
+    *mut c_void,
+    *const c_char,
+    Fmi2Status,
+    *const c_char,
+    *const c_char,
+    *const c_char,
+);
+
+/// `f` as the variadic FMI logger. A variadic call passes its first variadic argument like a
+/// sixth fixed one on x86-64 and aarch64, so `f` receives the text.
+pub fn as_fmi_logger(f: TextLogger) -> Fmi2CallbackLogger {
+    // SAFETY: a six-argument extern "C" function called as the variadic logger (see above).
+    Some(unsafe {
         std::mem::transmute::<
             *const (),
             unsafe extern "C" fn(
@@ -53,10 +60,17 @@ pub fn instantiate_logged(name: &str, resources: Option<&str>) -> (Fmi2Component
                 *const c_char,
                 ...
             ),
-        >(collect as *const ())
-    };
+        >(f as *const ())
+    })
+}
+
+/// `fmi2Instantiate` as a co-simulation of this FMU with logging on, `resources` as the
+/// fmuResourceLocation, and a logger that collects every message into the returned log, which
+/// must outlive the instance.
+pub fn instantiate_logged(name: &str, resources: Option<&str>) -> (Fmi2Component, Box<Log>) {
+    let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
     let callbacks = Fmi2CallbackFunctions {
-        logger: Some(logger),
+        logger: as_fmi_logger(collect),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,
