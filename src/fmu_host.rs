@@ -185,7 +185,7 @@ type LogSink = Mutex<Vec<String>>;
 /// The host's logger. `fmi2CallbackLogger` is variadic; Rust cannot define a variadic function on
 /// stable, so this is a six-argument function cast to the variadic pointer type. That is sound for
 /// this FMU, which always calls the logger with the format `"%s"` and the message as the single extra
-/// argument (fmu/src/instance.rs), on the x86-64/AArch64 Linux calling conventions (`binaries/linux64`),
+/// argument (fmu/src/shell/logging.rs), on the x86-64/AArch64 Linux calling conventions (`binaries/linux64`),
 /// where a pointer passed as the first variadic argument arrives in the same register as a sixth
 /// fixed argument. The format is checked: anything but `"%s"` is logged verbatim.
 unsafe extern "C" fn logger(
