@@ -1,11 +1,13 @@
-//! The variable table (docs/fmu.md, "Variables"): the single source of truth for the FMU interface.
+//! The variable table (docs/fmu.md, "Variables"): the single source of truth for the FMU
+//! interface.
 //!
 //! [`VARIABLES`] drives the value storage of an instance, the get/set dispatch in
 //! `fmi2Get*`/`fmi2Set*`, the mapping of parameters onto a [`Scene`] ([`SceneLink`]), and the
 //! generated `modelDescription.xml` (names, value references, causality, units, descriptions,
 //! start values, ModelStructure). The value reference of a variable is its index in the table;
 //! the same table generates one typed constant per variable ([`AX`], [`FX`], [`SCREENS`], ...),
-//! through which the model reads and writes values, so no variable is looked up by name.
+//! through which the model reads and writes values, so no variable is looked up by name. The
+//! parameters start at their values in [`default_scene`], so no default is written here.
 
 use crate::ffi::Fmi2ValueReference;
 use crate::shell::scalar::{BooleanVr, RealVr, StringVr, TypedVr, Var};
