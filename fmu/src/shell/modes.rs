@@ -79,15 +79,11 @@ impl Modes {
 
 use Mode::{Error, Fatal, Initialization, Instantiated, StepComplete, StepFailed, Terminated};
 
-/// Every mode but `Fatal`.
-const NOT_FATAL: &[Mode] = &[
-    Instantiated,
-    Initialization,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-];
+/// Every mode but `Fatal` (the last of [`Mode::ALL`]).
+const NOT_FATAL: &[Mode] = match Mode::ALL.split_last() {
+    Some((Fatal, rest)) => rest,
+    _ => panic!("Fatal is the last mode"),
+};
 /// Where values may be read: once initialization has begun.
 const READABLE: &[Mode] = &[Initialization, StepComplete, StepFailed, Terminated, Error];
 /// Where values may be written: until the first step has been taken from stepComplete.
@@ -100,7 +96,7 @@ macro_rules! functions {
         /// The FMI 2.0 functions that take an instance (`fmi2Component`).
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub enum Function {
-            $($(#[$doc])* $f,)*
+            $(#[doc = concat!("`", $name, "`.")] $(#[$doc])* $f,)*
         }
 
         impl Function {
@@ -124,68 +120,41 @@ macro_rules! functions {
     };
 }
 
+// The table: one row per function, `Variant = "C name": the modes it may be called in;`.
 functions! {
-    /// `fmi2SetDebugLogging`.
     SetDebugLogging = "fmi2SetDebugLogging": NOT_FATAL;
-    /// `fmi2FreeInstance` (also in `Fatal`).
+    /// Also allowed in `Fatal`.
     FreeInstance = "fmi2FreeInstance": &Mode::ALL;
-    /// `fmi2SetupExperiment`.
     SetupExperiment = "fmi2SetupExperiment": &[Instantiated];
-    /// `fmi2EnterInitializationMode`.
     EnterInitializationMode = "fmi2EnterInitializationMode": &[Instantiated];
-    /// `fmi2ExitInitializationMode`.
     ExitInitializationMode = "fmi2ExitInitializationMode": &[Initialization];
-    /// `fmi2Terminate`.
     Terminate = "fmi2Terminate": &[StepComplete, StepFailed];
-    /// `fmi2Reset`.
     Reset = "fmi2Reset": NOT_FATAL;
-    /// `fmi2GetReal`.
     GetReal = "fmi2GetReal": READABLE;
-    /// `fmi2GetInteger`.
     GetInteger = "fmi2GetInteger": READABLE;
-    /// `fmi2GetBoolean`.
     GetBoolean = "fmi2GetBoolean": READABLE;
-    /// `fmi2GetString`.
     GetString = "fmi2GetString": READABLE;
-    /// `fmi2SetReal`.
     SetReal = "fmi2SetReal": WRITABLE;
-    /// `fmi2SetInteger`.
     SetInteger = "fmi2SetInteger": WRITABLE;
-    /// `fmi2SetBoolean`.
     SetBoolean = "fmi2SetBoolean": WRITABLE;
-    /// `fmi2SetString`.
     SetString = "fmi2SetString": WRITABLE;
-    /// `fmi2GetFMUstate` (a model must exist).
+    /// A model must exist.
     GetFmuState = "fmi2GetFMUstate": &[StepComplete, StepFailed, Terminated];
-    /// `fmi2SetFMUstate`.
     SetFmuState = "fmi2SetFMUstate": NOT_FATAL;
-    /// `fmi2FreeFMUstate`.
     FreeFmuState = "fmi2FreeFMUstate": NOT_FATAL;
-    /// `fmi2SerializedFMUstateSize`.
     SerializedFmuStateSize = "fmi2SerializedFMUstateSize": NOT_FATAL;
-    /// `fmi2SerializeFMUstate`.
     SerializeFmuState = "fmi2SerializeFMUstate": NOT_FATAL;
-    /// `fmi2DeSerializeFMUstate`.
     DeSerializeFmuState = "fmi2DeSerializeFMUstate": NOT_FATAL;
-    /// `fmi2GetDirectionalDerivative`.
     GetDirectionalDerivative = "fmi2GetDirectionalDerivative": READABLE;
-    /// `fmi2SetRealInputDerivatives`.
     SetRealInputDerivatives = "fmi2SetRealInputDerivatives": WRITABLE;
-    /// `fmi2GetRealOutputDerivatives`.
     GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives": &[StepComplete, StepFailed, Terminated, Error];
-    /// `fmi2DoStep`.
     DoStep = "fmi2DoStep": &[StepComplete];
-    /// `fmi2CancelStep` (only in stepInProgress, which this FMU never enters).
+    /// Only in stepInProgress, which this FMU never enters.
     CancelStep = "fmi2CancelStep": &[];
-    /// `fmi2GetStatus`.
     GetStatus = "fmi2GetStatus": STATUS;
-    /// `fmi2GetRealStatus`.
     GetRealStatus = "fmi2GetRealStatus": STATUS;
-    /// `fmi2GetIntegerStatus`.
     GetIntegerStatus = "fmi2GetIntegerStatus": STATUS;
-    /// `fmi2GetBooleanStatus`.
     GetBooleanStatus = "fmi2GetBooleanStatus": STATUS;
-    /// `fmi2GetStringStatus`.
     GetStringStatus = "fmi2GetStringStatus": STATUS;
 }
 
