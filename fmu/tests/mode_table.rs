@@ -1,8 +1,8 @@
 //! Every FMI function that takes an instance, called in every mode of the co-simulation state
-//! machine through the exported C functions: where the mode table allows it the call gets past
-//! the check (whatever the function itself answers); where it does not, the answer is fmi2Error
-//! with a log line naming the function and the mode (fmi2Fatal in the fatal mode), the instance
-//! stays in its mode, and nothing crashes.
+//! machine through the exported C functions: where the mode table allows it the call does what
+//! the function does (fmi2OK, or the function's own documented refusal, [`answer`]); where it
+//! does not, the answer is fmi2Error with a log line naming the function and the mode (fmi2Fatal
+//! in the fatal mode), the instance stays in its mode, and nothing crashes.
 
 use std::ffi::CString;
 use TunedLiquidDamper::exports::*;
@@ -81,9 +81,13 @@ fn restore(c: Fmi2Component, b: &[u8]) {
     }
 }
 
-/// A fresh instance brought into `mode` by the FMI calls a host would make.
+/// A fresh instance brought into `mode` by the FMI calls a host would make (with the coarse
+/// numerics, set first, where the mode allows parameters).
 fn instance_in(mode: Mode, saved: &(Vec<u8>, Vec<u8>)) -> (Fmi2Component, Box<Log>) {
     let (c, log) = instantiate_logged("walk", None);
+    if mode != Mode::Fatal {
+        set_coarse(c);
+    }
     // SAFETY: a live instance.
     unsafe {
         match mode {
@@ -97,7 +101,6 @@ fn instance_in(mode: Mode, saved: &(Vec<u8>, Vec<u8>)) -> (Fmi2Component, Box<Lo
             }
             Mode::StepComplete | Mode::StepFailed | Mode::Terminated => {
                 assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
-                set_coarse(c);
                 assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
                 match mode {
                     Mode::StepFailed => restore(c, &saved.0),
@@ -192,6 +195,25 @@ fn call(
     Some(status)
 }
 
+/// What a call the table allows answers with the arguments of [`call`]: fmi2OK, but fmi2Error
+/// from the functions this FMU does not provide (no Integer variables, no derivatives), from a
+/// setter given a parameter after initialization, and from fmi2SetFMUstate with invalid
+/// parameters (mode error); fmi2Discard from the status kinds it cannot report.
+fn answer(f: Function, mode: Mode) -> Fmi2Status {
+    use Function::*;
+    match f {
+        GetInteger
+        | SetInteger
+        | GetDirectionalDerivative
+        | SetRealInputDerivatives
+        | GetRealOutputDerivatives => FMI2_ERROR,
+        SetBoolean | SetString if mode == Mode::StepComplete => FMI2_ERROR,
+        SetFmuState if mode == Mode::Error => FMI2_ERROR,
+        GetStatus | GetIntegerStatus | GetStringStatus => FMI2_DISCARD,
+        _ => FMI2_OK,
+    }
+}
+
 #[test]
 fn every_function_in_every_mode_follows_the_mode_table() {
     let saved = failed_and_terminated_states();
@@ -220,6 +242,15 @@ fn every_function_in_every_mode_follows_the_mode_table() {
                 allowed_calls += 1;
                 assert!(!misuse, "allowed, yet refused as a misuse: {case}");
                 assert_ne!(status, Some(FMI2_FATAL), "{case}");
+                // fmi2FreeInstance answers nothing
+                if let Some(status) = status {
+                    assert_eq!(status, answer(f, mode), "{case}");
+                    if status != FMI2_OK {
+                        // the function's own answer, logged under its name
+                        let own = format!("{}: ", f.name());
+                        assert!(lines.iter().any(|l| l.starts_with(&own)), "{case}");
+                    }
+                }
             } else if mode == Mode::Fatal {
                 assert_eq!(status, Some(FMI2_FATAL), "{case}");
                 assert_eq!(
