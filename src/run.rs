@@ -50,6 +50,8 @@ pub fn run(
     ];
     header.extend(probes.iter().map(|x| format!("eta@{x:.4}m [m]")));
     header.push("fluid_inside [1]".into());
+    // raw D14 elevations (surface height minus h, not zeroed at the still level), last
+    header.extend(probes.iter().map(|x| format!("eta_raw@{x:.4}m [m]")));
     let mut table = Table {
         header,
         rows: Vec::new(),
@@ -81,6 +83,7 @@ pub fn run(
             let mut row = vec![solver.time(), a.ax, a.az, f.fx, f.fz, fw.fx, fw.fz];
             row.extend(solver.probe_elevations());
             row.push(solver.fluid_inside());
+            row.extend(solver.probe_elevations_raw());
             table.push(row);
             pb.set_position((solver.time() * 1000.0) as u64);
         }

@@ -14,14 +14,20 @@
 //! ```
 
 mod blocks;
+mod gauge;
 pub mod kernel;
 mod lattice;
 mod neighbours;
+mod ppe;
 pub mod scene;
 pub mod signal;
 mod solver;
 mod state;
 
-pub use scene::{DensityOption, ForceMethod, Initial, Scene, SceneErrors, SceneProblem, Screen};
+pub use ppe::PpeStats;
+pub use scene::{
+    ConvergedOptions, DensityOption, ForceMethod, Initial, PressureScheme, Scene, SceneErrors,
+    SceneProblem, Screen,
+};
 pub use solver::{BaseAccel, Force, Solver, StepError, MAX_REFINEMENTS};
 pub use state::SolverState;

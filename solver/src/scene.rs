@@ -77,6 +77,42 @@ pub enum ForceMethod {
     Walls,
 }
 
+/// The pressure step (D7–D10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureScheme {
+    /// The thesis's explicit scheme: one Jacobi update of the PPE per step (D8), P = 0 on the
+    /// surface particles (D9), the symmetric pressure gradient (D3).
+    #[default]
+    Explicit,
+    /// The PPE solved to a tolerance every step, with P = 0 at the real free surface, the
+    /// void-aware pressure gradient and particle shifting (`crate::ppe`; options in
+    /// `numerics.converged`).
+    Converged,
+}
+
+/// Options of the converged pressure scheme (`numerics.pressure = "converged"`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ConvergedOptions {
+    /// Relative residual at which the PPE solve stops, ||b - A P|| <= tolerance ||b||.
+    pub tolerance: f64,
+    /// Most Krylov iterations per step (the step fails beyond them).
+    pub max_iterations: usize,
+    /// Particle-shifting coefficient A of dr = -A h |u| dt grad C (0 = no shifting).
+    pub shifting: f64,
+}
+
+impl Default for ConvergedOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1.0e-4,
+            max_iterations: 500,
+            shifting: 2.0,
+        }
+    }
+}
+
 /// Numerical parameters (D1–D10).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -101,6 +137,10 @@ pub struct Numerics {
     pub cfl: f64,
     /// Which estimate is reported as Fx, Fz (D13).
     pub force: ForceMethod,
+    /// The pressure step: explicit (thesis, default) or converged.
+    pub pressure: PressureScheme,
+    /// Options of the converged pressure step.
+    pub converged: ConvergedOptions,
 }
 
 impl Default for Numerics {
@@ -116,6 +156,8 @@ impl Default for Numerics {
             free_surface: 0.9,
             cfl: 0.1,
             force: ForceMethod::Momentum,
+            pressure: PressureScheme::Explicit,
+            converged: ConvergedOptions::default(),
         }
     }
 }

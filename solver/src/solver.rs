@@ -14,10 +14,12 @@
 //! 8. positions `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, reflection (D15), momentum force (D13), guard.
 
 use crate::blocks;
+use crate::gauge::StillLevel;
 use crate::kernel::Wendland;
 use crate::lattice::Lattice;
 use crate::neighbours::{at, Neighbours};
-use crate::scene::{DensityOption, ForceMethod, Scene, SceneErrors, SceneProblem};
+use crate::ppe::{self, Converged, PpeStats};
+use crate::scene::{DensityOption, ForceMethod, PressureScheme, Scene, SceneErrors, SceneProblem};
 use rayon::prelude::*;
 use std::fmt;
 
@@ -104,9 +106,39 @@ pub(crate) struct Config {
     pub force_method: ForceMethod,
     pub drift_cap: f64,
     pub interior_rho: f64,
+    /// The converged pressure scheme (`crate::ppe`) replaces D8–D10.
+    pub converged: bool,
     /// Distance beyond the tank walls (m) past which a fluid particle is lost (D15): the wall
     /// layers plus one kernel support, so it no longer interacts with anything.
     pub lost_margin: f64,
+}
+
+impl Config {
+    /// The blended PPE source of D7 for a particle with kernel-summation density `rho_num` and
+    /// velocity divergence `div` (D6; the density term only in the interior, bounded by the
+    /// drift cap); `inv_dt` = 1/dt, `inv_dt2` = 1/dt^2.
+    #[inline(always)]
+    pub(crate) fn ppe_source(
+        &self,
+        rho_num: f64,
+        div: f64,
+        dt: f64,
+        inv_dt: f64,
+        inv_dt2: f64,
+    ) -> f64 {
+        let c = self;
+        let rho_star = match c.density {
+            DensityOption::Summation => rho_num / c.lattice_sum,
+            DensityOption::Continuity => c.rho0 * (1.0 - dt * div),
+        };
+        let interior = rho_num >= c.interior_rho;
+        let drho = if interior {
+            ((c.rho0 - rho_star) / c.rho0).clamp(-c.drift_cap, c.drift_cap)
+        } else {
+            0.0
+        };
+        c.alpha * drho * inv_dt2 + (1.0 - c.alpha) * div * inv_dt
+    }
 }
 
 /// Screen stage (D12): ghost particles at fixed x over the tank height.
@@ -155,6 +187,8 @@ pub struct Solver {
     pub(crate) cfg: Config,
     pub(crate) screens: Option<Screens>,
     probes: Vec<f64>,
+    /// The equilibrium arrangement at rest that zeroes the probes (D14).
+    still: StillLevel,
     // fluid state
     pub(crate) x: Vec<f64>,
     pub(crate) z: Vec<f64>,
@@ -194,6 +228,9 @@ pub struct Solver {
     wsum: Vec<f64>,
     wbody: Vec<f64>,
     nl: Neighbours,
+    /// The converged pressure stage (scene `numerics.pressure = "converged"`), else the
+    /// explicit D8–D10 passes.
+    converged: Option<Box<Converged>>,
 }
 
 impl Solver {
@@ -232,6 +269,7 @@ impl Solver {
             interior_rho: INTERIOR_DENSITY * kernel.lattice_sum(n.dp) * rho0,
             drift_cap: DRIFT_CAP,
             lost_margin: scene.walls.layers as f64 * n.dp + kernel.support(),
+            converged: n.pressure == PressureScheme::Converged,
         };
         let nf = lat.fluid.len();
         let nw = lat.wall.len();
@@ -284,6 +322,7 @@ impl Solver {
                 .iter()
                 .map(|f| f * scene.tank.length)
                 .collect(),
+            still: StillLevel::new(&[], &[], &[], &kernel, cfg.m, rho0),
             xs: x.clone(),
             zs: z.clone(),
             u: vec![0.0; nf],
@@ -313,6 +352,9 @@ impl Solver {
             ww: vec![0.0; nw],
             wsum: vec![0.0; nw],
             wbody: vec![0.0; nw],
+            converged: cfg
+                .converged
+                .then(|| Box::new(Converged::new(&n.converged, &kernel, n.dp, nf, nw))),
             wx,
             wz,
             nl,
@@ -329,6 +371,8 @@ impl Solver {
                 }])
             })?;
         }
+        let c = &s.cfg;
+        s.still = StillLevel::new(&s.x, &s.z, &s.probes, &c.kernel, c.m, c.rho0);
         Ok(s)
     }
 
@@ -544,77 +588,57 @@ impl Solver {
         &self.probes
     }
 
-    /// Free-surface elevation above the still level at each probe (D14), m.
+    /// Free-surface elevation at each probe (D14), m, measured from the still level of the
+    /// scene at rest (as a gauge is zeroed at still water): 0 at rest ([`crate::gauge`]).
     pub fn probe_elevations(&self) -> Vec<f64> {
-        self.probes
-            .iter()
-            .map(|&xp| self.elevation_at(xp))
-            .collect()
+        (0..self.probes.len()).map(|k| self.probe_eta(k)).collect()
     }
 
     /// [`Solver::probe_elevations`] with the probes in parallel (the same values), for callers
     /// already inside the thread pool, such as the FMU's doStep.
     pub fn probe_elevations_par(&self) -> Vec<f64> {
-        self.probes
-            .par_iter()
-            .map(|&xp| self.elevation_at(xp))
+        (0..self.probes.len())
+            .into_par_iter()
+            .map(|k| self.probe_eta(k))
             .collect()
     }
 
-    /// Free-surface elevation at x = xp (D14): the highest z where sum_j m W(xp, z) >= 0.5 rho0,
-    /// linearly interpolated, minus the still depth h.
-    ///
-    /// The density is sampled downwards on a grid of 0.05 h from one kernel support above the
-    /// highest particle of the probe's column; each sample sums only over the column's particles
-    /// within one support in z (the column is sorted by height once), so a probe costs about a
-    /// quarter of the kernel evaluations of summing the whole column at every sample.
-    pub fn elevation_at(&self, xp: f64) -> f64 {
-        let k = &self.cfg.kernel;
-        let reach = k.support();
-        // the particles of the probe's column, highest first
-        let mut column: Vec<(f64, f64)> = self
-            .x
+    /// Raw free-surface elevation at each probe (D14): the surface height minus the nominal
+    /// depth h, without the still-level zero (at rest it reads the discrete still level, a
+    /// fraction of dp below 0).
+    pub fn probe_elevations_raw(&self) -> Vec<f64> {
+        self.probes
             .iter()
-            .zip(&self.z)
-            .filter(|(&x, _)| (x - xp).abs() < reach)
-            .map(|(&x, &z)| (x - xp, z))
-            .collect();
-        if column.is_empty() {
-            return -self.cfg.depth;
-        }
-        column.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let ztop = column[0].1;
-        // [first, last) = the column's particles with |z - zq| < reach, zq decreasing
-        let (mut first, mut last) = (0, 0);
-        let mut density = |zq: f64| -> f64 {
-            while first < column.len() && column[first].1 >= zq + reach {
-                first += 1;
-            }
-            while last < column.len() && column[last].1 > zq - reach {
-                last += 1;
-            }
-            // first <= last: a particle at or above zq + reach is also above zq - reach
-            let s: f64 = column[first..last]
-                .iter()
-                .map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
-                .sum();
-            s * self.cfg.m
-        };
-        let target = 0.5 * self.cfg.rho0;
-        let step = 0.05 * self.cfg.h;
-        let mut zq = ztop + reach;
-        let mut prev = density(zq);
-        while zq > -reach {
-            let znext = zq - step;
-            let d = density(znext);
-            if d >= target {
-                let frac = (target - d) / (prev - d);
-                return znext + frac * step - self.cfg.depth;
-            }
-            prev = d;
-            zq = znext;
-        }
-        -self.cfg.depth
+            .map(|&xp| self.raw_elevation_at(xp))
+            .collect()
+    }
+
+    fn probe_eta(&self, k: usize) -> f64 {
+        self.surface_height(self.probes[k]) - self.still.at_probe(k)
+    }
+
+    fn surface_height(&self, xp: f64) -> f64 {
+        let c = &self.cfg;
+        crate::gauge::surface_height(&self.x, &self.z, xp, &c.kernel, c.m, c.rho0).unwrap_or(0.0)
+    }
+
+    /// Free-surface elevation at x = xp (D14) above the still level of the scene at rest (m).
+    pub fn elevation_at(&self, xp: f64) -> f64 {
+        let c = &self.cfg;
+        self.surface_height(xp) - self.still.height_at(xp, &c.kernel, c.m, c.rho0)
+    }
+
+    /// Raw free-surface elevation at x = xp (D14): the highest z where sum_j m W(xp, z) >=
+    /// 0.5 rho0, linearly interpolated, minus the nominal depth h (−h for a dry column).
+    pub fn raw_elevation_at(&self, xp: f64) -> f64 {
+        self.surface_height(xp) - self.cfg.depth
+    }
+
+    /// Raw elevation of the still surface at x = xp (m): the level, relative to the nominal
+    /// depth h, that [`Solver::elevation_at`] is measured from.
+    pub fn still_level_at(&self, xp: f64) -> f64 {
+        let c = &self.cfg;
+        self.still.height_at(xp, &c.kernel, c.m, c.rho0) - c.depth
     }
 
     /// Advance by `duration` seconds with the acceleration held, in the smallest number of equal
@@ -686,14 +710,34 @@ impl Solver {
         self.predict(dt, bx, bz);
         self.refresh_neighbours();
         self.walls_from_fluid(dt, bx, bz);
-        self.pressure_update(dt);
-        self.wall_pressure();
-        self.correct(dt);
+        if self.converged.is_some() {
+            self.converged_pressure(dt, bx, bz).map_err(fail)?;
+        } else {
+            self.pressure_update(dt);
+            self.wall_pressure();
+            self.correct(dt);
+        }
         self.finish(dt, a).map_err(|(limit, message)| StepError {
             time: t,
             message,
             time_step_limit: limit,
         })?;
+        if let Some(cv) = &self.converged {
+            cv.shift(
+                &self.nl,
+                ppe::Shift {
+                    cfg: &self.cfg,
+                    dt,
+                    star: &self.star,
+                    wx: &self.wx,
+                    wz: &self.wz,
+                    x: &mut self.x,
+                    z: &mut self.z,
+                    u: &self.u,
+                    w: &self.w,
+                },
+            );
+        }
         self.time += dt;
         self.steps += 1;
         Ok(())
@@ -898,8 +942,13 @@ impl Solver {
                     // no fluid within the velocity support: u = 0 (D11). Measured alternatives
                     // (the body-force increment, or the full-support average) made the column
                     // compress slowly at rest (bottom pressure -3.8 % over 60 s); u = 0 holds it.
-                    *wu = 0.0;
-                    *ww = 0.0;
+                    // The converged scheme resolves the divergence this leaves at the wall
+                    // every step: it takes the uniform body-force increment, divergence-free.
+                    (*wu, *ww) = if c.converged {
+                        (dt * bx, dt * bz)
+                    } else {
+                        (0.0, 0.0)
+                    };
                 }
             });
     }
@@ -949,17 +998,7 @@ impl Solver {
                 let rho_num = c.m * sw;
                 *rn = rho_num;
                 let div = -c.m * sdiv / c.rho0;
-                let rho_star = match c.density {
-                    DensityOption::Summation => rho_num / c.lattice_sum,
-                    DensityOption::Continuity => c.rho0 * (1.0 - dt * div),
-                };
-                let interior = rho_num >= c.interior_rho;
-                let drho = if interior {
-                    ((c.rho0 - rho_star) / c.rho0).clamp(-c.drift_cap, c.drift_cap)
-                } else {
-                    0.0
-                };
-                let src = c.alpha * drho * inv_dt2 + (1.0 - c.alpha) * div * inv_dt;
+                let src = c.ppe_source(rho_num, div, dt, inv_dt, inv_dt2);
                 *pn = if rho_num < c.rho_fs || sc <= 0.0 {
                     0.0
                 } else {
@@ -967,6 +1006,39 @@ impl Solver {
                 };
             });
         std::mem::swap(&mut self.p, &mut self.p_new);
+    }
+
+    /// The converged pressure step (`crate::ppe`) in place of D8–D10's explicit passes.
+    fn converged_pressure(&mut self, dt: f64, bx: f64, bz: f64) -> Result<(), String> {
+        let cv = self.converged.as_mut().expect("converged scheme");
+        cv.pressure_step(
+            &mut self.nl,
+            ppe::Step {
+                cfg: &self.cfg,
+                dt,
+                star: &mut self.star,
+                b: [bx, bz],
+                walls: ppe::Walls {
+                    x: &self.wx,
+                    z: &self.wz,
+                    u: &self.wu,
+                    w: &self.ww,
+                    sum: &self.wsum,
+                    body: &self.wbody,
+                },
+                p: &mut self.p,
+                wp: &mut self.wp,
+                us: &mut self.us,
+                ws: &mut self.ws,
+                fwx: &mut self.fwx,
+                fwz: &mut self.fwz,
+            },
+        )
+    }
+
+    /// Solver statistics of the converged pressure scheme (None for the explicit scheme).
+    pub fn ppe_stats(&self) -> Option<PpeStats> {
+        self.converged.as_ref().map(|c| c.stats)
     }
 
     /// D11: wall pressure from the updated fluid pressure (kernel sums reused).
@@ -1350,7 +1422,7 @@ mod tests {
             }
             for n in 0..=96 {
                 let xp = l * n as f64 / 96.0;
-                let (fast, full) = (s.elevation_at(xp), elevation_fine_scan(&s, xp));
+                let (fast, full) = (s.raw_elevation_at(xp), elevation_fine_scan(&s, xp));
                 assert!(
                     (fast - full).abs() <= 1e-9 * (1.0 + full.abs()),
                     "t = {stop} s, x = {xp}: {fast} vs {full}"
