@@ -22,6 +22,7 @@ mod ppe;
 pub mod scene;
 pub mod signal;
 mod solver;
+mod start;
 mod state;
 
 pub use ppe::PpeStats;
@@ -30,4 +31,5 @@ pub use scene::{
     SceneProblem, Screen,
 };
 pub use solver::{BaseAccel, Force, Solver, StepError, MAX_REFINEMENTS};
+pub use start::{CACHE_ENTRIES, SETTLE_DAMPING};
 pub use state::SolverState;

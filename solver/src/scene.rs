@@ -309,6 +309,11 @@ pub struct Excitation {
 /// Longest accepted settling time `initial.settle` (s).
 pub const MAX_SETTLE: f64 = 60.0;
 
+/// Settling time of the equilibrium start when `initial.settle` is not given (s): the shortest
+/// measured to hold the V1 tank afterwards (no particle moves more than 0.5 dp over 10 s at
+/// h/dp = 1.2 and 1.4; 2 s left 0.52 dp at h/dp = 1.4).
+pub const DEFAULT_SETTLE: f64 = 3.0;
+
 /// Initial condition: at rest, flat, hydrostatic (DESIGN §2); optionally a dam-break column.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -318,8 +323,21 @@ pub struct Initial {
     pub column_length: Option<f64>,
     /// Settling time (s) before t = 0: the start lattice is run at rest with its velocities
     /// damped, then the clock and the velocities are reset, so the run starts from the discrete
-    /// equilibrium instead of the square lattice. 0 (default) = start from the lattice.
-    pub settle: f64,
+    /// equilibrium instead of the square lattice (`crate::start`). Not given: the equilibrium
+    /// start of [`DEFAULT_SETTLE`] s when the liquid fills the tank length, none for a dam-break
+    /// column (it would collapse); 0 = start from the square lattice.
+    pub settle: Option<f64>,
+}
+
+impl Initial {
+    /// The settling time this initial condition asks for (s), the default resolved.
+    pub fn settle_time(&self) -> f64 {
+        match (self.settle, self.column_length) {
+            (Some(t), _) => t,
+            (None, None) => DEFAULT_SETTLE,
+            (None, Some(_)) => 0.0,
+        }
+    }
 }
 
 /// A complete scene. All sections are optional in TOML.
@@ -694,7 +712,7 @@ impl Scene {
                 );
             }
         }
-        let settle = self.initial.settle;
+        let settle = self.initial.settle_time();
         if !(settle.is_finite() && (0.0..=MAX_SETTLE).contains(&settle)) {
             bad(
                 "initial.settle",
@@ -782,7 +800,7 @@ mod tests {
             ..Screen::default()
         });
         s.probes.x.push(2.0);
-        s.initial.settle = f64::NAN;
+        s.initial.settle = Some(f64::NAN);
         let e = s.validate().unwrap_err();
         let fields: Vec<_> = e.0.iter().map(|p| p.field.as_str()).collect();
         for f in [

@@ -52,11 +52,6 @@ pub struct StepError {
     pub time_step_limit: bool,
 }
 
-/// Velocity damping time constant of the settling run (scene `initial.settle`), s. Measured on
-/// the V1 tank: 0.1 s damps the surface row's slow creep as well and leaves it unfinished
-/// (0.6–0.8 dp drift after the settle); 0.5 s lets it finish within 5 s (0.07–0.14 dp).
-pub const SETTLE_DAMPING: f64 = 0.5;
-
 /// How many times [`Solver::advance`] may halve its internal step when the time-step limit trips.
 pub const MAX_REFINEMENTS: u32 = 3;
 
@@ -363,48 +358,19 @@ impl Solver {
         s.set_forces_at_rest();
         let (xc, zc) = (s.x.clone(), s.z.clone());
         s.rebuild_neighbours(&xc, &zc);
-        if scene.initial.settle > 0.0 {
-            s.settle(scene.initial.settle).map_err(|e| {
+        let settle = scene.initial.settle_time();
+        if settle > 0.0 {
+            let st = crate::start::settled(&scene, settle).map_err(|e| {
                 SceneErrors(vec![SceneProblem {
                     field: "initial.settle".into(),
                     reason: format!("the settling run failed: {e}"),
                 }])
             })?;
+            s.start_from(&st);
         }
         let c = &s.cfg;
         s.still = StillLevel::new(&s.x, &s.z, &s.probes, &c.kernel, c.m, c.rho0);
         Ok(s)
-    }
-
-    /// Scene `initial.settle`: run the start lattice at rest for `duration` seconds with the
-    /// velocities damped (time constant [`SETTLE_DAMPING`]), then reset the clock, the
-    /// velocities and the counters, keeping the settled positions and pressures. The surface row
-    /// and the near-wall columns relax by up to ~2 dp from the square lattice in the first
-    /// seconds (docs/investigations/v1-max-drift.md); a settled start begins at the discrete
-    /// equilibrium instead.
-    fn settle(&mut self, duration: f64) -> Result<(), StepError> {
-        let dt = self.cfg.dt_max;
-        let keep = (-dt / SETTLE_DAMPING).exp();
-        for _ in 0..(duration / dt).round() as u64 {
-            self.step(dt, BaseAccel::default())?;
-            self.u
-                .iter_mut()
-                .chain(self.w.iter_mut())
-                .for_each(|v| *v *= keep);
-        }
-        self.u.fill(0.0);
-        self.w.fill(0.0);
-        self.time = 0.0;
-        self.steps = 0;
-        self.refinements = 0;
-        self.reflections = 0;
-        if let Some(sc) = self.screens.as_mut() {
-            sc.have_prev = false;
-            sc.u_prev.fill(0.0);
-            sc.force.fill(0.0);
-        }
-        self.set_forces_at_rest();
-        Ok(())
     }
 
     /// Both D13 force estimates of the liquid at rest: Fx = 0, Fz = −(liquid weight) (DESIGN §2).
@@ -1008,7 +974,7 @@ impl Solver {
         std::mem::swap(&mut self.p, &mut self.p_new);
     }
 
-    /// The converged pressure step (`crate::ppe`) in place of D8–D10's explicit passes.
+    /// The converged pressure step (`crate::ppe`) in place of D8–D9, then the D10 correction.
     fn converged_pressure(&mut self, dt: f64, bx: f64, bz: f64) -> Result<(), String> {
         let cv = self.converged.as_mut().expect("converged scheme");
         cv.pressure_step(
@@ -1016,8 +982,10 @@ impl Solver {
             ppe::Step {
                 cfg: &self.cfg,
                 dt,
-                star: &mut self.star,
                 b: [bx, bz],
+                star: &mut self.star,
+                us: &mut self.us,
+                ws: &mut self.ws,
                 walls: ppe::Walls {
                     x: &self.wx,
                     z: &self.wz,
@@ -1028,12 +996,10 @@ impl Solver {
                 },
                 p: &mut self.p,
                 wp: &mut self.wp,
-                us: &mut self.us,
-                ws: &mut self.ws,
-                fwx: &mut self.fwx,
-                fwz: &mut self.fwz,
             },
-        )
+        )?;
+        self.correct(dt);
+        Ok(())
     }
 
     /// Solver statistics of the converged pressure scheme (None for the explicit scheme).

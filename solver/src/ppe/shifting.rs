@@ -44,7 +44,6 @@ pub(super) fn apply(stage: &Converged, nl: &Neighbours, s: Shift<'_>) {
     let (ff, fw) = (&nl.ff, &nl.fw);
     let vol = c.m / c.rho0;
     let coef = stage.opts.shifting * c.h * s.dt;
-    let fixed = stage.dev_shift_h2_get() * c.h * c.h;
     let inv_wdp = 1.0 / stage.w_dp;
     let cap = MAX_SHIFT_DP * stage.dp;
     let void = stage.voids();
@@ -57,10 +56,10 @@ pub(super) fn apply(stage: &Converged, nl: &Neighbours, s: Shift<'_>) {
         .with_min_len(crate::blocks::min_len(n))
         .for_each(|(i, (x, z))| {
             let speed = (u[i] * u[i] + w[i] * w[i]).sqrt();
-            let dcoef = coef * speed + fixed;
-            if dcoef == 0.0 {
+            if speed == 0.0 {
                 return;
             }
+            let dcoef = coef * speed;
             let [xi, zi, _, _] = star[i];
             let (mut cx, mut cz) = (0.0, 0.0);
             let mut add = |dx: f64, dz: f64, wgt: f64, f: f64| {
