@@ -40,7 +40,7 @@ fn main() -> Result<(), String> {
     // Communication step; the FMU splits it into SPH steps <= its dt, so this also bounds the SPH step
     // (1 ms violates 0.1 h / u_max near resonance: splashes reach ~2 m/s at the walls).
     let dt = tld_solver::scene::preset(&preset)
-        .ok_or("PRESET: draft, standard or fine")?
+        .ok_or("PRESET: draft, standard, fine or accurate")?
         .dt
         .min(5e-4);
     let (f_tmd, zeta, l, b, h) = (0.60, 0.0043, 0.889, 0.785, 0.113);

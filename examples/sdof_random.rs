@@ -35,7 +35,7 @@ fn main() -> Result<(), String> {
         vec![165.0]
     };
     let dt = tld_solver::scene::preset(&preset)
-        .ok_or("PRESET: draft, standard or fine")?
+        .ok_or("PRESET: draft, standard, fine or accurate")?
         .dt;
     let fmu =
         TunedLiquidDamper::package_fmu(&TunedLiquidDamper::package::target_dir().join("fmu"))?;

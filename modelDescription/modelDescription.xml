@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TunedLiquidDamper" guid="{06b63b63-5230-de22-719d-1d139b0d9b40}" description="Tuned liquid damper: 2-D explicit ISPH sloshing tank with damping screens (base acceleration in, liquid force and wave heights out)" generationTool="tld-fmu 0.1.0" version="0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TunedLiquidDamper" guid="{4527606e-7c84-1cf2-5f96-1981ac067a10}" description="Tuned liquid damper: 2-D explicit ISPH sloshing tank with damping screens (base acceleration in, liquid force and wave heights out)" generationTool="tld-fmu 0.1.0" version="0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TunedLiquidDamper" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -126,7 +126,7 @@
       <String start=""/>
     </ScalarVariable>
     <!-- index 24 -->
-    <ScalarVariable name="preset" valueReference="23" description="Accuracy preset draft, standard or fine (overrides dp and dt); empty = use dp and dt" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="preset" valueReference="23" description="Accuracy preset draft, standard, fine (explicit pressure) or accurate (converged pressure); overrides dp, dt and the pressure scheme; empty = use dp and dt" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
   </ModelVariables>

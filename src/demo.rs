@@ -40,7 +40,7 @@ pub fn demo(o: &DemoOptions) -> Result<(), String> {
     let mut comm_step = 5e-4;
     if let Some(p) = &o.preset {
         comm_step = tld_solver::scene::preset(p)
-            .ok_or_else(|| format!("--preset {p}: expected draft, standard or fine"))?
+            .ok_or_else(|| format!("--preset {p}: expected draft, standard, fine or accurate"))?
             .dt;
     }
     let comm_step = o.comm_step.unwrap_or(comm_step);

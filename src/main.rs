@@ -96,7 +96,7 @@ enum Cmd {
         /// Seed of the noise phases.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// FMU accuracy preset: draft, standard or fine (default: FMU defaults dp = 7 mm, dt = 5e-4 s).
+        /// FMU accuracy preset: draft, standard, fine or accurate (default: FMU defaults dp = 7 mm, dt = 5e-4 s).
         #[arg(long)]
         preset: Option<String>,
         /// Seconds skipped by the statistics (default 15 % of the record).

@@ -113,7 +113,7 @@ is logged in one message naming the variable (e.g. <code>h (tank.depth): depth â
 or an absolute path / file: URI); otherwise the T3 tank with screens at 0.4 L and 0.6 L.</li>
 <li>Without a scene file every scalar parameter applies (their start values are the T3 defaults). With a scene file only the
 scalars the host set override it: <code>screens</code> replaces the file's screens (each with <code>Cl</code>, <code>Cm</code>); <code>Cl</code>/<code>Cm</code> set by the host apply to every screen.</li>
-<li>A non-empty <code>preset</code> (<code>draft</code>, <code>standard</code>, <code>fine</code>) overrides <code>dp</code> and <code>dt</code>.</li>
+<li>A non-empty <code>preset</code> (<code>draft</code>, <code>standard</code>, <code>fine</code>: the explicit pressure scheme; <code>accurate</code>: the converged one) overrides <code>dp</code>, <code>dt</code> and the pressure scheme.</li>
 </ol>
 <p>After initialization, the Real and Boolean parameters read back the effective values.</p>
 <h2>Variables</h2>

@@ -231,7 +231,7 @@ pub static VARIABLES: &[Var] = &[
         kind: Kind::String,
         causality: Causality::Parameter,
         unit: None,
-        description: "Accuracy preset draft, standard or fine (overrides dp and dt); empty = use dp and dt",
+        description: "Accuracy preset draft, standard, fine (explicit pressure) or accurate (converged pressure); overrides dp, dt and the pressure scheme; empty = use dp and dt",
         start: Start::Str(""),
         depends_on: &[],
         link: SceneLink::Special("numerics.preset"),

@@ -91,6 +91,12 @@ pub enum PressureScheme {
     Converged,
 }
 
+/// Most Krylov iterations per step accepted in `numerics.converged.max_iterations`.
+pub const MAX_PPE_ITERATIONS: usize = 10_000;
+
+/// Largest accepted shifting coefficient `numerics.converged.shifting`.
+pub const MAX_SHIFTING: f64 = 10.0;
+
 /// Options of the converged pressure scheme (`numerics.pressure = "converged"`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -396,7 +402,7 @@ impl fmt::Display for SceneErrors {
 
 impl std::error::Error for SceneErrors {}
 
-/// A named accuracy/cost preset: particle spacing and time step.
+/// A named accuracy/cost preset: particle spacing, time step and pressure scheme.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Preset {
     /// Preset name.
@@ -405,26 +411,61 @@ pub struct Preset {
     pub dp: f64,
     /// Time step (s).
     pub dt: f64,
+    /// Pressure step.
+    pub pressure: PressureScheme,
+    /// CFL number of the time-step guard, when the preset sets it (else `numerics.cfl`).
+    pub cfl: Option<f64>,
+    /// Intermediate density source (D6), when the preset sets it (else `numerics.density`).
+    pub density: Option<DensityOption>,
 }
 
-/// The named presets (DESIGN §7). Their measured cost and error are in `docs/accuracy-cost.md`.
-pub const PRESETS: [Preset; 3] = [
+/// The named presets (DESIGN §7). Their measured cost and error are in `docs/accuracy-cost.md`;
+/// `accurate` is the converged pressure scheme (`crate::ppe`) at the standard dp and a 4x step.
+pub const PRESETS: [Preset; 4] = [
     Preset {
         name: "draft",
         dp: 0.010,
         dt: 1.0e-3,
+        pressure: PressureScheme::Explicit,
+        cfl: None,
+        density: None,
     },
     Preset {
         name: "standard",
         dp: 0.007,
         dt: 5.0e-4,
+        pressure: PressureScheme::Explicit,
+        cfl: None,
+        density: None,
     },
     Preset {
         name: "fine",
         dp: 0.005,
         dt: 5.0e-4,
+        pressure: PressureScheme::Explicit,
+        cfl: None,
+        density: None,
+    },
+    Preset {
+        name: "accurate",
+        dp: 0.007,
+        dt: 2.0e-3,
+        pressure: PressureScheme::Converged,
+        cfl: Some(ACCURATE_CFL),
+        density: Some(DensityOption::Summation),
     },
 ];
+
+/// CFL number of the `accurate` preset's time-step guard: the converged projection holds a
+/// resonant T3 run (X0/L = 0.01, 20 s) at dt = 4 ms (measured), so its 2 ms step is guarded at
+/// 2.5 times the explicit scheme's 0.1. The preset also takes the summation density (D6): with the
+/// continuity density the 2 ms step lets the held-tilt surface rise by 2–5 % of the tilt.
+pub const ACCURATE_CFL: f64 = 0.25;
+
+/// The preset names, for messages.
+fn preset_names() -> String {
+    PRESETS.map(|p| p.name).join(", ")
+}
 
 /// Look a preset up by name.
 pub fn preset(name: &str) -> Option<Preset> {
@@ -466,7 +507,7 @@ impl Scene {
         }
     }
 
-    /// Apply `numerics.preset` (if any) to dp and dt.
+    /// Apply `numerics.preset` (if any) to dp, dt and the pressure scheme.
     pub fn resolved(&self) -> Result<Scene, SceneErrors> {
         let mut s = self.clone();
         if let Some(name) = &self.numerics.preset {
@@ -474,11 +515,18 @@ impl Scene {
                 Some(p) => {
                     s.numerics.dp = p.dp;
                     s.numerics.dt = p.dt;
+                    s.numerics.pressure = p.pressure;
+                    if let Some(cfl) = p.cfl {
+                        s.numerics.cfl = cfl;
+                    }
+                    if let Some(density) = p.density {
+                        s.numerics.density = density;
+                    }
                 }
                 None => {
                     return Err(SceneErrors(vec![SceneProblem {
                         field: "numerics.preset".into(),
-                        reason: format!("unknown preset '{name}' (known: draft, standard, fine)"),
+                        reason: format!("unknown preset '{name}' (known: {})", preset_names()),
                     }]))
                 }
             }
@@ -533,7 +581,7 @@ impl Scene {
             if preset(name).is_none() {
                 bad(
                     "numerics.preset",
-                    format!("unknown preset '{name}' (known: draft, standard, fine)"),
+                    format!("unknown preset '{name}' (known: {})", preset_names()),
                 );
             }
         }
@@ -626,6 +674,28 @@ impl Scene {
             bad(
                 "numerics.free_surface",
                 format!("must be in (0, 1), got {}", n.free_surface),
+            );
+        }
+        let cv = &n.converged;
+        if !(cv.tolerance.is_finite() && cv.tolerance > 0.0 && cv.tolerance < 1.0) {
+            bad(
+                "numerics.converged.tolerance",
+                format!("must be in (0, 1), got {}", cv.tolerance),
+            );
+        }
+        if !(1..=MAX_PPE_ITERATIONS).contains(&cv.max_iterations) {
+            bad(
+                "numerics.converged.max_iterations",
+                format!(
+                    "must be in [1, {MAX_PPE_ITERATIONS}], got {}",
+                    cv.max_iterations
+                ),
+            );
+        }
+        if !(cv.shifting.is_finite() && (0.0..=MAX_SHIFTING).contains(&cv.shifting)) {
+            bad(
+                "numerics.converged.shifting",
+                format!("must be in [0, {MAX_SHIFTING}], got {}", cv.shifting),
             );
         }
         let h = self.smoothing_length();

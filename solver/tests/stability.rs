@@ -5,7 +5,18 @@
 //! kinetic energy, the surface never above a lid, and a mean Fz equal to the weight.
 
 use std::f64::consts::PI;
-use tld_solver::{BaseAccel, Scene, Solver};
+use tld_solver::{BaseAccel, DensityOption, PressureScheme, Scene, Solver};
+
+/// The converged pressure scheme (with the `accurate` preset's summation density) on a hard-case
+/// scene, at 4x its explicit step with the guard's CFL number raised to 0.25 (within the converged
+/// projection's measured stable range; the explicit cases keep their steps).
+fn converged(mut sc: Scene) -> Scene {
+    sc.numerics.pressure = PressureScheme::Converged;
+    sc.numerics.density = DensityOption::Summation;
+    sc.numerics.dt *= 4.0;
+    sc.numerics.cfl = 0.25;
+    sc
+}
 
 fn omega1(sc: &Scene) -> f64 {
     let (l, h) = (sc.tank.length, sc.tank.depth);
@@ -105,31 +116,63 @@ fn resonant_case(name: &str, sc: &Scene, x0_l: f64, beta: f64) {
 /// Ceiling impact: lid at G/h = 0.1 above the surface, resonant X0/L = 0.02.
 #[test]
 fn ceiling_slam() {
+    resonant_case("ceiling slam G/h = 0.1", &ceiling_scene(), 0.02, 1.0);
+}
+
+/// The ceiling slam with the converged pressure scheme.
+#[test]
+fn ceiling_slam_converged() {
+    resonant_case("ceiling slam, converged", &converged(ceiling_scene()), 0.02, 1.0);
+}
+
+fn ceiling_scene() -> Scene {
     let mut sc = Scene::t3_with_screens();
     sc.tank.ceiling = true;
     sc.tank.height = 1.1 * sc.tank.depth;
     sc.numerics.dp = 0.01;
     sc.numerics.dt = 2.5e-4;
-    resonant_case("ceiling slam G/h = 0.1", &sc, 0.02, 1.0);
+    sc
 }
 
 /// Shallow breaking waves: h/L = 0.05, X0/L = 0.0207 at resonance.
 #[test]
 fn shallow_breaking_waves() {
+    resonant_case("shallow h/L = 0.05, X0/L = 0.0207", &shallow_scene(), 0.0207, 1.0);
+}
+
+/// Shallow breaking waves with the converged pressure scheme.
+#[test]
+fn shallow_breaking_waves_converged() {
+    let sc = converged(shallow_scene());
+    resonant_case("shallow h/L = 0.05, converged", &sc, 0.0207, 1.0);
+}
+
+fn shallow_scene() -> Scene {
     let mut sc = Scene::default();
     sc.tank.depth = 0.05 * sc.tank.length;
     sc.numerics.dp = 0.006;
     sc.numerics.dt = 2.5e-4;
-    resonant_case("shallow h/L = 0.05, X0/L = 0.0207", &sc, 0.0207, 1.0);
+    sc
 }
 
 /// Large amplitude: T3 with screens, X0/L = 0.031 at beta = 1.01.
 #[test]
 fn large_amplitude_t3() {
+    resonant_case("T3 X0/L = 0.031, beta = 1.01", &large_scene(), 0.031, 1.01);
+}
+
+/// Large amplitude with the converged pressure scheme.
+#[test]
+fn large_amplitude_t3_converged() {
+    let sc = converged(large_scene());
+    resonant_case("T3 X0/L = 0.031, converged", &sc, 0.031, 1.01);
+}
+
+fn large_scene() -> Scene {
     let mut sc = Scene::t3_with_screens();
     sc.numerics.dp = 0.01;
     sc.numerics.dt = 2.5e-4;
-    resonant_case("T3 X0/L = 0.031, beta = 1.01", &sc, 0.031, 1.01);
+    sc
 }
 
 /// Vertical-only parametric excitation az = A sin(2 w1 t) (first parametric resonance).
@@ -137,20 +180,44 @@ fn large_amplitude_t3() {
 fn vertical_parametric_excitation() {
     let mut sc = Scene::default();
     sc.numerics.dp = 0.01;
-    let w = omega1(&sc);
+    parametric_case(&sc);
+}
+
+/// Parametric excitation with the converged pressure scheme.
+#[test]
+fn vertical_parametric_excitation_converged() {
+    let mut sc = Scene::default();
+    sc.numerics.dp = 0.01;
+    sc.numerics.dt = 2.5e-4;
+    parametric_case(&converged(sc));
+}
+
+fn parametric_case(sc: &Scene) {
+    let w = omega1(sc);
     let amp = 0.3 * sc.liquid.g;
-    let (s, r) = hard_run(&sc, 12.0 * PI / w, move |t| BaseAccel {
+    let (s, r) = hard_run(sc, 12.0 * PI / w, move |t| BaseAccel {
         ax: 0.0,
         az: amp * (2.0 * w * t).sin(),
     });
-    let bound = long_wave_energy(&sc, &s);
-    check("parametric az = 0.3 g sin(2 w1 t)", &sc, &s, &r, bound);
+    let bound = long_wave_energy(sc, &s);
+    let name = format!("parametric az = 0.3 g sin(2 w1 t), {:?}", sc.numerics.pressure);
+    check(&name, sc, &s, &r, bound);
 }
 
 /// Dam break against the far wall: a 0.3 m column collapsing in a 0.8 m tank, with and without
 /// reflection (the loss without it is measured and printed).
 #[test]
 fn dam_break_against_far_wall() {
+    dam_break_far_wall(PressureScheme::Explicit);
+}
+
+/// The dam break against the far wall with the converged pressure scheme.
+#[test]
+fn dam_break_against_far_wall_converged() {
+    dam_break_far_wall(PressureScheme::Converged);
+}
+
+fn dam_break_far_wall(pressure: PressureScheme) {
     for reflection in [true, false] {
         let mut sc = Scene::default();
         sc.tank.length = 0.8;
@@ -162,14 +229,20 @@ fn dam_break_against_far_wall() {
         sc.numerics.dt = 1.0e-4;
         sc.containment.reflection = reflection;
         sc.probes.x.clear();
+        if pressure == PressureScheme::Converged {
+            sc = converged(sc);
+        }
         let (s, r) = hard_run(&sc, 2.0, |_| BaseAccel::default());
         // potential energy released bounds the kinetic energy
         let bound = s.liquid_mass() * sc.liquid.g * sc.tank.depth;
-        let name = if reflection {
-            "dam break (reflection)"
-        } else {
-            "dam break (no reflection)"
-        };
+        let name = format!(
+            "dam break ({}, {pressure:?})",
+            if reflection {
+                "reflection"
+            } else {
+                "no reflection"
+            }
+        );
         let (x, z) = s.positions();
         assert!(x.iter().chain(z).all(|v| v.is_finite()));
         assert!(

@@ -2,7 +2,7 @@
 //! Release mode (`cargo test --release`); short simulated times and coarse dp where enough.
 
 use std::f64::consts::PI;
-use tld_solver::{BaseAccel, DensityOption, Scene, Screen, Solver};
+use tld_solver::{BaseAccel, DensityOption, PressureScheme, Scene, Screen, Solver};
 
 /// Linear first-mode angular frequency, eq. 2.24.
 fn omega1(l: f64, h: f64, g: f64) -> f64 {
@@ -28,6 +28,15 @@ fn rest(_: f64) -> BaseAccel {
     BaseAccel::default()
 }
 
+/// The pressure scheme of a test; the converged one with the `accurate` preset's density choice
+/// (summation), the scene keeping its own dp and dt.
+fn set_scheme(sc: &mut Scene, pressure: PressureScheme) {
+    sc.numerics.pressure = pressure;
+    if pressure == PressureScheme::Converged {
+        sc.numerics.density = DensityOption::Summation;
+    }
+}
+
 /// The hydrostatic tank of thesis 2.3.1.
 fn hydrostatic_scene(h_dp: f64) -> Scene {
     let mut s = Scene::default();
@@ -41,70 +50,86 @@ fn hydrostatic_scene(h_dp: f64) -> Scene {
     s
 }
 
-/// V1: particle pressures hydrostatic within 3 % (mean abs error / rho g h), the liquid stays put
-/// (mean particle displacement below 0.5 dp; the maximum is printed: surface and near-wall
-/// particles relax by 1–2 dp from the square start lattice), none leaves, after 10 s at rest
-/// (thesis 2.3.1, h/dp = 1.2 and 1.4).
+/// V1 from the square start lattice (scene `initial.settle = 0`, the thesis's set-up): particle
+/// pressures hydrostatic within 3 % (mean abs error / rho g h), the liquid stays put (mean
+/// particle displacement below 0.5 dp; the maximum is printed: surface and near-wall particles
+/// relax by 1–2.5 dp from the lattice), none leaves, after 10 s at rest (thesis 2.3.1).
 #[test]
-fn v1_hydrostatic_tank_h14() {
-    v1_hydrostatic_tank(1.4);
+fn v1_hydrostatic_tank_lattice_start_h14() {
+    v1_hydrostatic_tank(1.4, Some(0.0), PressureScheme::Explicit);
 }
 
-/// V1 at h/dp = 1.2 (the thesis's base case).
+/// V1 from the square lattice at h/dp = 1.2 (the thesis's base case).
 #[test]
 #[ignore = "known: at h/dp = 1.2 the square start lattice rearranges (mean displacement 0.7 dp) although pressures stay within 1.3 %"]
-fn v1_hydrostatic_tank_h12() {
-    v1_hydrostatic_tank(1.2);
+fn v1_hydrostatic_tank_lattice_start_h12() {
+    v1_hydrostatic_tank(1.2, Some(0.0), PressureScheme::Explicit);
 }
 
-/// V1 from a settled start (scene `initial.settle` = 5 s: the lattice run at rest with damped
-/// velocities, then the clock reset): the scheme holds its discrete equilibrium — pressures within
-/// 3 % and no particle moves more than 0.5 dp over 10 s, at h/dp = 1.2 and 1.4. (From the square
-/// lattice itself the surface row and the near-wall columns relax by up to 2.5 dp, and at h/dp = 1.2
-/// the lattice is unstable: docs/investigations/v1-max-drift.md.)
+/// V1 from the default start (the equilibrium start: the lattice settled at rest for
+/// `DEFAULT_SETTLE` s with damped velocities, then the clock reset): the scheme holds its
+/// discrete equilibrium — pressures within 3 % and no particle moves more than 0.5 dp over 10 s,
+/// at h/dp = 1.2 and 1.4. Measured: max 0.14 / 0.26 dp (0.37 dp at some instant), pressures
+/// 1.05 / 1.08 %. (From the square lattice itself the surface row and the near-wall columns
+/// relax by up to 2.5 dp, and at h/dp = 1.2 the lattice is unstable:
+/// docs/investigations/v1-max-drift.md.)
 #[test]
-fn v1_hydrostatic_tank_settled_start_holds() {
+fn v1_hydrostatic_tank_default_start_holds() {
     for h_dp in [1.2, 1.4] {
-        let max = v1_hydrostatic_tank_from(h_dp, 5.0);
+        let max = v1_hydrostatic_tank(h_dp, None, PressureScheme::Explicit);
         assert!(max < 0.5 * 0.01, "h/dp = {h_dp}: a particle moved {max} m");
     }
 }
 
-fn v1_hydrostatic_tank(h_dp: f64) {
-    v1_hydrostatic_tank_from(h_dp, 0.0);
+/// V1 with the converged pressure scheme from the default start at h/dp = 1.4: no particle moves
+/// more than 0.5 dp over 10 s, pressures within 3 %. Measured: max 0.05 dp, pressures 0.53 %.
+#[test]
+fn v1_hydrostatic_tank_converged() {
+    let max = v1_hydrostatic_tank(1.4, None, PressureScheme::Converged);
+    assert!(max < 0.5 * 0.01, "a particle moved {max} m");
 }
 
-/// The V1 run after `settle` seconds of settling; asserts pressures, mean displacement and
-/// containment, returns the largest displacement (m).
-fn v1_hydrostatic_tank_from(h_dp: f64, settle: f64) -> f64 {
-    {
-        let mut sc = hydrostatic_scene(h_dp);
-        sc.initial.settle = settle;
-        let mut s = Solver::new(&sc).unwrap();
-        let (x0, z0) = (s.positions().0.to_vec(), s.positions().1.to_vec());
-        run_to(&mut s, 10.0, rest, |_| {});
+/// The V1 run from the start `settle` (None: the default) with `pressure`; asserts pressures,
+/// mean displacement and containment, returns the largest displacement over the run (m).
+fn v1_hydrostatic_tank(h_dp: f64, settle: Option<f64>, pressure: PressureScheme) -> f64 {
+    let mut sc = hydrostatic_scene(h_dp);
+    sc.initial.settle = settle;
+    set_scheme(&mut sc, pressure);
+    let mut s = Solver::new(&sc).unwrap();
+    let (x0, z0) = (s.positions().0.to_vec(), s.positions().1.to_vec());
+    let drift = |s: &Solver| {
         let (x, z) = s.positions();
-        let (rho, g, h) = (sc.liquid.rho, sc.liquid.g, sc.tank.depth);
-        let err: f64 = z
-            .iter()
-            .zip(s.pressures())
-            .map(|(z, p)| (p - rho * g * (h - z)).abs())
-            .sum::<f64>()
-            / (z.len() as f64 * rho * g * h);
-        let d: Vec<f64> = (0..x.len())
+        (0..x.len())
             .map(|i| ((x[i] - x0[i]).powi(2) + (z[i] - z0[i]).powi(2)).sqrt())
-            .collect();
-        let max = d.iter().copied().fold(0.0, f64::max);
-        let mean = d.iter().sum::<f64>() / d.len() as f64;
-        println!("V1 h/dp = {h_dp}, settled {settle} s: mean |P - rho g (h - y)| / (rho g h) = {err:.4}, displacement mean {:.3} dp, max {:.3} dp", mean / 0.01, max / 0.01);
-        assert!(err < 0.03, "h/dp = {h_dp}: pressure error {err}");
-        assert!(
-            mean < 0.5 * 0.01,
-            "h/dp = {h_dp}: mean displacement {mean} m"
-        );
-        assert_eq!(s.fluid_inside(), 1.0);
-        max
-    }
+            .collect::<Vec<f64>>()
+    };
+    let mut max: f64 = 0.0;
+    let mut k = 0;
+    run_to(&mut s, 10.0, rest, |s| {
+        k += 1;
+        if k % 200 == 0 {
+            max = drift(s).into_iter().fold(max, f64::max);
+        }
+    });
+    let (rho, g, h) = (sc.liquid.rho, sc.liquid.g, sc.tank.depth);
+    let z = s.positions().1;
+    let err: f64 = z
+        .iter()
+        .zip(s.pressures())
+        .map(|(z, p)| (p - rho * g * (h - z)).abs())
+        .sum::<f64>()
+        / (z.len() as f64 * rho * g * h);
+    let d = drift(&s);
+    let max = d.iter().copied().fold(max, f64::max);
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    println!("V1 h/dp = {h_dp}, settle {settle:?}, {pressure:?}: mean |P - rho g (h - y)| / (rho g h) = {err:.4}, displacement mean {:.3} dp, max over the run {:.3} dp", mean / 0.01, max / 0.01);
+    assert!(err < 0.03, "h/dp = {h_dp}: pressure error {err}");
+    assert!(
+        mean < 0.5 * 0.01,
+        "h/dp = {h_dp}: mean displacement {mean} m"
+    );
+    assert_eq!(s.fluid_inside(), 1.0);
+    max
 }
 
 /// Read the (x, y) rows of a reference CSV (lines starting with '#' and the header skipped).
@@ -135,6 +160,16 @@ fn interp(table: &[(f64, f64)], x: f64) -> f64 {
 /// Martin & Moyce (1952) within 10 % for T = t sqrt(2 g / a) <= 2.5, residual column falling.
 #[test]
 fn v2_dam_break_surge_front() {
+    v2_dam_break(PressureScheme::Explicit);
+}
+
+/// V2 with the converged pressure scheme (the same bounds).
+#[test]
+fn v2_dam_break_surge_front_converged() {
+    v2_dam_break(PressureScheme::Converged);
+}
+
+fn v2_dam_break(pressure: PressureScheme) {
     let a = 0.06;
     let mut sc = Scene::default();
     sc.tank.length = 0.4;
@@ -144,6 +179,7 @@ fn v2_dam_break_surge_front() {
     sc.initial.column_length = Some(a);
     sc.numerics.dp = 0.005;
     sc.numerics.dt = 1.0e-4;
+    set_scheme(&mut sc, pressure);
     sc.probes.x.clear();
     let mut s = Solver::new(&sc).unwrap();
     let g = sc.liquid.g;
@@ -167,7 +203,7 @@ fn v2_dam_break_surge_front() {
         let zref = interp(&front_ref, big_t);
         let rel = (zf - zref).abs() / zref;
         println!(
-            "V2 T = {big_t:.2}: Z = {zf:.3} (M&M {zref:.3}, {:.1} %)",
+            "V2 {pressure:?} T = {big_t:.2}: Z = {zf:.3} (M&M {zref:.3}, {:.1} %)",
             100.0 * rel
         );
         worst = worst.max(rel);
@@ -214,13 +250,21 @@ struct FreeDecay {
     amplitude: f64,
 }
 
-fn free_decay(l: f64, h: f64, dp: f64, accel_g: f64, cycles: f64) -> FreeDecay {
+fn free_decay(
+    l: f64,
+    h: f64,
+    dp: f64,
+    accel_g: f64,
+    cycles: f64,
+    preset: Option<&str>,
+) -> FreeDecay {
     let mut sc = Scene::default();
     sc.tank.length = l;
     sc.tank.breadth = 1.0;
     sc.tank.depth = h;
     sc.tank.height = 3.0 * h;
     sc.numerics.dp = dp;
+    sc.numerics.preset = preset.map(String::from);
     sc.probes.x = vec![0.05, 0.95];
     let w1 = omega1(l, h, sc.liquid.g);
     let t_lin = 2.0 * PI / w1;
@@ -276,29 +320,45 @@ fn free_decay(l: f64, h: f64, dp: f64, accel_g: f64, cycles: f64) -> FreeDecay {
     }
 }
 
-/// Run the V3 cases and assert the period within 2 % of theory at the measured amplitude.
-fn v3_cases(cases: &[(f64, f64, f64, f64)]) {
+/// Which theory a V3 case is held to.
+#[derive(Clone, Copy, Debug)]
+enum Theory {
+    /// Linear theory with the finite-amplitude correction at the measured amplitude.
+    FiniteAmplitude,
+    /// Linear theory, eq. 2.24.
+    Linear,
+}
+
+/// Run the V3 cases (L, h, dp, pulse in g; dp is the preset's when one is given) and assert the
+/// period within `tol` of `theory`.
+fn v3_cases(cases: &[(f64, f64, f64, f64)], preset: Option<&str>, theory: Theory, tol: f64) {
     let mut errs = Vec::new();
     for &(l, h, dp, accel_g) in cases {
-        let f = free_decay(l, h, dp, accel_g, 6.0);
-        let err = (f.period - f.nonlinear) / f.nonlinear;
+        let f = free_decay(l, h, dp, accel_g, 6.0, preset);
+        let err_lin = (f.period - f.linear) / f.linear;
+        let err_fa = (f.period - f.nonlinear) / f.nonlinear;
         println!(
-            "V3 h/L = {:.3}, dp = {dp} m, wave amplitude {:.1} mm: period {:.4} s vs eq. 2.24 {:.4} s ({:+.2} %), vs finite-amplitude theory {:.4} s ({:+.2} %)",
+            "V3 preset {preset:?} h/L = {:.3}, dp = {dp} m, wave amplitude {:.1} mm: period {:.4} s vs eq. 2.24 {:.4} s ({:+.2} %), vs finite-amplitude theory {:.4} s ({:+.2} %)",
             h / l,
             1e3 * f.amplitude,
             f.period,
             f.linear,
-            100.0 * (f.period - f.linear) / f.linear,
+            100.0 * err_lin,
             f.nonlinear,
-            100.0 * err
+            100.0 * err_fa
         );
+        let err = match theory {
+            Theory::FiniteAmplitude => err_fa,
+            Theory::Linear => err_lin,
+        };
         errs.push((h / l, dp, err));
     }
     for (hl, dp, err) in errs {
         assert!(
-            err.abs() < 0.02,
-            "h/L = {hl}, dp = {dp}: period error {:.2} %",
-            100.0 * err
+            err.abs() < tol,
+            "h/L = {hl}, dp = {dp}: period error {:.2} % against {theory:?} theory (bound {:.1} %)",
+            100.0 * err,
+            100.0 * tol
         );
     }
 }
@@ -310,7 +370,12 @@ fn v3_cases(cases: &[(f64, f64, f64, f64)]) {
 /// (docs/investigations/v3-free-sloshing-frequency.md).
 #[test]
 fn v3_free_sloshing_frequency() {
-    v3_cases(&[(0.966, 0.119, 0.005, 0.004), (0.4, 0.1, 0.01, 0.024)]);
+    v3_cases(
+        &[(0.966, 0.119, 0.005, 0.004), (0.4, 0.1, 0.01, 0.024)],
+        None,
+        Theory::FiniteAmplitude,
+        0.02,
+    );
 }
 
 /// V3 at small wave amplitude relative to dp: the SPH period is short (T3 at dp = 10 mm: -3.3 %
@@ -319,14 +384,61 @@ fn v3_free_sloshing_frequency() {
 #[test]
 #[ignore = "known bias: the surface particle layer stiffens small waves (docs/investigations/v3-free-sloshing-frequency.md)"]
 fn v3_free_sloshing_frequency_small_amplitude() {
-    v3_cases(&[(0.966, 0.119, 0.01, 0.004), (0.4, 0.1, 0.01, 0.004)]);
+    v3_cases(
+        &[(0.966, 0.119, 0.01, 0.004), (0.4, 0.1, 0.01, 0.004)],
+        None,
+        Theory::FiniteAmplitude,
+        0.02,
+    );
+}
+
+/// V3 small waves with the `accurate` preset (converged pressure, dp = 7 mm, dt = 2 ms; T3 pulse
+/// 0.004 g: a 7.8 mm wave; h/L = 0.25: a 3.2 mm wave): the period within 2 % of eq. 2.24, where
+/// the explicit scheme at dp = 7 mm is 2.4 % and 4.9 % short. Measured: −0.40 % and −1.14 %; the
+/// h/L = 0.25 case converges with dp (at dt = 0.5 ms: −2.25 %, −1.23 %, −0.45 % at dp = 10, 7,
+/// 5 mm).
+#[test]
+fn v3_small_waves_converged() {
+    v3_cases(
+        &[(0.966, 0.119, 0.007, 0.004), (0.4, 0.1, 0.007, 0.004)],
+        Some("accurate"),
+        Theory::Linear,
+        0.02,
+    );
+}
+
+/// The accuracy target of the converged scheme: small waves within 0.5 % of eq. 2.24 at
+/// dp = 7 mm. Met on T3 (−0.40 %) and on h/L = 0.25 at dp = 5 mm (−0.45 %), not yet on h/L = 0.25
+/// at 7 mm (−1.14 %): the two surface particle rows keep the symmetric gradient, whose ordering
+/// term there scales with the surface-row pressure ρ g dp/2
+/// (docs/investigations/v3-free-sloshing-frequency.md).
+#[test]
+#[ignore = "target not met at dp = 7 mm on h/L = 0.25: -1.14 % (docs/investigations/v3-free-sloshing-frequency.md)"]
+fn v3_small_waves_converged_target() {
+    v3_cases(
+        &[(0.966, 0.119, 0.007, 0.004), (0.4, 0.1, 0.007, 0.004)],
+        Some("accurate"),
+        Theory::Linear,
+        0.005,
+    );
 }
 
 /// V4: at rest Fz = -rho g h L b within 1 % and Fx ~ 0; far below resonance (f/f1 = 0.15) the
 /// liquid moves rigidly: -Fx / (m_w ax) within 1.00–1.06 (least-squares over whole periods).
 #[test]
 fn v4_weight_and_rigid_liquid_limit() {
+    v4(PressureScheme::Explicit);
+}
+
+/// V4 with the converged pressure scheme (the same bounds).
+#[test]
+fn v4_weight_and_rigid_liquid_limit_converged() {
+    v4(PressureScheme::Converged);
+}
+
+fn v4(pressure: PressureScheme) {
     let mut sc = Scene::default();
+    set_scheme(&mut sc, pressure);
     sc.tank.length = 0.4;
     sc.tank.breadth = 1.0;
     sc.tank.depth = 0.1;
@@ -343,7 +455,7 @@ fn v4_weight_and_rigid_liquid_limit() {
         n += 1.0;
     });
     let (fx, fz) = (sfx / n, sfz / n);
-    println!("V4 rest: mean Fz = {fz:.3} N (weight {weight:.3} N), mean Fx = {fx:.2e} N");
+    println!("V4 {pressure:?} rest: mean Fz = {fz:.3} N (weight {weight:.3} N), mean Fx = {fx:.2e} N");
     assert!((fz + weight).abs() < 0.01 * weight, "Fz {fz} vs -{weight}");
     assert!(fx.abs() < 1e-3 * weight, "Fx {fx}");
 
@@ -367,7 +479,7 @@ fn v4_weight_and_rigid_liquid_limit() {
     });
     let ratio = sxy / sxx;
     let linear = 1.0 + 0.0225 / (1.0 - 0.0225) * 8.0 * (PI * 0.25_f64).tanh() / (PI.powi(3) * 0.25);
-    println!("V4 f/f1 = 0.15: -Fx/(m_w ax) = {ratio:.4} (linear theory mode 1: {linear:.4})");
+    println!("V4 {pressure:?} f/f1 = 0.15: -Fx/(m_w ax) = {ratio:.4} (linear theory mode 1: {linear:.4})");
     assert!((1.0..=1.06).contains(&ratio), "rigid-liquid ratio {ratio}");
 }
 
@@ -525,9 +637,20 @@ fn reproducible_and_state_replay() {
 /// screens, vertical input and reflection in pools of 1, 2 and 3 threads, bit for bit.
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
+    same_bits_for_any_thread_count(PressureScheme::Explicit);
+}
+
+/// The converged pressure scheme, too: its Krylov dot products are summed in fixed chunks.
+#[test]
+fn converged_results_do_not_depend_on_the_thread_count() {
+    same_bits_for_any_thread_count(PressureScheme::Converged);
+}
+
+fn same_bits_for_any_thread_count(pressure: PressureScheme) {
     let mut sc = Scene::t3_with_screens();
     sc.numerics.dp = 0.014;
     sc.numerics.dt = 1.0e-3;
+    set_scheme(&mut sc, pressure);
     let acc = |t: f64| BaseAccel {
         ax: 1.5 * (3.4 * t).sin(),
         az: 0.5 * (6.8 * t).sin(),
@@ -632,4 +755,135 @@ fn stability_guard_reports() {
         Err(e) => assert!(e.to_string().contains("numerics.dt"), "{e}"),
         Ok(_) => panic!("dt = 0.01 s must be rejected"),
     }
+}
+
+/// Eleven gauges from 0.02 L to 0.98 L.
+fn gauge_positions() -> Vec<f64> {
+    (0..11).map(|k| 0.02 + 0.096 * k as f64).collect()
+}
+
+/// D14 gauges are zeroed at the still level: at rest (the FMU's default scene, T3 with screens,
+/// from the default start) every probe reads 0 within 0.05 dp over 10 s — with the `accurate`
+/// preset (converged pressure). Measured: PROBE_REST_ACCURATE.
+#[test]
+fn probes_read_zero_at_rest_accurate() {
+    probes_at_rest("accurate");
+}
+
+/// The same at the standard preset (explicit pressure).
+#[test]
+#[ignore = "known: the explicit scheme's liquid creeps down after the default start (largest |eta| 0.13 dp over 10 s; 0.06 dp after a 10 s settle)"]
+fn probes_read_zero_at_rest_standard() {
+    probes_at_rest("standard");
+}
+
+fn probes_at_rest(preset: &str) {
+    let mut sc = Scene::t3_with_screens();
+    sc.probes.x = gauge_positions();
+    sc.numerics.preset = Some(preset.into());
+    let dp = sc.resolved().unwrap().numerics.dp;
+    let mut s = Solver::new(&sc).unwrap();
+    let mut worst: f64 = 0.0;
+    let dt = s.dt();
+    let mut next = 0.0;
+    run_to(&mut s, 10.0, rest, |s| {
+        if s.time() >= next - 0.5 * dt {
+            next += 0.05;
+            worst = s.probe_elevations().iter().fold(worst, |w, e| w.max(e.abs()));
+        }
+    });
+    let raw = s.probe_elevations_raw();
+    println!(
+        "probes at rest, preset {preset}: largest |eta| {:.4} dp over 10 s; raw elevations (surface height - h) at 10 s {:?} mm",
+        worst / dp,
+        raw.iter().map(|e| (1e4 * e).round() / 10.0).collect::<Vec<_>>()
+    );
+    assert!(worst < 0.05 * dp, "a probe read {worst} m at rest");
+}
+
+/// Held horizontal acceleration (T3 with screens, default start): ax ramped to 0.2 m/s2 over
+/// 8 s (half cosine), held; the mean surface over 12–16 s is the tilted plane (ax/g)(L/2 − x) at
+/// every probe within 3 % of the wall-probe tilt (ax/g) 0.45 L — with the `accurate` preset.
+/// Measured: TILT_ACCURATE.
+#[test]
+fn held_acceleration_tilts_the_surface_to_the_plane_accurate() {
+    held_tilt("accurate");
+}
+
+/// The same at the standard preset (explicit pressure).
+#[test]
+#[ignore = "known: the explicit scheme's liquid creeps down during the run (probes -1.6 … -4.9 % of the tilt off the plane)"]
+fn held_acceleration_tilts_the_surface_to_the_plane_standard() {
+    held_tilt("standard");
+}
+
+fn held_tilt(preset: &str) {
+    let mut sc = Scene::t3_with_screens();
+    sc.probes.x = gauge_positions();
+    sc.numerics.preset = Some(preset.into());
+    let (l, g) = (sc.tank.length, sc.liquid.g);
+    let ax = 0.2;
+    let ramp = 8.0;
+    let accel = move |t: f64| BaseAccel {
+        ax: if t < ramp {
+            0.5 * ax * (1.0 - (PI * t / ramp).cos())
+        } else {
+            ax
+        },
+        az: 0.0,
+    };
+    let mut s = Solver::new(&sc).unwrap();
+    let n = sc.probes.x.len();
+    let (mut sum, mut count) = (vec![0.0; n], 0.0);
+    let dt = s.dt();
+    let mut next = 12.0;
+    run_to(&mut s, 16.0, accel, |s| {
+        if s.time() >= next - 0.5 * dt {
+            next += 0.01;
+            for (a, e) in sum.iter_mut().zip(s.probe_elevations()) {
+                *a += e;
+            }
+            count += 1.0;
+        }
+    });
+    let scale = ax / g * 0.45 * l;
+    let errs: Vec<f64> = sc
+        .probes
+        .x
+        .iter()
+        .zip(&sum)
+        .map(|(xf, a)| (a / count - ax / g * (0.5 - xf) * l) / scale)
+        .collect();
+    println!(
+        "held ax = {ax} m/s2, preset {preset}: mean eta minus the plane, per probe from 0.02 L to 0.98 L, in % of (ax/g) 0.45 L = {:.2} mm: {:?}",
+        1e3 * scale,
+        errs.iter().map(|e| (1e3 * e).round() / 10.0).collect::<Vec<_>>()
+    );
+    assert!(
+        errs.iter().all(|e| e.abs() < 0.03),
+        "a probe is off the plane by more than 3 %: {errs:?}"
+    );
+}
+
+/// Free fall (az = −g, so no body force in the tank frame): with the converged pressure the
+/// hydrostatic pressure vanishes in the first step and the liquid stays at rest. (The explicit
+/// single sweep keeps part of the hydrostatic pressure for many steps: measured, the T3 liquid
+/// then rises at a mean 0.064 m/s, fastest particle 0.115 m/s.)
+#[test]
+fn free_fall_leaves_the_liquid_at_rest_converged() {
+    let mut sc = Scene::t3_with_screens();
+    sc.numerics.dp = 0.01;
+    set_scheme(&mut sc, PressureScheme::Converged);
+    let mut s = Solver::new(&sc).unwrap();
+    let fall = |_: f64| BaseAccel {
+        ax: 0.0,
+        az: -sc.liquid.g,
+    };
+    run_to(&mut s, 0.5, fall, |_| {});
+    let pmax = s.pressures().iter().fold(0.0f64, |m, p| m.max(p.abs()));
+    println!(
+        "free fall, converged: fastest particle {:.2e} m/s, largest |P| {pmax:.2e} Pa after 0.5 s",
+        s.max_speed()
+    );
+    assert!(s.max_speed() < 1e-6, "the liquid moves at {} m/s", s.max_speed());
 }

@@ -277,22 +277,26 @@ def test_failed_step_reports_and_rolls_back(make_slave, vr):
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
 
 
-def test_settled_start_from_a_scene_file(make_slave, vr, tmp_path):
-    """`[initial] settle` (docs/scene.md) through the `scene` parameter: the instance starts at
-    t = 0 at rest (Fx = 0, Fz = -rho g h L b, all liquid inside) with its surface where a lattice
-    start's surface row settles within the first second of rest (the probes read the same
-    level within 0.1 dp), instead of moving there during the run."""
-    scene = tmp_path / "settled.toml"
-    scene.write_text("[initial]\nsettle = 3.0\n")
-    s = make_slave(name="settled")
-    init(s, vr, strings={"scene": str(scene)})
+def test_default_start_is_the_equilibrium_with_the_probes_at_zero(make_slave, vr, tmp_path):
+    """The default start is the equilibrium start (docs/scene.md): the instance starts at t = 0 at
+    rest (Fx = 0, Fz = -rho g h L b, all liquid inside) with every probe at 0 (eta is measured from
+    the still level of the settled arrangement) and stays within 0.1 dp over 2 s at rest
+    (measured 0.03 dp); a square-lattice start (`[initial] settle = 0` through the `scene`
+    parameter) relaxes instead, its surface 0.24-0.28 dp below the start after 2 s."""
+    s = make_slave(name="default")
+    init(s, vr)
     start = outputs(s, vr)
     weight = -1000 * 9.81 * 0.119 * 0.966 * 0.966
     assert start[0] == 0.0
     assert start[1] == pytest.approx(weight, rel=1e-3)
+    assert start[2:5] == [0.0, 0.0, 0.0]
     assert start[5] == 1.0
+    at_rest = drive(s, vr, 0.0, 200, 0.01, amp=0.0)[-1]
+    scene = tmp_path / "lattice.toml"
+    scene.write_text("[initial]\nsettle = 0.0\n")
     lattice = make_slave(name="lattice")
-    init(lattice, vr)
-    at_rest = drive(lattice, vr, 0.0, 100, 0.01, amp=0.0)[-1]
-    print(f"eta at the settled start {start[2:5]} m; lattice start after 1 s at rest {at_rest[2:5]} m")
-    assert np.abs(np.array(start[2:5]) - at_rest[2:5]).max() < 0.1 * COARSE["dp"]
+    init(lattice, vr, strings={"scene": str(scene)})
+    relaxed = drive(lattice, vr, 0.0, 200, 0.01, amp=0.0)[-1]
+    print(f"eta after 2 s at rest: default start {at_rest[2:5]} m, lattice start {relaxed[2:5]} m")
+    assert np.abs(at_rest[2:5]).max() < 0.1 * COARSE["dp"]
+    assert np.max(relaxed[2:5]) < -0.1 * COARSE["dp"]
