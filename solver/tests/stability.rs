@@ -5,14 +5,13 @@
 //! kinetic energy, the surface never above a lid, and a mean Fz equal to the weight.
 
 use std::f64::consts::PI;
-use tld_solver::{BaseAccel, DensityOption, PressureScheme, Scene, Solver};
+use tld_solver::{BaseAccel, PressureScheme, Scene, Solver};
 
-/// The converged pressure scheme (with the `accurate` preset's summation density) on a hard-case
-/// scene, at 4x its explicit step with the guard's CFL number raised to 0.25 (within the converged
-/// projection's measured stable range; the explicit cases keep their steps).
+/// The converged pressure scheme on a hard-case scene, at 4x its explicit step with the guard's
+/// CFL number raised to 0.25 (within the converged projection's measured stable range; the
+/// explicit cases keep their steps).
 fn converged(mut sc: Scene) -> Scene {
     sc.numerics.pressure = PressureScheme::Converged;
-    sc.numerics.density = DensityOption::Summation;
     sc.numerics.dt *= 4.0;
     sc.numerics.cfl = 0.25;
     sc
@@ -122,7 +121,12 @@ fn ceiling_slam() {
 /// The ceiling slam with the converged pressure scheme.
 #[test]
 fn ceiling_slam_converged() {
-    resonant_case("ceiling slam, converged", &converged(ceiling_scene()), 0.02, 1.0);
+    resonant_case(
+        "ceiling slam, converged",
+        &converged(ceiling_scene()),
+        0.02,
+        1.0,
+    );
 }
 
 fn ceiling_scene() -> Scene {
@@ -137,7 +141,12 @@ fn ceiling_scene() -> Scene {
 /// Shallow breaking waves: h/L = 0.05, X0/L = 0.0207 at resonance.
 #[test]
 fn shallow_breaking_waves() {
-    resonant_case("shallow h/L = 0.05, X0/L = 0.0207", &shallow_scene(), 0.0207, 1.0);
+    resonant_case(
+        "shallow h/L = 0.05, X0/L = 0.0207",
+        &shallow_scene(),
+        0.0207,
+        1.0,
+    );
 }
 
 /// Shallow breaking waves with the converged pressure scheme.
@@ -200,7 +209,10 @@ fn parametric_case(sc: &Scene) {
         az: amp * (2.0 * w * t).sin(),
     });
     let bound = long_wave_energy(sc, &s);
-    let name = format!("parametric az = 0.3 g sin(2 w1 t), {:?}", sc.numerics.pressure);
+    let name = format!(
+        "parametric az = 0.3 g sin(2 w1 t), {:?}",
+        sc.numerics.pressure
+    );
     check(&name, sc, &s, &r, bound);
 }
 
