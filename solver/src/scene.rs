@@ -895,6 +895,31 @@ mod tests {
     }
 
     #[test]
+    fn accurate_preset_selects_the_converged_scheme() {
+        let mut s = Scene::t3_with_screens();
+        s.numerics.preset = Some("accurate".into());
+        let r = s.resolved().unwrap();
+        assert_eq!(r.numerics.pressure, PressureScheme::Converged);
+        assert_eq!((r.numerics.dp, r.numerics.dt), (0.007, 2.0e-3));
+        assert_eq!(r.numerics.cfl, ACCURATE_CFL);
+        assert_eq!(r.numerics.density, DensityOption::Summation);
+        r.validate().unwrap();
+        s.numerics.preset = Some("precise".into());
+        let e = s.resolved().unwrap_err().to_string();
+        assert!(e.contains("draft, standard, fine, accurate"), "{e}");
+    }
+
+    #[test]
+    fn settle_default_is_the_equilibrium_start_except_for_a_column() {
+        let mut i = Initial::default();
+        assert_eq!(i.settle_time(), DEFAULT_SETTLE);
+        i.column_length = Some(0.1);
+        assert_eq!(i.settle_time(), 0.0);
+        i.settle = Some(2.0);
+        assert_eq!(i.settle_time(), 2.0);
+    }
+
+    #[test]
     fn roundtrip_toml() {
         let s = Scene::t3_with_screens();
         let back = Scene::from_toml(&s.to_toml()).unwrap();
