@@ -6,8 +6,9 @@
 //! The methods here are safe Rust returning `Result<_, String>`; `exports.rs` turns an `Err`
 //! into `fmi2Error` plus a log line under `logStatusError`.
 
+use crate::checksum::checksum;
 use crate::ffi::*;
-use crate::model_description::guid;
+use crate::model_description::{guid, DEFAULT_STEP_SIZE};
 use crate::vars::{self, Causality, Kind, SceneLink, Value, LOG_CATEGORIES, VARIABLES};
 use std::ffi::{CStr, CString};
 use std::path::{Path, PathBuf};
@@ -53,7 +54,7 @@ pub struct SavedState {
 }
 
 const STATE_MAGIC: &[u8; 8] = b"TLDFMUst";
-const STATE_VERSION: u32 = 1;
+const STATE_VERSION: u32 = 2;
 
 /// Index of the categories in [`LOG_CATEGORIES`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -153,6 +154,17 @@ pub struct Instance {
     /// (a host that never reads them pays nothing).
     probes_read: bool,
     strings: Vec<CString>,
+}
+
+/// Bound on the work of one fmi2DoStep, in fluid-particle internal steps (particles x steps,
+/// before refinements at the time-step limit): a doStep needing more is refused with fmi2Error
+/// before any work, so a tiny dt or a huge communication step cannot hang the host. 1e9 is a
+/// few minutes of wall time (about 6e6 particle-steps per second on 2 cores, docs/fmu.md).
+pub const MAX_PARTICLE_STEPS_PER_DO_STEP: u64 = 1_000_000_000;
+
+/// Internal steps one doStep may take for `n_fluid` particles ([`MAX_PARTICLE_STEPS_PER_DO_STEP`]).
+pub fn max_steps_per_do_step(n_fluid: usize) -> u64 {
+    (MAX_PARTICLE_STEPS_PER_DO_STEP / n_fluid.max(1) as u64).max(1)
 }
 
 /// Value of the cookie field of a live [`Instance`] (catches some stale or foreign pointers).
@@ -364,6 +376,23 @@ impl Instance {
             s.dt(),
             self.time
         ));
+        let (n, dt) = (s.n_fluid(), s.dt());
+        let bound = max_steps_per_do_step(n);
+        let cost = format!(
+            "cost scale: {n} fluid particles, dt = {dt} s: {:.4e} internal steps ({:.3e} particle-steps) per simulated second; one doStep may take at most {bound} internal steps, i.e. communicationStepSize <= {:.4e} s",
+            1.0 / dt,
+            n as f64 / dt,
+            bound as f64 * dt
+        );
+        if (bound as f64) * dt < DEFAULT_STEP_SIZE {
+            self.log(
+                FMI2_WARNING,
+                Category::Warning,
+                &format!("{cost}: shorter than the default experiment's stepSize {DEFAULT_STEP_SIZE} s (is dt = {dt} s intended?)"),
+            );
+        } else {
+            self.event(&cost);
+        }
         Ok(())
     }
 
@@ -399,20 +428,29 @@ impl Instance {
         }
     }
 
-    /// The scene the parameters describe (precedence, DESIGN §2): the `scene` file (or
-    /// `Scene::t3_with_screens()` without one) is the base; every scalar parameter the host set
-    /// overrides it (without a scene file every parameter applies, so the defaults of the
-    /// variable table rule); a non-empty `preset` finally overrides dp and dt.
+    /// The scene the parameters describe (precedence, DESIGN §2): the `scene` parameter — TOML
+    /// text or a file ([`scene_source`]) — (or `Scene::t3_with_screens()` without one) is the
+    /// base; every scalar parameter the host set overrides it (without a scene every parameter
+    /// applies, so the defaults of the variable table rule); a non-empty `preset` finally
+    /// overrides dp and dt.
     pub fn resolve_scene(&self) -> Result<Scene, String> {
         let mut problems: Vec<String> = Vec::new();
-        let scene_name = self.string_value("scene").trim().to_string();
-        let (mut scene, from_file) = if scene_name.is_empty() {
-            (Scene::t3_with_screens(), false)
-        } else {
-            let path = self.scene_path(&scene_name)?;
-            let s = Scene::from_file(&path).map_err(|e| format!("scene: {e}"))?;
-            self.event(&format!("scene file {}", path.display()));
-            (s, true)
+        let (mut scene, from_scene) = match scene_source(self.string_value("scene")) {
+            SceneSource::Default => (Scene::t3_with_screens(), false),
+            SceneSource::Toml(text) => {
+                let s = Scene::from_toml(text).map_err(|e| format!("scene (TOML text): {e}"))?;
+                self.event(&format!(
+                    "scene from the TOML text of the scene parameter ({} bytes)",
+                    text.len()
+                ));
+                (s, true)
+            }
+            SceneSource::File(name) => {
+                let path = self.scene_path(name)?;
+                let s = Scene::from_file(&path).map_err(|e| format!("scene: {e}"))?;
+                self.event(&format!("scene file {}", path.display()));
+                (s, true)
+            }
         };
         let cl = match &self.values[vars::vr_of("Cl") as usize] {
             Value::Real(x) => *x,
@@ -423,7 +461,7 @@ impl Instance {
             _ => 0.0,
         };
         for (i, v) in VARIABLES.iter().enumerate() {
-            if v.causality != Causality::Parameter || (from_file && !self.set_by_host[i]) {
+            if v.causality != Causality::Parameter || (from_scene && !self.set_by_host[i]) {
                 continue;
             }
             match (v.link, &self.values[i]) {
@@ -703,8 +741,9 @@ impl Instance {
         }
     }
 
-    /// fmi2DoStep: checks the communication point, the step size and the inputs, then advances
-    /// the solver in equal internal steps of at most dt (`Solver::advance`, DESIGN §2).
+    /// fmi2DoStep: checks the communication point, the step size, the inputs and the cost, then
+    /// advances the solver on its own grid of internal steps dt (`Solver::advance`, docs/fmu.md
+    /// "Communication step size"): the outputs change only when an internal step completes.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         self.require("fmi2DoStep", &[Mode::StepComplete])?;
         if !(h.is_finite() && h > 0.0) {
@@ -734,25 +773,43 @@ impl Instance {
             }
         }
         let solver = self.solver.as_mut().ok_or("no solver (internal error)")?;
-        self.outputs_dirty = [true; 3];
+        let (steps, bound) = (solver.steps_for(h), max_steps_per_do_step(solver.n_fluid()));
+        if steps > bound {
+            return Err(format!(
+                "communicationStepSize = {h} s needs {steps} internal steps of dt = {} s ({:.3e} particle-steps for {} fluid particles); one doStep may take at most {bound} internal steps ({MAX_PARTICLE_STEPS_PER_DO_STEP} particle-steps), i.e. communicationStepSize <= {:.4e} s: use shorter communication steps or a larger dt",
+                solver.dt(),
+                steps as f64 * solver.n_fluid() as f64,
+                solver.n_fluid(),
+                bound as f64 * solver.dt()
+            ));
+        }
         // The whole doStep runs inside the calling thread's pool, on the calling thread itself
         // (`crate::pool`), so the ~10 parallel loops of every SPH step fork from the host's thread
         // with no hand-over to a pool thread and back (DESIGN §6).
-        let probes = std::mem::take(&mut self.probes_read);
-        let stepped: Result<Option<Vec<f64>>, StepError> = crate::pool::run(|| {
-            solver.advance(h, BaseAccel { ax, az })?;
+        let probes = self.probes_read;
+        let stepped: Result<(u64, Option<Vec<f64>>), StepError> = crate::pool::run(|| {
+            let completed = solver.advance(h, BaseAccel { ax, az })?;
             // the same values the host would get at its read, computed here in parallel
-            Ok(probes.then(|| solver.probe_elevations_par()))
+            Ok((
+                completed,
+                (probes && completed > 0).then(|| solver.probe_elevations_par()),
+            ))
         });
         match stepped {
-            Ok(eta) => {
+            Ok((completed, eta)) => {
                 self.time = t + h;
-                if let Some(eta) = eta {
-                    self.set_eta(&eta);
+                // a doStep ending inside the pending internal step leaves the outputs as they were
+                if completed > 0 {
+                    self.outputs_dirty = [true; 3];
+                    self.probes_read = false;
+                    if let Some(eta) = eta {
+                        self.set_eta(&eta);
+                    }
                 }
                 Ok(())
             }
             Err(e) => {
+                self.outputs_dirty = [true; 3];
                 self.mode = Mode::StepFailed;
                 Err(format!("step from t = {t} s by {h} s failed ({e}); the instance needs fmi2Reset (or fmi2SetFMUstate)"))
             }
@@ -800,7 +857,7 @@ impl Instance {
             time: self.time,
             inputs: inputs.collect(),
             scene_hash: self.scene_hash,
-            solver: solver.state(),
+            solver: solver.try_state().map_err(|e| e.to_string())?,
         })
     }
 
@@ -818,6 +875,7 @@ impl Instance {
                 Mode::Terminated,
             ],
         )?;
+        st.validate()?;
         self.ensure_solver()?;
         if st.scene_hash != self.scene_hash {
             return Err(
@@ -844,36 +902,87 @@ impl Instance {
 }
 
 impl SavedState {
-    /// Serialise (fmi2SerializeFMUstate), little-endian: magic "TLDFMUst", format version, total
-    /// size, GUID, scene hash, mode, time, inputs, then the solver's own versioned bytes.
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let solver = self.solver.to_bytes();
+    /// The checks of a state before it is used (on deserialize and on fmi2SetFMUstate): one
+    /// finite value per input, a finite time, and the solver state's own checks
+    /// ([`SolverState::check`]: sizes, finite values, positions inside the simulated domain).
+    pub fn validate(&self) -> Result<(), String> {
+        let ni = input_count();
+        if self.inputs.len() != ni {
+            return Err(format!(
+                "the state holds {} inputs, this FMU has {ni}",
+                self.inputs.len()
+            ));
+        }
+        if let Some(x) = self.inputs.iter().find(|x| !x.is_finite()) {
+            return Err(format!("an input of the state is {x}"));
+        }
+        if !self.time.is_finite() {
+            return Err(format!("the state's time {} is not finite", self.time));
+        }
+        self.solver
+            .check()
+            .map_err(|e| format!("the solver state: {e}"))
+    }
+
+    /// Size of the serialized state ([`SavedState::write_to`]).
+    pub fn encoded_len(&self) -> usize {
+        8 + 4
+            + 8
+            + 4
+            + guid().len()
+            + 8
+            + 1
+            + 8
+            + 4
+            + 8 * self.inputs.len()
+            + 8
+            + self.solver.encoded_len()
+            + 8
+    }
+
+    /// Serialise (fmi2SerializeFMUstate) into `out` of exactly [`SavedState::encoded_len`]
+    /// bytes, little-endian: magic "TLDFMUst", format version (u32), total size (u64), GUID
+    /// (u32 length + bytes), scene hash (u64), mode (u8: 0 stepComplete, 1 step failed,
+    /// 2 terminated), time (f64), inputs (u32 count + f64 each), the solver's own versioned
+    /// bytes (u64 length + bytes), and last the [`checksum`] of all the bytes before it (u64).
+    pub fn write_to(&self, out: &mut [u8]) {
+        assert_eq!(out.len(), self.encoded_len(), "FMU state buffer size");
         let g = guid().as_bytes();
-        let mut out = Vec::with_capacity(64 + g.len() + 8 * self.inputs.len() + solver.len());
-        out.extend_from_slice(STATE_MAGIC);
-        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
-        out.extend_from_slice(&0u64.to_le_bytes()); // total size, patched below
-        out.extend_from_slice(&(g.len() as u32).to_le_bytes());
-        out.extend_from_slice(g);
-        out.extend_from_slice(&self.scene_hash.to_le_bytes());
-        out.push(match self.mode {
+        let mut w = Writer { b: out, pos: 0 };
+        w.put(STATE_MAGIC);
+        w.put(&STATE_VERSION.to_le_bytes());
+        w.put(&(w.b.len() as u64).to_le_bytes());
+        w.put(&(g.len() as u32).to_le_bytes());
+        w.put(g);
+        w.put(&self.scene_hash.to_le_bytes());
+        w.put(&[match self.mode {
             Mode::StepFailed => 1,
             Mode::Terminated => 2,
             _ => 0,
-        });
-        out.extend_from_slice(&self.time.to_le_bytes());
-        out.extend_from_slice(&(self.inputs.len() as u32).to_le_bytes());
+        }]);
+        w.put(&self.time.to_le_bytes());
+        w.put(&(self.inputs.len() as u32).to_le_bytes());
         for x in &self.inputs {
-            out.extend_from_slice(&x.to_le_bytes());
+            w.put(&x.to_le_bytes());
         }
-        out.extend_from_slice(&(solver.len() as u64).to_le_bytes());
-        out.extend_from_slice(&solver);
-        let n = out.len() as u64;
-        out[12..20].copy_from_slice(&n.to_le_bytes());
+        let sl = self.solver.encoded_len();
+        w.put(&(sl as u64).to_le_bytes());
+        self.solver.write_to(&mut w.b[w.pos..w.pos + sl]);
+        w.pos += sl;
+        let sum = checksum(&w.b[..w.pos]);
+        w.put(&sum.to_le_bytes());
+        debug_assert_eq!(w.pos, w.b.len());
+    }
+
+    /// Serialise ([`SavedState::write_to`]) into a new vector.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = vec![0; self.encoded_len()];
+        self.write_to(&mut out);
         out
     }
 
-    /// Parse bytes of [`SavedState::to_bytes`]: checks magic, version, size and GUID.
+    /// Parse bytes of [`SavedState::write_to`]: magic, version, size and checksum first (any
+    /// corrupted byte is refused here), then the GUID, the mode, and [`SavedState::validate`].
     pub fn from_bytes(b: &[u8]) -> Result<SavedState, String> {
         let mut r = Reader { b, pos: 0 };
         if r.take(8)? != STATE_MAGIC {
@@ -892,6 +1001,16 @@ impl SavedState {
                 b.len()
             ));
         }
+        let (body, sum) = b.split_at(b.len().checked_sub(8).ok_or("FMU state truncated")?);
+        if checksum(body).to_le_bytes() != sum {
+            return Err(
+                "FMU state checksum mismatch: the bytes were corrupted after serialization".into(),
+            );
+        }
+        let mut r = Reader {
+            b: body,
+            pos: r.pos,
+        };
         let gl = r.u32()? as usize;
         let g = r.take(gl)?;
         if g != guid().as_bytes() {
@@ -903,28 +1022,57 @@ impl SavedState {
         }
         let scene_hash = r.u64()?;
         let mode = match r.take(1)?[0] {
+            0 => Mode::StepComplete,
             1 => Mode::StepFailed,
             2 => Mode::Terminated,
-            _ => Mode::StepComplete,
+            m => return Err(format!("FMU state mode {m} is not 0, 1 or 2")),
         };
-        let time = f64::from_le_bytes(r.take(8)?.try_into().unwrap());
+        let time = r.f64()?;
         let ni = r.u32()? as usize;
-        let mut inputs = Vec::with_capacity(ni.min(16));
-        for _ in 0..ni {
-            inputs.push(f64::from_le_bytes(r.take(8)?.try_into().unwrap()));
+        if ni != input_count() {
+            return Err(format!(
+                "the state holds {ni} inputs, this FMU has {}",
+                input_count()
+            ));
         }
-        let sl = r.u64()? as usize;
-        let solver = SolverState::from_bytes(r.take(sl)?)?;
-        if r.pos != b.len() {
+        let inputs = (0..ni)
+            .map(|_| r.f64())
+            .collect::<Result<Vec<f64>, String>>()?;
+        let sl = usize::try_from(r.u64()?).map_err(|_| "FMU state truncated")?;
+        let solver =
+            SolverState::from_bytes(r.take(sl)?).map_err(|e| format!("the solver state: {e}"))?;
+        if r.pos != body.len() {
             return Err("trailing bytes after the FMU state".into());
         }
-        Ok(SavedState {
+        let st = SavedState {
             mode,
             time,
             inputs,
             scene_hash,
             solver,
-        })
+        };
+        st.validate()?;
+        Ok(st)
+    }
+}
+
+/// Number of input variables (ax, az).
+fn input_count() -> usize {
+    VARIABLES
+        .iter()
+        .filter(|v| v.causality == Causality::Input)
+        .count()
+}
+
+struct Writer<'a> {
+    b: &'a mut [u8],
+    pos: usize,
+}
+
+impl Writer<'_> {
+    fn put(&mut self, bytes: &[u8]) {
+        self.b[self.pos..self.pos + bytes.len()].copy_from_slice(bytes);
+        self.pos += bytes.len();
     }
 }
 
@@ -950,13 +1098,58 @@ impl<'a> Reader<'a> {
     fn u64(&mut self) -> Result<u64, String> {
         Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
     }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
 }
 
-/// Parse the `screens` parameter: comma- (or space-) separated fractions of L; "" = none.
+/// What the `scene` parameter holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SceneSource<'a> {
+    /// Empty (or blank): the default T3 tank with screens.
+    Default,
+    /// TOML text.
+    Toml(&'a str),
+    /// A file name: in the FMU's resources, an absolute path or a `file:` URI.
+    File(&'a str),
+}
+
+/// Read the `scene` parameter by its content: text with a line break, a `[` or an `=` is TOML
+/// (`"[tank]\nlength = 1.2"`, or on one line `"tank.length = 1.2"`), blank text is the default
+/// scene, anything else is a file name (trimmed), so a file whose name contains `[` or `=`
+/// cannot be named here.
+pub fn scene_source(s: &str) -> SceneSource<'_> {
+    if s.contains(['\n', '\r', '[', '=']) {
+        SceneSource::Toml(s)
+    } else if s.trim().is_empty() {
+        SceneSource::Default
+    } else {
+        SceneSource::File(s.trim())
+    }
+}
+
+/// Parse the `screens` parameter: fractions of L separated by commas or semicolons (or, without
+/// either, by blanks), blanks around them ignored; "" = none. An empty entry (`"0.4,,0.6"`, a
+/// trailing comma) is an error; duplicates are refused by the scene validation.
 pub fn parse_screens(s: &str) -> Result<Vec<f64>, String> {
-    s.split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .map(|t| {
+    if s.trim().is_empty() {
+        return Ok(Vec::new());
+    }
+    let entries: Vec<&str> = if s.contains([',', ';']) {
+        s.split([',', ';']).map(str::trim).collect()
+    } else {
+        s.split_whitespace().collect()
+    };
+    entries
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            if t.is_empty() {
+                return Err(format!(
+                    "entry {} of \"{s}\" is empty (expected fractions of L such as \"0.4,0.6\")",
+                    k + 1
+                ));
+            }
             t.parse::<f64>().map_err(|_| {
                 format!("'{t}' in \"{s}\" is not a number (expected e.g. \"0.4,0.6\")")
             })
@@ -1031,6 +1224,27 @@ mod tests {
         assert_eq!(parse_screens(" 0.5 ").unwrap(), vec![0.5]);
         assert!(parse_screens("").unwrap().is_empty());
         assert!(parse_screens("0.4,x").is_err());
+        assert_eq!(parse_screens("0.4 0.6").unwrap(), vec![0.4, 0.6]);
+        assert_eq!(parse_screens("0.4; 0.6").unwrap(), vec![0.4, 0.6]);
+        for empty in ["0.4,,0.6", "0.4,", ",0.4", "0.4, ,0.6"] {
+            let e = parse_screens(empty).unwrap_err();
+            assert!(e.contains("empty"), "{empty}: {e}");
+        }
+    }
+
+    #[test]
+    fn duplicate_screens_are_refused() {
+        let mut i = Instance::new("t", None, None, false);
+        i.set_string(&[vars::vr_of("screens")], &["0.4,0.4".into()])
+            .unwrap();
+        let e = i.resolve_scene().unwrap_err();
+        assert!(
+            e.contains("screens (screens[1].x)") && e.contains("double the loss"),
+            "{e}"
+        );
+        i.set_string(&[vars::vr_of("screens")], &["0.4,,0.6".into()])
+            .unwrap();
+        assert!(i.resolve_scene().unwrap_err().contains("empty"));
     }
 
     #[test]
@@ -1106,11 +1320,92 @@ mod tests {
         assert!(SavedState::from_bytes(&bad).is_err());
         let mut bad = b.clone();
         bad[24] ^= 1; // inside the GUID
+        assert!(SavedState::from_bytes(&bad)
+            .unwrap_err()
+            .contains("checksum"));
+        reseal(&mut bad);
         assert!(SavedState::from_bytes(&bad).unwrap_err().contains("GUID"));
     }
 
+    /// Recompute the checksum of a serialized state (its last 8 bytes).
+    fn reseal(b: &mut [u8]) {
+        let n = b.len() - 8;
+        let sum = checksum(&b[..n]);
+        b[n..].copy_from_slice(&sum.to_le_bytes());
+    }
+
+    /// States whose checksum is right but whose content is not are refused, naming the problem:
+    /// NaN time or input, an unknown mode, a particle outside the tank.
+    #[test]
+    fn sealed_states_with_bad_content_are_refused() {
+        let mut i = Instance::new("t", None, None, false);
+        i.set_real(&[vars::vr_of("dp")], &[0.014]).unwrap();
+        i.enter_initialization().unwrap();
+        i.exit_initialization().unwrap();
+        i.do_step(0.0, 0.01).unwrap();
+        let b = i.get_state().unwrap().to_bytes();
+        let g = guid().len();
+        // offsets: magic 8, version 4, size 8, GUID length 4 + GUID, scene hash 8, mode 1,
+        // time 8, input count 4, inputs 2 x 8, solver length 8, solver bytes
+        let mode = 8 + 4 + 8 + 4 + g + 8;
+        let time = mode + 1;
+        let input = time + 8 + 4;
+        let solver = input + 16 + 8;
+        let x0 = solver + 8 + 5 * 8 + 8 + 4 * 8 + 4 * 8;
+        let cases: [(usize, &[u8], &str); 5] = [
+            (time, &f64::NAN.to_le_bytes(), "time"),
+            (input + 8, &f64::INFINITY.to_le_bytes(), "input"),
+            (mode, &[7], "mode 7"),
+            (
+                x0 + 8 * 5,
+                &1e9f64.to_le_bytes(),
+                "outside the simulated domain",
+            ),
+            (time - 9, &[0xff; 8], "different parameters"),
+        ];
+        for (off, bytes, needle) in cases {
+            let mut bad = b.clone();
+            bad[off..off + bytes.len()].copy_from_slice(bytes);
+            reseal(&mut bad);
+            let e = match SavedState::from_bytes(&bad) {
+                Err(e) => e,
+                // the scene hash is checked against the instance on fmi2SetFMUstate
+                Ok(st) => i.set_state(&st).unwrap_err(),
+            };
+            assert!(e.contains(needle), "{needle}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_scene_parameter_is_toml_text_or_a_file_name() {
+        assert_eq!(scene_source(""), SceneSource::Default);
+        assert_eq!(scene_source("  "), SceneSource::Default);
+        assert_eq!(scene_source(" my.toml "), SceneSource::File("my.toml"));
+        assert_eq!(
+            scene_source("/abs/s.toml"),
+            SceneSource::File("/abs/s.toml")
+        );
+        for toml in ["[tank]\nlength = 1.2", "tank.length = 1.2", "[walls]", "\n"] {
+            assert_eq!(scene_source(toml), SceneSource::Toml(toml));
+        }
+        let mut i = Instance::new("t", None, None, false);
+        i.set_string(
+            &[vars::vr_of("scene")],
+            &["[tank]\nlength = 1.2\n[[screens]]\nx = 0.5\n".into()],
+        )
+        .unwrap();
+        let s = i.resolve_scene().unwrap();
+        assert_eq!(s.tank.length, 1.2);
+        assert_eq!(s.screens.len(), 1);
+        i.set_string(&[vars::vr_of("scene")], &["[tank]\nlenght = 1.2".into()])
+            .unwrap();
+        let e = i.resolve_scene().unwrap_err();
+        assert!(e.contains("TOML text") && e.contains("lenght"), "{e}");
+    }
+
     /// The wave heights a host reads are the same bits whether they were evaluated inside the
-    /// doStep (the host read them the step before) or at the read (it did not).
+    /// doStep (the host read them the step before) or at the read (it did not), with steps of
+    /// dt and with steps that end inside an internal step (no new outputs).
     #[test]
     fn eta_read_every_step_equals_eta_read_once() {
         let eta = [
@@ -1118,17 +1413,20 @@ mod tests {
             vars::vr_of("eta_center"),
             vars::vr_of("eta_right"),
         ];
-        let run = |read_every_step: bool| {
+        let run = |read_every_step: bool, steps: &[f64]| {
             let mut i = Instance::new("t", None, None, false);
-            i.set_real(&[vars::vr_of("dp")], &[0.014]).unwrap();
+            i.set_real(&[vars::vr_of("dp"), vars::vr_of("dt")], &[0.014, 1e-3])
+                .unwrap();
             i.enter_initialization().unwrap();
             i.exit_initialization().unwrap();
             let mut out = [0.0; 3];
+            let mut t = 0.0f64;
             for k in 0..200 {
-                let t = k as f64 * 1e-3;
+                let h = steps[k % steps.len()];
                 let ax = 0.5 * (5.0 * t).sin();
                 i.set_real(&[vars::vr_of("ax")], &[ax]).unwrap();
-                i.do_step(t, 1e-3).unwrap();
+                i.do_step(t, h).unwrap();
+                t += h;
                 if read_every_step {
                     i.get_real(&eta, &mut out).unwrap();
                 }
@@ -1136,9 +1434,11 @@ mod tests {
             i.get_real(&eta, &mut out).unwrap();
             out.map(f64::to_bits)
         };
-        let (every, once) = (run(true), run(false));
-        assert_eq!(every, once);
-        assert!(f64::from_bits(every[0]) != 0.0);
+        for steps in [&[1e-3][..], &[1e-3, 1e-4, 2e-4, 1.7e-3]] {
+            let (every, once) = (run(true, steps), run(false, steps));
+            assert_eq!(every, once, "steps {steps:?}");
+            assert!(f64::from_bits(every[0]) != 0.0);
+        }
     }
 
     #[test]

@@ -84,6 +84,15 @@ pub(crate) struct StillLevel {
 }
 
 impl StillLevel {
+    /// No still level yet (every height 0), until the start arrangement is known.
+    pub fn empty() -> Self {
+        StillLevel {
+            x: Vec::new(),
+            z: Vec::new(),
+            at_probes: Vec::new(),
+        }
+    }
+
     /// The still level of the arrangement (x, z) at rest, with the heights at `probes` (m)
     /// measured once.
     pub fn new(x: &[f64], z: &[f64], probes: &[f64], kernel: &Wendland, m: f64, rho0: f64) -> Self {

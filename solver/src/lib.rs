@@ -13,23 +13,30 @@
 //! println!("Fx = {} N, Fz = {} N, eta = {:?} m", f.fx, f.fz, tld.probe_elevations());
 //! ```
 
+#![warn(missing_docs)]
 mod blocks;
+pub mod clock;
 mod gauge;
 pub mod kernel;
 mod lattice;
+mod memory;
 mod neighbours;
 mod ppe;
 pub mod scene;
-pub mod signal;
 mod solver;
 mod start;
 mod state;
 
+pub use clock::GRID_TOLERANCE;
+pub use memory::OutOfMemory;
 pub use ppe::PpeStats;
+pub use scene::{bounds, Domain};
 pub use scene::{
     ConvergedOptions, DensityOption, ForceMethod, Initial, PressureScheme, Scene, SceneErrors,
     SceneProblem, Screen,
 };
-pub use solver::{BaseAccel, Force, Solver, StepError, MAX_REFINEMENTS};
+pub use solver::{
+    BaseAccel, Force, Solver, StepError, BYTES_PER_FLUID, BYTES_PER_WALL, MAX_REFINEMENTS,
+};
 pub use start::{CACHE_ENTRIES, SETTLE_DAMPING};
 pub use state::SolverState;

@@ -14,12 +14,16 @@
 //! 8. positions `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, reflection (D15), momentum force (D13), guard.
 
 use crate::blocks;
+use crate::clock::StepClock;
 use crate::gauge::StillLevel;
 use crate::kernel::Wendland;
 use crate::lattice::Lattice;
-use crate::neighbours::{at, Neighbours};
+use crate::memory::{self, OutOfMemory};
+use crate::neighbours::{at, BuildError, Neighbours};
 use crate::ppe::{self, Converged, PpeStats};
-use crate::scene::{DensityOption, ForceMethod, PressureScheme, Scene, SceneErrors, SceneProblem};
+use crate::scene::{
+    DensityOption, Domain, ForceMethod, PressureScheme, Scene, SceneErrors, SceneProblem,
+};
 use rayon::prelude::*;
 use std::fmt;
 
@@ -51,6 +55,13 @@ pub struct StepError {
     /// True when the step broke the limit dt <= cfl h / u_max (a smaller step may succeed).
     pub time_step_limit: bool,
 }
+
+/// Solver memory per fluid particle (bytes), measured (test `memory_per_particle` of
+/// `solver/tests/resources.rs`), for the resource bounds' messages.
+pub const BYTES_PER_FLUID: usize = 2400;
+
+/// Solver memory per wall particle (bytes), measured like [`BYTES_PER_FLUID`].
+pub const BYTES_PER_WALL: usize = 400;
 
 /// How many times [`Solver::advance`] may halve its internal step when the time-step limit trips.
 pub const MAX_REFINEMENTS: u32 = 3;
@@ -106,6 +117,8 @@ pub(crate) struct Config {
     /// Distance beyond the tank walls (m) past which a fluid particle is lost (D15): the wall
     /// layers plus one kernel support, so it no longer interacts with anything.
     pub lost_margin: f64,
+    /// Where fluid particles may be (`Scene::domain`): a particle outside ends the step.
+    pub domain: Domain,
 }
 
 impl Config {
@@ -158,6 +171,53 @@ pub(crate) struct Screens {
     work: Vec<ScreenWork>,
 }
 
+impl Screens {
+    /// The screen stage of a scene with screens, its scratch sized for the particles near each
+    /// screen at rest with room for twice as many (it grows, fallibly, beyond).
+    fn new(scene: &Scene, lat: &Lattice, h: f64) -> Result<Screens, OutOfMemory> {
+        let what = "the screens";
+        let hs = scene.screen_options.h_factor * h;
+        let kernel = Wendland::new(hs);
+        let reach = kernel.support();
+        let ng = ((scene.tank.height / lat.dz) - 1e-9).ceil() as usize;
+        let ns = scene.screens.len();
+        let rows = (scene.tank.depth / lat.dz).round();
+        let band = (2.0 * (2.0 * reach / lat.dx + 2.0) * rows).min(lat.fluid.len() as f64) as usize;
+        let per_particle = (2.0 * reach / lat.dz) as usize + 2;
+        let mut work = Vec::with_capacity(ns);
+        for _ in 0..ns {
+            work.push(ScreenWork {
+                u: memory::filled(ng, 0.0, what)?,
+                sw: memory::filled(ng, 0.0, what)?,
+                svw: memory::filled(ng, 0.0, what)?,
+                fg: memory::filled(ng, 0.0, what)?,
+                band: memory::with_capacity(band, what)?,
+                range: memory::with_capacity(band, what)?,
+                fi: memory::with_capacity(band, what)?,
+                wcache: memory::with_capacity(band * per_particle, what)?,
+            });
+        }
+        Ok(Screens {
+            kernel,
+            shepard: scene.screen_options.shepard,
+            x: scene
+                .screens
+                .iter()
+                .map(|s| s.x * scene.tank.length)
+                .collect(),
+            cl: scene.screens.iter().map(|s| s.cl).collect(),
+            cm: scene.screens.iter().map(|s| s.cm).collect(),
+            area: scene.screens.iter().map(|s| s.area).collect(),
+            dzg: lat.dz,
+            ng,
+            u_prev: memory::filled(ns * ng, 0.0, what)?,
+            have_prev: false,
+            force: memory::filled(ns, 0.0, what)?,
+            work,
+        })
+    }
+}
+
 /// Scratch of one screen's stage (no allocation once sized).
 #[derive(Clone, Debug)]
 struct ScreenWork {
@@ -199,6 +259,8 @@ pub struct Solver {
     pub(crate) force_walls: Force,
     pub(crate) reflections: u64,
     pub(crate) refinements: u64,
+    /// Position on the step grid of `advance` and its pending partial step (state).
+    pub(crate) clock: StepClock,
     /// Reused snapshot of the state at the start of `advance` (step refinement).
     snapshot: Option<crate::state::SolverState>,
     // scratch
@@ -230,14 +292,64 @@ pub struct Solver {
 
 impl Solver {
     /// Build a solver at rest (flat surface, hydrostatic pressure) from a validated scene.
+    ///
+    /// Every resource is bounded by [`Scene::validate`] first (`scene::bounds`); the arrays are
+    /// then allocated fallibly, so a scene too large for the process's memory is an error
+    /// (field `numerics.dp`), not an abort.
     pub fn new(scene: &Scene) -> Result<Solver, SceneErrors> {
         let scene = scene.resolved()?;
         scene.validate()?;
-        let lat = Lattice::new(&scene);
+        let dims = crate::lattice::Dims::of(&scene);
+        let out_of_memory = |e: OutOfMemory| {
+            SceneErrors(vec![SceneProblem {
+                field: "numerics.dp".into(),
+                reason: format!(
+                    "{e}: {} fluid and {} wall particles (about {:.0} MB) do not fit in this \
+                     process's memory; use a coarser dp or a smaller tank",
+                    dims.n_fluid(),
+                    dims.n_wall(),
+                    (dims.n_fluid() * BYTES_PER_FLUID as f64
+                        + dims.n_wall() * BYTES_PER_WALL as f64)
+                        / 1e6
+                ),
+            }])
+        };
+        let built = |e: BuildError| match e {
+            BuildError::Memory(e) => out_of_memory(e),
+            e => SceneErrors(vec![SceneProblem {
+                field: "numerics.dp".into(),
+                reason: format!("the start lattice: {e}"),
+            }]),
+        };
+        let mut s = Solver::allocate(&scene).map_err(built)?;
+        s.set_forces_at_rest();
+        let xc = memory::copy(&s.x, "the fluid particles").map_err(out_of_memory)?;
+        let zc = memory::copy(&s.z, "the fluid particles").map_err(out_of_memory)?;
+        s.rebuild_neighbours(&xc, &zc).map_err(built)?;
+        let settle = scene.initial.settle_time();
+        if settle > 0.0 {
+            let st = crate::start::settled(&scene, settle).map_err(|e| {
+                SceneErrors(vec![SceneProblem {
+                    field: "initial.settle".into(),
+                    reason: format!("the settling run failed: {e}"),
+                }])
+            })?;
+            s.start_from(&st).map_err(built)?;
+        }
+        let c = &s.cfg;
+        s.still = StillLevel::new(&s.x, &s.z, &s.probes, &c.kernel, c.m, c.rho0);
+        Ok(s)
+    }
+
+    /// The solver of a validated scene at rest, every array allocated fallibly (the neighbour
+    /// lists not built yet).
+    fn allocate(scene: &Scene) -> Result<Solver, BuildError> {
+        let lat = Lattice::new(scene)?;
         let n = &scene.numerics;
         let h = n.h_dp * n.dp;
         let kernel = Wendland::new(h);
         let rho0 = scene.liquid.rho;
+        let domain = scene.domain();
         let cfg = Config {
             rho0,
             nu: scene.liquid.nu,
@@ -265,50 +377,25 @@ impl Solver {
             drift_cap: DRIFT_CAP,
             lost_margin: scene.walls.layers as f64 * n.dp + kernel.support(),
             converged: n.pressure == PressureScheme::Converged,
+            domain,
         };
         let nf = lat.fluid.len();
         let nw = lat.wall.len();
-        let x: Vec<f64> = lat.fluid.iter().map(|p| p[0]).collect();
-        let z: Vec<f64> = lat.fluid.iter().map(|p| p[1]).collect();
-        let p = z.iter().map(|&z| rho0 * cfg.g * (cfg.depth - z)).collect();
-        let wx: Vec<f64> = lat.wall.iter().map(|p| p[0]).collect();
-        let wz: Vec<f64> = lat.wall.iter().map(|p| p[1]).collect();
-        let screens = (!scene.screens.is_empty()).then(|| {
-            let hs = scene.screen_options.h_factor * h;
-            let ng = ((scene.tank.height / lat.dz) - 1e-9).ceil() as usize;
-            let ns = scene.screens.len();
-            Screens {
-                kernel: Wendland::new(hs),
-                shepard: scene.screen_options.shepard,
-                x: scene
-                    .screens
-                    .iter()
-                    .map(|s| s.x * scene.tank.length)
-                    .collect(),
-                cl: scene.screens.iter().map(|s| s.cl).collect(),
-                cm: scene.screens.iter().map(|s| s.cm).collect(),
-                area: scene.screens.iter().map(|s| s.area).collect(),
-                dzg: lat.dz,
-                ng,
-                u_prev: vec![0.0; ns * ng],
-                have_prev: false,
-                force: vec![0.0; ns],
-                work: vec![
-                    ScreenWork {
-                        u: vec![0.0; ng],
-                        sw: vec![0.0; ng],
-                        svw: vec![0.0; ng],
-                        fg: vec![0.0; ng],
-                        band: Vec::with_capacity(nf),
-                        range: Vec::with_capacity(nf),
-                        fi: Vec::with_capacity(nf),
-                        wcache: Vec::with_capacity(nf * 64),
-                    };
-                    ns
-                ],
-            }
-        });
-        let nl = Neighbours::new(nf, nw, &wx, &wz, &kernel);
+        let fluid = "the fluid particles";
+        let walls = "the wall particles";
+        let x = memory::collect(lat.fluid.iter().map(|p| p[0]), fluid)?;
+        let z = memory::collect(lat.fluid.iter().map(|p| p[1]), fluid)?;
+        let p = memory::collect(z.iter().map(|&z| rho0 * cfg.g * (cfg.depth - z)), fluid)?;
+        let wx = memory::collect(lat.wall.iter().map(|p| p[0]), walls)?;
+        let wz = memory::collect(lat.wall.iter().map(|p| p[1]), walls)?;
+        let screens = if scene.screens.is_empty() {
+            None
+        } else {
+            Some(Screens::new(scene, &lat, h)?)
+        };
+        // the walls lie inside the domain by construction (`Scene::domain`)
+        let nl = Neighbours::new(nf, (&wx, &wz), &kernel, &domain)?;
+        let zeros = |n: usize, what| memory::filled(n, 0.0, what);
         let mut s = Solver {
             screens,
             probes: scene
@@ -317,11 +404,11 @@ impl Solver {
                 .iter()
                 .map(|f| f * scene.tank.length)
                 .collect(),
-            still: StillLevel::new(&[], &[], &[], &kernel, cfg.m, rho0),
-            xs: x.clone(),
-            zs: z.clone(),
-            u: vec![0.0; nf],
-            w: vec![0.0; nf],
+            still: StillLevel::empty(),
+            xs: memory::copy(&x, fluid)?,
+            zs: memory::copy(&z, fluid)?,
+            u: zeros(nf, fluid)?,
+            w: zeros(nf, fluid)?,
             p,
             x,
             z,
@@ -331,45 +418,41 @@ impl Solver {
             force_walls: Force::default(),
             reflections: 0,
             refinements: 0,
+            clock: StepClock::default(),
             snapshot: None,
-            star: vec![[0.0; 4]; nf],
-            us: vec![0.0; nf],
-            ws: vec![0.0; nf],
-            p_new: vec![0.0; nf],
-            rho_num: vec![0.0; nf],
-            ax_extra: vec![0.0; nf],
-            fwx: vec![0.0; nf],
-            fwz: vec![0.0; nf],
-            wnx: lat.normal.iter().map(|n| n[0]).collect(),
-            wnz: lat.normal.iter().map(|n| n[1]).collect(),
-            wp: vec![0.0; nw],
-            wu: vec![0.0; nw],
-            ww: vec![0.0; nw],
-            wsum: vec![0.0; nw],
-            wbody: vec![0.0; nw],
-            converged: cfg
-                .converged
-                .then(|| Box::new(Converged::new(&n.converged, &kernel, n.dp, nf, nw))),
+            star: memory::filled(nf, [0.0; 4], fluid)?,
+            us: zeros(nf, fluid)?,
+            ws: zeros(nf, fluid)?,
+            p_new: zeros(nf, fluid)?,
+            rho_num: zeros(nf, fluid)?,
+            ax_extra: zeros(nf, fluid)?,
+            fwx: zeros(nf, fluid)?,
+            fwz: zeros(nf, fluid)?,
+            wnx: memory::collect(lat.normal.iter().map(|n| n[0]), walls)?,
+            wnz: memory::collect(lat.normal.iter().map(|n| n[1]), walls)?,
+            wp: zeros(nw, walls)?,
+            wu: zeros(nw, walls)?,
+            ww: zeros(nw, walls)?,
+            wsum: zeros(nw, walls)?,
+            wbody: zeros(nw, walls)?,
+            converged: if cfg.converged {
+                Some(Box::new(Converged::new(
+                    &n.converged,
+                    &kernel,
+                    n.dp,
+                    nf,
+                    nw,
+                )?))
+            } else {
+                None
+            },
             wx,
             wz,
             nl,
             cfg,
         };
-        s.set_forces_at_rest();
-        let (xc, zc) = (s.x.clone(), s.z.clone());
-        s.rebuild_neighbours(&xc, &zc);
-        let settle = scene.initial.settle_time();
-        if settle > 0.0 {
-            let st = crate::start::settled(&scene, settle).map_err(|e| {
-                SceneErrors(vec![SceneProblem {
-                    field: "initial.settle".into(),
-                    reason: format!("the settling run failed: {e}"),
-                }])
-            })?;
-            s.start_from(&st);
-        }
-        let c = &s.cfg;
-        s.still = StillLevel::new(&s.x, &s.z, &s.probes, &c.kernel, c.m, c.rho0);
+        // the snapshot of `advance`'s step refinement, allocated now rather than at the first step
+        s.snapshot = Some(s.try_state()?);
         Ok(s)
     }
 
@@ -388,23 +471,19 @@ impl Solver {
         self.nl.candidate_positions()
     }
 
-    pub(crate) fn candidate_positions(&self) -> (Vec<f64>, Vec<f64>) {
-        let (x, z) = self.nl.candidate_positions();
-        (x.to_vec(), z.to_vec())
-    }
-
     /// Rebuild the candidate lists at (xc, zc) and the neighbour lists at the stored intermediate
     /// positions (after a state restore).
-    pub(crate) fn rebuild_neighbours(&mut self, xc: &[f64], zc: &[f64]) {
+    pub(crate) fn rebuild_neighbours(&mut self, xc: &[f64], zc: &[f64]) -> Result<(), BuildError> {
         self.nl
-            .rebuild_candidates(xc, zc, &self.wx, &self.wz, &self.cfg.kernel);
-        self.refresh_neighbours();
+            .rebuild_candidates(xc, zc, &self.wx, &self.wz, &self.cfg.kernel)?;
+        self.refresh_neighbours()?;
         self.nl.compact_all();
+        Ok(())
     }
 
     /// Neighbour lists and pair quantities at the intermediate positions x* (candidate lists
     /// rebuilt only when a particle moved more than half the skin).
-    fn refresh_neighbours(&mut self) {
+    fn refresh_neighbours(&mut self) -> Result<(), BuildError> {
         self.nl.build(
             &self.xs,
             &self.zs,
@@ -412,10 +491,10 @@ impl Solver {
             &self.wz,
             &self.cfg.kernel,
             self.cfg.eta2,
-        );
+        )
     }
 
-    /// Simulated time (s).
+    /// Simulated time of the state (s): the end of the last completed internal step.
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -515,15 +594,11 @@ impl Solver {
         self.reflections
     }
 
-    /// Fraction of fluid particles inside the tank (containment health): 0 <= x <= L, z >= 0, and
-    /// z <= H under a lid (with an open top, spray above the wall height is still over the tank).
+    /// Fraction of fluid particles inside the tank (containment health): between its walls and
+    /// below their top, 0 <= x <= L and 0 <= z <= H, with or without a lid (liquid above the wall
+    /// top of an open tank, spray or liquid thrown out, is not inside).
     pub fn fluid_inside(&self) -> f64 {
-        let l = self.cfg.length;
-        let top = if self.cfg.ceiling {
-            self.cfg.height
-        } else {
-            f64::INFINITY
-        };
+        let (l, top) = (self.cfg.length, self.cfg.height);
         let inside = self
             .x
             .iter()
@@ -607,46 +682,96 @@ impl Solver {
         self.still.height_at(xp, &c.kernel, c.m, c.rho0) - c.depth
     }
 
-    /// Advance by `duration` seconds with the acceleration held, in the smallest number of equal
-    /// internal steps of at most dt (a relative tolerance of 1e-9 absorbs floating noise).
+    /// Advance by `duration` seconds (> 0) of the caller's time with the acceleration `a` held
+    /// over them, on the solver's own step grid (module `clock`): every internal step of
+    /// exactly dt whose end the call reaches is taken, each driven by the time average of the
+    /// held accelerations over it; a remainder shorter than dt stays pending for the next call.
+    /// Returns the number of internal steps completed (0 when the call ends inside the pending
+    /// step: the state and its outputs are unchanged). [`Solver::time`] is then the time of the
+    /// last completed step, less than dt behind the caller's ([`Solver::reached`]).
     ///
     /// When a step breaks the time-step limit (DESIGN §3: dt <= cfl h / u_max, e.g. a splash at
-    /// resonance) the whole call is restarted from its initial state with the internal step
-    /// halved, up to [`MAX_REFINEMENTS`] times; [`Solver::refinements`] counts these events. The
-    /// limit is never exceeded silently: if the finest step still breaks it, the error is returned.
-    pub fn advance(&mut self, duration: f64, a: BaseAccel) -> Result<(), StepError> {
+    /// resonance) the call's internal steps are all redone from the call's initial state, each
+    /// split in two, up to [`MAX_REFINEMENTS`] times; [`Solver::refinements`] counts these
+    /// events. The limit is never exceeded silently: if the finest split still breaks it, the
+    /// error is returned (the grid position and the pending step are then left as before the
+    /// call, the particles as the failed step left them).
+    pub fn advance(&mut self, duration: f64, a: BaseAccel) -> Result<u64, StepError> {
+        let fail = |message: String| StepError {
+            time: self.time,
+            message,
+            time_step_limit: false,
+        };
         if !(duration.is_finite() && duration > 0.0) {
-            return Err(StepError {
-                time: self.time,
-                message: format!("step size must be finite and > 0, got {duration}"),
-                time_step_limit: false,
-            });
+            return Err(fail(format!(
+                "step size must be finite and > 0, got {duration}"
+            )));
         }
-        let base = ((duration / self.cfg.dt_max) * (1.0 - 1e-9))
-            .ceil()
-            .max(1.0) as u64;
-        let mut snapshot = self.snapshot.take().unwrap_or_else(|| self.state());
+        if !(a.ax.is_finite() && a.az.is_finite()) {
+            return Err(fail(format!(
+                "non-finite base acceleration ax = {}, az = {}",
+                a.ax, a.az
+            )));
+        }
+        let dt = self.cfg.dt_max;
+        let plan = self.clock.plan(duration, a, dt);
+        if plan.steps == 0 {
+            self.clock = plan.next;
+            return Ok(0);
+        }
+        let mut snapshot = match self.snapshot.take() {
+            Some(s) => s,
+            None => self.try_state().map_err(|e| StepError {
+                time: self.time,
+                message: e.to_string(),
+                time_step_limit: false,
+            })?,
+        };
         self.state_into(&mut snapshot);
-        let t0 = self.time;
+        let k0 = self.clock.k;
         let mut result: Result<(), StepError> = Ok(());
         for refine in 0..=MAX_REFINEMENTS {
-            let n = base << refine;
-            let dt = duration / n as f64;
-            result = (0..n).try_for_each(|k| {
-                self.step(dt, a)?;
-                self.time = t0 + (k + 1) as f64 * dt;
+            let split = 1u64 << refine;
+            let sub = dt / split as f64;
+            result = (0..plan.steps).try_for_each(|j| {
+                let aj = if j == 0 { plan.first } else { a };
+                for _ in 0..split {
+                    self.step_on_grid(sub, aj)?;
+                }
+                self.time = self.clock.grid_time(k0 + j + 1, dt);
                 Ok(())
             });
             match &result {
                 Err(e) if e.time_step_limit && refine < MAX_REFINEMENTS => {
-                    self.set_state(&snapshot).expect("snapshot of this solver");
-                    self.refinements += 1;
+                    if let Err(message) = self.set_state(&snapshot) {
+                        result = Err(StepError {
+                            time: snapshot.time(),
+                            message: format!("restoring the start of the step: {message}"),
+                            time_step_limit: false,
+                        });
+                        break;
+                    }
+                    self.refinements = self.refinements.saturating_add(1);
                 }
                 _ => break,
             }
         }
         self.snapshot = Some(snapshot);
-        result
+        result?;
+        self.clock = plan.next;
+        Ok(plan.steps)
+    }
+
+    /// Internal steps a call of [`Solver::advance`] covering `duration` seconds would take
+    /// (before any refinement at the time-step limit): the cost of that call.
+    pub fn steps_for(&self, duration: f64) -> u64 {
+        self.clock.steps_for(duration, self.cfg.dt_max)
+    }
+
+    /// The caller's time reached by [`Solver::advance`] (s): [`Solver::time`] plus the covered
+    /// part of the pending internal step.
+    pub fn reached(&self) -> f64 {
+        self.time + self.clock.into
     }
 
     /// Number of times [`Solver::advance`] halved its internal step to respect the time-step limit.
@@ -654,14 +779,24 @@ impl Solver {
         self.refinements
     }
 
-    /// One internal step of size dt (at most the scene's dt) with base acceleration a.
+    /// One raw internal step of size dt (at most the scene's dt) with base acceleration a,
+    /// outside the step grid of [`Solver::advance`]: a later `advance` starts a new grid at
+    /// the time this step reaches (a pending partial step of an earlier `advance` is dropped).
     pub fn step(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
+        self.step_on_grid(dt, a)?;
+        self.clock = StepClock::at(self.time);
+        Ok(())
+    }
+
+    /// One internal step: the body of [`Solver::step`] and of the grid steps of `advance`.
+    fn step_on_grid(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
         let t = self.time;
         let fail = |message: String| StepError {
             time: t,
             message,
             time_step_limit: false,
         };
+        let fail = &fail;
         if !(a.ax.is_finite() && a.az.is_finite()) {
             return Err(fail(format!(
                 "non-finite base acceleration ax = {}, az = {}",
@@ -672,9 +807,9 @@ impl Solver {
             return Err(fail(format!("time step must be finite and > 0, got {dt}")));
         }
         let (bx, bz) = (-a.ax, -self.cfg.g - a.az); // body force per unit mass in the tank frame (D5)
-        self.screen_stage(dt);
+        self.screen_stage(dt).map_err(fail)?;
         self.predict(dt, bx, bz);
-        self.refresh_neighbours();
+        self.refresh_neighbours().map_err(|e| fail(e.to_string()))?;
         self.walls_from_fluid(dt, bx, bz);
         if self.converged.is_some() {
             self.converged_pressure(dt, bx, bz).map_err(fail)?;
@@ -705,15 +840,18 @@ impl Solver {
             );
         }
         self.time += dt;
-        self.steps += 1;
+        // saturating: a restored state may carry any count
+        self.steps = self.steps.saturating_add(1);
         Ok(())
     }
 
     /// D12: screen ghost velocities, Morison forces, reaction distributed to the fluid. The
     /// screens are independent until their reactions are added to the fluid (in screen order).
-    fn screen_stage(&mut self, dt: f64) {
+    ///
+    /// The scratch grows (fallibly) when more particles crowd near a screen than it holds.
+    fn screen_stage(&mut self, dt: f64) -> Result<(), String> {
         let Some(s) = self.screens.as_mut() else {
-            return;
+            return Ok(());
         };
         let m = self.cfg.m;
         let vol = m / self.cfg.rho0;
@@ -735,11 +873,13 @@ impl Solver {
             .zip(s.u_prev.par_chunks_mut(ng))
             .zip(s.force.par_iter_mut())
             .enumerate()
-            .for_each(|(k, ((sw, u_prev), force))| {
+            .try_for_each(|(k, ((sw, u_prev), force))| -> Result<(), OutOfMemory> {
                 let xs = sx[k];
+                let what = "the screens";
                 sw.band.clear();
                 for (i, &x) in x.iter().enumerate() {
                     if (x - xs).abs() < reach {
+                        memory::grow(&mut sw.band, 1, what)?;
                         sw.band.push(i as u32);
                     }
                 }
@@ -755,11 +895,13 @@ impl Solver {
                 // one kernel evaluation per (particle, ghost) pair, cached for the distribution below
                 sw.wcache.clear();
                 sw.range.clear();
+                memory::grow(&mut sw.range, sw.band.len(), what)?;
                 for &i in &sw.band {
                     let i = i as usize;
                     let (lo, hi) = ghost_range(z[i]);
                     sw.range.push((lo as u32, hi as u32));
                     let c0 = sw.wcache.len();
+                    memory::grow(&mut sw.wcache, hi - lo, what)?;
                     sw.wcache.resize(c0 + (hi - lo), 0.0);
                     let wgt = &mut sw.wcache[c0..];
                     ghost_weights(&kernel, x[i] - xs, z[i], dzg, lo, wgt);
@@ -794,6 +936,7 @@ impl Solver {
                 // reaction -F_s W_sf / sum_f' W_sf' from every ghost onto the fluid
                 let mut c0 = 0;
                 sw.fi.clear();
+                memory::grow(&mut sw.fi, sw.range.len(), what)?;
                 for &(lo, hi) in &sw.range {
                     let (lo, hi) = (lo as usize, hi as usize);
                     let wgt = &sw.wcache[c0..c0 + (hi - lo)];
@@ -801,13 +944,15 @@ impl Solver {
                     let fi: f64 = sw.fg[lo..hi].iter().zip(wgt).map(|(fr, w)| fr * w).sum();
                     sw.fi.push(fi);
                 }
-            });
+                Ok(())
+            })?;
         s.have_prev = true;
         for w in &s.work {
             for (&i, &fi) in w.band.iter().zip(&w.fi) {
                 self.ax_extra[i as usize] += fi / m;
             }
         }
+        Ok(())
     }
 
     /// D5: predicted velocity and position.
@@ -1133,7 +1278,7 @@ impl Solver {
                 tot.worst = p.worst;
             }
         }
-        self.reflections += tot.reflections;
+        self.reflections = self.reflections.saturating_add(tot.reflections);
         let mass = c.m * (n - tot.lost) as f64;
         let b = c.breadth;
         self.force_momentum = Force {
@@ -1151,8 +1296,9 @@ impl Solver {
         let (umax, worst) = (tot.umax2.sqrt(), tot.worst);
         if umax > 0.0 && dt > c.cfl * c.h / umax {
             return Err((true, format!(
-                "time-step limit violated: dt = {dt:.3e} s > {} h / u_max = {:.3e} s; fluid particle {worst} at (x, z) = ({:.4}, {:.4}) m moves at {umax:.3} m/s. Reduce dt or the excitation.",
+                "time-step limit violated: dt = {dt:.3e} s > cfl * (smoothing length) / u_max = {} * {:.4} m / {umax:.3} m/s = {:.3e} s; fluid particle {worst} at (x, z) = ({:.4}, {:.4}) m moves at {umax:.3} m/s. Reduce dt or the excitation.",
                 c.cfl,
+                c.h,
                 c.cfl * c.h / umax,
                 self.x[worst],
                 self.z[worst]
@@ -1243,6 +1389,16 @@ impl FinishChunk<'_> {
                 part.error = Some(format!(
                     "non-finite state of fluid particle {} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged",
                     i0 + k
+                ));
+                return part;
+            }
+            if !c.domain.contains(xn, zn) {
+                part.error = Some(format!(
+                    "fluid particle {} would move to (x, z) = ({xn:.4}, {zn:.4}) m at (u, w) = \
+                     ({un:.3}, {wn:.3}) m/s, outside the simulated domain ({}): liquid thrown \
+                     above 10 H over an open tank, or the step diverged",
+                    i0 + k,
+                    c.domain
                 ));
                 return part;
             }
@@ -1375,7 +1531,7 @@ mod tests {
         sc.numerics.dt = 1e-3;
         let mut s = Solver::new(&sc).unwrap();
         let (l, h, g) = (sc.tank.length, sc.tank.depth, sc.liquid.g);
-        let w1 = (std::f64::consts::PI * g / l * (std::f64::consts::PI * h / l).tanh()).sqrt();
+        let w1 = tld_cosim::mech::natural_frequency(1, l, h, g);
         let x0 = 0.02 * l;
         let mut checked = 0;
         for stop in [2.0, 4.0, 6.0, 8.0] {

@@ -14,6 +14,7 @@
 //! (the last [`CACHE_ENTRIES`] of them): further instances of the same scene (an FMU's
 //! instantiate or reset, a sweep's points) start at once, with the same bits.
 
+use crate::neighbours::BuildError;
 use crate::scene::Scene;
 use crate::solver::{BaseAccel, Solver, StepError};
 use std::hash::{Hash, Hasher};
@@ -100,7 +101,8 @@ impl Solver {
     }
 
     fn settled_state(&self) -> Settled {
-        let (xc, zc) = self.candidate_positions();
+        let (xc, zc) = self.nl_candidate_positions();
+        let (xc, zc) = (xc.to_vec(), zc.to_vec());
         Settled {
             arrays: [
                 self.x.clone(),
@@ -115,7 +117,7 @@ impl Solver {
     }
 
     /// Start from a settled liquid: its positions and pressures, at rest, t = 0.
-    pub(crate) fn start_from(&mut self, st: &Settled) {
+    pub(crate) fn start_from(&mut self, st: &Settled) -> Result<(), BuildError> {
         let [x, z, p, xs, zs, xc, zc] = &st.arrays;
         self.x.copy_from_slice(x);
         self.z.copy_from_slice(z);
@@ -124,6 +126,6 @@ impl Solver {
         self.zs.copy_from_slice(zs);
         self.u.fill(0.0);
         self.w.fill(0.0);
-        self.rebuild_neighbours(xc, zc);
+        self.rebuild_neighbours(xc, zc)
     }
 }

@@ -1,7 +1,8 @@
-//! Hard cases stay numerically stable (issue 6, DESIGN promise 2): ceiling slams, breaking
+//! Hard cases stay numerically stable (docs/validation.md, hard cases): ceiling slams, breaking
 //! shallow water, large amplitude, parametric vertical excitation, dam break against the far wall,
 //! and an over-large dt that must be reported. Each run asserts a finite state, containment
-//! (reflection on: nobody outside; reflection off: the loss is measured and printed), bounded
+//! (reflection on: nobody outside the tank's walls; reflection off: the loss is measured and
+//! printed), bounded
 //! kinetic energy, the surface never above a lid, and a mean Fz equal to the weight.
 
 use std::f64::consts::PI;
@@ -17,9 +18,9 @@ fn converged(mut sc: Scene) -> Scene {
     sc
 }
 
+/// Linear first-mode angular frequency, eq. 2.24.
 fn omega1(sc: &Scene) -> f64 {
-    let (l, h) = (sc.tank.length, sc.tank.depth);
-    (PI * sc.liquid.g / l * (PI * h / l).tanh()).sqrt()
+    tld_cosim::mech::natural_frequency(1, sc.tank.length, sc.tank.depth, sc.liquid.g)
 }
 
 struct Report {
@@ -27,7 +28,27 @@ struct Report {
     weight: f64,
     ke_max: f64,
     z_max: f64,
+    /// Least fraction of the liquid inside the tank's walls, 0 <= x <= L and z >= 0 (and
+    /// z <= H under a lid): what reflection keeps in. Spray above an open tank's walls counts.
+    contained_min: f64,
+    /// Least `fluid_inside` (inside the walls and below their top H, spray above them not).
     inside_min: f64,
+}
+
+/// Fraction of the liquid inside the tank's walls (see `Report::contained_min`).
+fn contained(sc: &Scene, s: &Solver) -> f64 {
+    let (x, z) = s.positions();
+    let top = if sc.tank.ceiling {
+        sc.tank.height
+    } else {
+        f64::INFINITY
+    };
+    let n = x
+        .iter()
+        .zip(z)
+        .filter(|(&x, &z)| (0.0..=sc.tank.length).contains(&x) && (0.0..=top).contains(&z))
+        .count();
+    n as f64 / x.len() as f64
 }
 
 /// Run `duration` s with base acceleration `accel`; returns the statistics every case checks.
@@ -37,6 +58,7 @@ fn hard_run(sc: &Scene, duration: f64, accel: impl Fn(f64) -> BaseAccel) -> (Sol
     let weight = s.liquid_mass() * sc.liquid.g;
     let (mut sfz, mut n, mut ke_max, mut z_max, mut inside_min) =
         (0.0, 0.0, 0.0f64, 0.0f64, 1.0f64);
+    let mut contained_min = 1.0f64;
     while s.time() < duration - 0.5 * dt {
         let a = accel(s.time());
         s.step(dt, a)
@@ -46,6 +68,7 @@ fn hard_run(sc: &Scene, duration: f64, accel: impl Fn(f64) -> BaseAccel) -> (Sol
         ke_max = ke_max.max(s.kinetic_energy());
         z_max = z_max.max(s.positions().1.iter().copied().fold(0.0, f64::max));
         inside_min = inside_min.min(s.fluid_inside());
+        contained_min = contained_min.min(contained(sc, &s));
     }
     (
         s,
@@ -54,6 +77,7 @@ fn hard_run(sc: &Scene, duration: f64, accel: impl Fn(f64) -> BaseAccel) -> (Sol
             weight,
             ke_max,
             z_max,
+            contained_min,
             inside_min,
         },
     )
@@ -63,8 +87,8 @@ fn hard_run(sc: &Scene, duration: f64, accel: impl Fn(f64) -> BaseAccel) -> (Sol
 fn check(name: &str, sc: &Scene, s: &Solver, r: &Report, ke_bound: f64) {
     let (x, z) = s.positions();
     println!(
-        "{name}: mean Fz = {:.2} N (weight {:.2} N), max KE = {:.3} J (bound {ke_bound:.2}), max z = {:.4} m, min fluid_inside = {:.4}, reflections = {}",
-        r.mean_fz, r.weight, r.ke_max, r.z_max, r.inside_min, s.reflections()
+        "{name}: mean Fz = {:.2} N (weight {:.2} N), max KE = {:.3} J (bound {ke_bound:.2}), max z = {:.4} m, min contained = {:.4}, min fluid_inside = {:.4}, reflections = {}",
+        r.mean_fz, r.weight, r.ke_max, r.z_max, r.contained_min, r.inside_min, s.reflections()
     );
     assert!(
         x.iter().chain(z).all(|v| v.is_finite()),
@@ -77,7 +101,7 @@ fn check(name: &str, sc: &Scene, s: &Solver, r: &Report, ke_bound: f64) {
     );
     if sc.containment.reflection {
         assert_eq!(
-            r.inside_min, 1.0,
+            r.contained_min, 1.0,
             "{name}: particles left the tank despite reflection"
         );
     }
@@ -272,13 +296,14 @@ fn dam_break_far_wall(pressure: PressureScheme, reflections: &[bool]) {
             r.ke_max
         );
         println!(
-            "{name}: min fluid_inside = {:.4}, reflections = {}, max KE {:.2} J (bound {bound:.2})",
+            "{name}: min contained = {:.4}, min fluid_inside = {:.4}, reflections = {}, max KE {:.2} J (bound {bound:.2})",
+            r.contained_min,
             r.inside_min,
             s.reflections(),
             r.ke_max
         );
         if reflection {
-            assert_eq!(r.inside_min, 1.0);
+            assert_eq!(r.contained_min, 1.0);
         }
     }
 }
@@ -357,5 +382,38 @@ fn advance_refines_the_step_at_the_limit() {
     );
     let (x, z) = s.positions();
     assert!(x.iter().chain(z).all(|v| v.is_finite()));
-    assert_eq!(s.fluid_inside(), 1.0);
+    assert_eq!(contained(&sc, &s), 1.0);
+}
+
+/// The refinement at the time-step limit works on the internal steps of one `advance` call
+/// whatever the call's length: the case of `advance_refines_the_step_at_the_limit` driven with
+/// calls of 0.37, 2.9 and 1 dt (steps that end inside an internal step, batches of several
+/// steps whose first one averages two inputs) goes through as well.
+#[test]
+fn advance_refines_irregular_calls_at_the_limit() {
+    let mut sc = Scene::default();
+    sc.numerics.dp = 0.014;
+    sc.numerics.dt = 1.2e-3;
+    let mut s = Solver::new(&sc).unwrap();
+    let w = omega1(&sc);
+    let x0 = 0.05 * sc.tank.length;
+    let mut t = 0.0;
+    let mut k = 0;
+    while t < 2.0 {
+        let h = [0.37, 2.9, 1.0][k % 3] * 1.2e-3;
+        let ax = -x0 * w * w * (w * t).sin() * 4.0;
+        s.advance(h, BaseAccel { ax, az: 0.0 })
+            .unwrap_or_else(|e| panic!("advance must refine instead of failing: {e}"));
+        t += h;
+        k += 1;
+        assert!((s.reached() - t).abs() < 1e-9 && t - s.time() < 1.2e-3);
+    }
+    println!("refinements: {}", s.refinements());
+    assert!(
+        s.refinements() > 0,
+        "the case trips the limit at the full step"
+    );
+    let (x, z) = s.positions();
+    assert!(x.iter().chain(z).all(|v| v.is_finite()));
+    assert_eq!(contained(&sc, &s), 1.0);
 }

@@ -2,6 +2,7 @@
 //! products summed in fixed chunks of [`CHUNK`] entries combined in chunk order, so that the
 //! iterates — and the iteration count — are the same bits for any thread count.
 
+use crate::memory::{self, OutOfMemory};
 use rayon::prelude::*;
 
 /// Entries per partial sum of a dot product (fixed: the sums do not depend on the thread count).
@@ -62,8 +63,19 @@ fn dot(partial: &mut Vec<f64>, a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl Krylov {
-    fn size(&mut self, n: usize) {
-        for v in [
+    /// Work vectors for systems of `n` unknowns, allocated fallibly.
+    pub fn new(n: usize) -> Result<Self, OutOfMemory> {
+        const WHAT: &str = "the pressure solver's work vectors";
+        let mut k = Krylov::default();
+        for v in k.vectors() {
+            memory::resize(v, n, 0.0, WHAT)?;
+        }
+        memory::resize(&mut k.partial, n.div_ceil(CHUNK), 0.0, WHAT)?;
+        Ok(k)
+    }
+
+    fn vectors(&mut self) -> [&mut Vec<f64>; 8] {
+        [
             &mut self.r,
             &mut self.r0,
             &mut self.p,
@@ -72,7 +84,11 @@ impl Krylov {
             &mut self.t,
             &mut self.ph,
             &mut self.sh,
-        ] {
+        ]
+    }
+
+    fn size(&mut self, n: usize) {
+        for v in self.vectors() {
             v.resize(n, 0.0);
         }
     }

@@ -35,6 +35,7 @@ mod shifting;
 mod surface;
 
 use crate::kernel::Wendland;
+use crate::memory::{self, OutOfMemory};
 use crate::neighbours::{at, List, Neighbours};
 use crate::scene::ConvergedOptions;
 use crate::solver::Config;
@@ -121,22 +122,29 @@ pub(crate) struct Step<'a> {
 
 impl Converged {
     /// Stage for `nf` fluid and `nw` wall particles at spacing dp.
-    pub fn new(opts: &ConvergedOptions, kernel: &Wendland, dp: f64, nf: usize, nw: usize) -> Self {
-        Converged {
+    pub fn new(
+        opts: &ConvergedOptions,
+        kernel: &Wendland,
+        dp: f64,
+        nf: usize,
+        nw: usize,
+    ) -> Result<Self, OutOfMemory> {
+        const WHAT: &str = "the converged pressure stage";
+        Ok(Converged {
             opts: opts.clone(),
             table: SurfaceTable::new(kernel, dp),
             w_dp: kernel.w(dp),
             dp,
-            rhat: vec![0.0; nf],
-            diag: vec![0.0; nf],
-            inv_diag: vec![0.0; nf],
-            fixed: vec![false; nf],
-            rhs: vec![0.0; nf],
-            void: vec![Void::default(); nf],
-            pw_lin: vec![0.0; nw],
-            krylov: Krylov::default(),
+            rhat: memory::filled(nf, 0.0, WHAT)?,
+            diag: memory::filled(nf, 0.0, WHAT)?,
+            inv_diag: memory::filled(nf, 0.0, WHAT)?,
+            fixed: memory::filled(nf, false, WHAT)?,
+            rhs: memory::filled(nf, 0.0, WHAT)?,
+            void: memory::filled(nf, Void::default(), WHAT)?,
+            pw_lin: memory::filled(nw, 0.0, WHAT)?,
+            krylov: Krylov::new(nf)?,
             stats: PpeStats::default(),
-        }
+        })
     }
 
     /// Steps 1–4: rebalance u*, assemble, solve for P^{n+1} and the wall pressures. Err when the
