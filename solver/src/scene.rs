@@ -107,6 +107,10 @@ pub struct ConvergedOptions {
     pub max_iterations: usize,
     /// Particle-shifting coefficient A of dr = -A h |u| dt grad C (0 = no shifting).
     pub shifting: f64,
+    /// Weight α of the density-invariance term of the converged PPE source,
+    /// div u*/dt + α (ρ0 − ρ*)/(ρ0 dt²), with the summation density (D6; with the continuity
+    /// density the term is the divergence again and the source is div u*/dt).
+    pub density_blend: f64,
 }
 
 impl Default for ConvergedOptions {
@@ -115,6 +119,7 @@ impl Default for ConvergedOptions {
             tolerance: 1.0e-4,
             max_iterations: 500,
             shifting: 2.0,
+            density_blend: 0.05,
         }
     }
 }
@@ -321,6 +326,13 @@ pub const MAX_SETTLE: f64 = 60.0;
 /// h/dp = 1.2 and 1.4; 2 s left 0.52 dp at h/dp = 1.4).
 pub const DEFAULT_SETTLE: f64 = 3.0;
 
+/// Settling time of the equilibrium start of the converged pressure scheme when `initial.settle`
+/// is not given (s). Measured on T3 with screens at the `accurate` preset: after 3 s the
+/// arrangement still relaxes (kinetic energy 2.7e-4 J at rest, single probes jitter to 0.053 dp
+/// over the next 10 s); after 6 s 2e-5 J and 0.007 dp. At its 4x step that is half the steps of
+/// the explicit scheme's 3 s.
+pub const DEFAULT_SETTLE_CONVERGED: f64 = 6.0;
+
 /// Resource bounds of a scene, checked by [`Scene::validate`] before anything is allocated, so
 /// that no scene can exhaust a host's memory or keep it busy for hours at initialisation
 /// (docs/fmu.md, "Resource bounds"). The memory figures are measured (`memory_per_particle`
@@ -408,12 +420,14 @@ pub struct Initial {
 }
 
 impl Initial {
-    /// The settling time this initial condition asks for (s), the default resolved.
-    pub fn settle_time(&self) -> f64 {
-        match (self.settle, self.column_length) {
-            (Some(t), _) => t,
-            (None, None) => DEFAULT_SETTLE,
-            (None, Some(_)) => 0.0,
+    /// The settling time this initial condition asks for (s) with the pressure scheme
+    /// `pressure`, the default resolved.
+    pub fn settle_time(&self, pressure: PressureScheme) -> f64 {
+        match (self.settle, self.column_length, pressure) {
+            (Some(t), _, _) => t,
+            (None, None, PressureScheme::Explicit) => DEFAULT_SETTLE,
+            (None, None, PressureScheme::Converged) => DEFAULT_SETTLE_CONVERGED,
+            (None, Some(_), _) => 0.0,
         }
     }
 }
@@ -724,7 +738,7 @@ impl Scene {
                 ),
             );
         }
-        let settle = self.initial.settle_time();
+        let settle = self.initial.settle_time(n.pressure);
         if settle.is_finite() && settle > 0.0 {
             let work = (settle / n.dt).round() * d.n_fluid();
             if work > bounds::SETTLE_PARTICLE_STEPS {
@@ -909,6 +923,12 @@ impl Scene {
                 format!("must be in [0, {MAX_SHIFTING}], got {}", cv.shifting),
             );
         }
+        if !(cv.density_blend.is_finite() && (0.0..=1.0).contains(&cv.density_blend)) {
+            bad(
+                "numerics.converged.density_blend",
+                format!("must be in [0, 1], got {}", cv.density_blend),
+            );
+        }
         let h = self.smoothing_length();
         if positive(n.dt)
             && positive(h)
@@ -1013,7 +1033,7 @@ impl Scene {
                 );
             }
         }
-        let settle = self.initial.settle_time();
+        let settle = self.initial.settle_time(self.numerics.pressure);
         if !(settle.is_finite() && (0.0..=MAX_SETTLE).contains(&settle)) {
             bad(
                 "initial.settle",
@@ -1217,11 +1237,15 @@ mod tests {
     #[test]
     fn settle_default_is_the_equilibrium_start_except_for_a_column() {
         let mut i = Initial::default();
-        assert_eq!(i.settle_time(), DEFAULT_SETTLE);
+        assert_eq!(i.settle_time(PressureScheme::Explicit), DEFAULT_SETTLE);
+        assert_eq!(
+            i.settle_time(PressureScheme::Converged),
+            DEFAULT_SETTLE_CONVERGED
+        );
         i.column_length = Some(0.1);
-        assert_eq!(i.settle_time(), 0.0);
+        assert_eq!(i.settle_time(PressureScheme::Converged), 0.0);
         i.settle = Some(2.0);
-        assert_eq!(i.settle_time(), 2.0);
+        assert_eq!(i.settle_time(PressureScheme::Explicit), 2.0);
     }
 
     #[test]

@@ -326,7 +326,7 @@ impl Solver {
         let xc = memory::copy(&s.x, "the fluid particles").map_err(out_of_memory)?;
         let zc = memory::copy(&s.z, "the fluid particles").map_err(out_of_memory)?;
         s.rebuild_neighbours(&xc, &zc).map_err(built)?;
-        let settle = scene.initial.settle_time();
+        let settle = scene.initial.settle_time(scene.numerics.pressure);
         if settle > 0.0 {
             let st = crate::start::settled(&scene, settle).map_err(|e| {
                 SceneErrors(vec![SceneProblem {

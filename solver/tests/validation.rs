@@ -390,27 +390,11 @@ fn v3_free_sloshing_frequency_small_amplitude() {
 }
 
 /// V3 small waves with the `accurate` preset (converged pressure, dp = 7 mm, dt = 2 ms; T3 pulse
-/// 0.004 g: a 7.8 mm wave; h/L = 0.25: a 3.2 mm wave): the period within 2 % of eq. 2.24, where
-/// the explicit scheme at dp = 7 mm is 2.4 % and 4.9 % short. Measured: −0.40 % and −1.14 %; the
-/// h/L = 0.25 case converges with dp (at dt = 0.5 ms: −2.25 %, −1.23 %, −0.45 % at dp = 10, 7,
-/// 5 mm).
+/// 0.004 g: a 7.7 mm wave; h/L = 0.25: a 3.2 mm wave): the period within 0.5 % of eq. 2.24, where
+/// the explicit scheme at dp = 7 mm is 2.4 % and 4.9 % short. Measured: T3 +0.25 %, h/L = 0.25
+/// −0.498 % (at the bound: the same case is −1.24 % at dp = 10 mm and +0.55 % at dp = 5 mm with
+/// dt = 1 ms; docs/investigations/v3-free-sloshing-frequency.md).
 #[test]
-fn v3_small_waves_converged() {
-    v3_cases(
-        &[(0.966, 0.119, 0.007, 0.004), (0.4, 0.1, 0.007, 0.004)],
-        Some("accurate"),
-        Theory::Linear,
-        0.02,
-    );
-}
-
-/// The accuracy target of the converged scheme: small waves within 0.5 % of eq. 2.24 at
-/// dp = 7 mm. Met on T3 (−0.40 %) and on h/L = 0.25 at dp = 5 mm (−0.45 %), not yet on h/L = 0.25
-/// at 7 mm (−1.14 %): the two surface particle rows keep the symmetric gradient, whose ordering
-/// term there scales with the surface-row pressure ρ g dp/2
-/// (docs/investigations/v3-free-sloshing-frequency.md).
-#[test]
-#[ignore = "target not met at dp = 7 mm on h/L = 0.25: -1.14 % (docs/investigations/v3-free-sloshing-frequency.md)"]
 fn v3_small_waves_converged_target() {
     v3_cases(
         &[(0.966, 0.119, 0.007, 0.004), (0.4, 0.1, 0.007, 0.004)],
@@ -806,17 +790,19 @@ fn probes_at_rest(preset: &str) {
 /// Held horizontal acceleration (T3 with screens, default start): ax ramped to 0.2 m/s2 over
 /// 8 s (half cosine), held; the mean surface over 12–16 s is the tilted plane (ax/g)(L/2 − x) at
 /// every probe within 3 % of the wall-probe tilt (ax/g) 0.45 L — with the `accurate` preset.
-/// Measured: +0.9 … +3.1 % (the whole surface 0.1–0.27 mm high: the liquid expands by about
-/// 0.2 % while sloshing at the 2 ms step; +1.0 … +2.8 % at 0.5 ms).
+/// Measured: −1.6 … +1.9 % (mean +0.3 %). (With the D7 blend (1 − α) div u*/dt + α Δρ/dt² at
+/// α = 0.01 instead of the converged source, the liquid expanded while sloshing and the surface
+/// stood +0.9 … +3.1 % high.)
 #[test]
-#[ignore = "not met: one probe 3.1 % off the plane (the whole surface +0.9 ... +3.1 %)"]
 fn held_acceleration_tilts_the_surface_to_the_plane_accurate() {
     held_tilt("accurate");
 }
 
-/// The same at the standard preset (explicit pressure).
+/// The same at the standard preset (explicit pressure). Not met: the explicit scheme's liquid
+/// creeps down after the start (0.13 dp over 10 s at rest) and the surface lies below the plane
+/// at every probe, −1.6 … −4.9 % (mean −3.4 %).
 #[test]
-#[ignore = "known: the explicit scheme's liquid creeps down during the run (probes -1.6 … -4.9 % of the tilt off the plane)"]
+#[ignore = "not met by the explicit scheme: probes -1.6 ... -4.9 % of the tilt below the plane (the liquid creeps down)"]
 fn held_acceleration_tilts_the_surface_to_the_plane_standard() {
     held_tilt("standard");
 }
@@ -869,31 +855,36 @@ fn held_tilt(preset: &str) {
     );
 }
 
-/// Free fall (az = −g, so no body force in the tank frame): with the converged pressure the
-/// hydrostatic pressure vanishes in the first step and the liquid stays at rest. (The explicit
-/// single sweep keeps part of the hydrostatic pressure for many steps: measured, the T3 liquid
-/// then rises at a mean 0.064 m/s, fastest particle 0.115 m/s. With the summation density of the
-/// `accurate` preset the density-drift correction still moves the settled arrangement: fastest
-/// particle 3.0 mm/s after 0.5 s.)
+/// Free fall (az = −g, so no body force in the tank frame): the liquid must stay at rest. With
+/// the converged pressure the hydrostatic pressure vanishes in the first step (continuity
+/// density: no particle moves); with the `accurate` preset (summation density) the
+/// density-invariance term still moves the settled arrangement a little, bounded here by 0.5 %
+/// of the long-wave speed sqrt(g h) (measured 0.9 mm/s, 0.08 %). The explicit single sweep keeps
+/// part of the hydrostatic pressure for many steps (its surface condition reaches the interior one
+/// particle row per step), so the liquid rises: measured at the standard preset, mean 0.064 m/s,
+/// fastest particle 0.115 m/s after 0.5 s (printed, not asserted).
 #[test]
 fn free_fall_leaves_the_liquid_at_rest_converged() {
-    let mut sc = Scene::t3_with_screens();
-    sc.numerics.dp = 0.01;
-    sc.numerics.pressure = PressureScheme::Converged;
-    let mut s = Solver::new(&sc).unwrap();
-    let fall = |_: f64| BaseAccel {
-        ax: 0.0,
-        az: -sc.liquid.g,
+    let fall = |preset: Option<&str>, pressure: PressureScheme| {
+        let mut sc = Scene::t3_with_screens();
+        sc.numerics.dp = 0.01;
+        sc.numerics.pressure = pressure;
+        sc.numerics.preset = preset.map(String::from);
+        let g = sc.liquid.g;
+        let mut s = Solver::new(&sc).unwrap();
+        run_to(&mut s, 0.5, |_| BaseAccel { ax: 0.0, az: -g }, |_| {});
+        let pmax = s.pressures().iter().fold(0.0f64, |m, p| m.max(p.abs()));
+        let w = s.velocities().1;
+        let mean = w.iter().sum::<f64>() / w.len() as f64;
+        println!(
+            "free fall, preset {preset:?}, {pressure:?}: mean vertical velocity {mean:.2e} m/s, fastest particle {:.2e} m/s, largest |P| {pmax:.2e} Pa after 0.5 s",
+            s.max_speed()
+        );
+        (s.max_speed(), (g * sc.tank.depth).sqrt())
     };
-    run_to(&mut s, 0.5, fall, |_| {});
-    let pmax = s.pressures().iter().fold(0.0f64, |m, p| m.max(p.abs()));
-    println!(
-        "free fall, converged: fastest particle {:.2e} m/s, largest |P| {pmax:.2e} Pa after 0.5 s",
-        s.max_speed()
-    );
-    assert!(
-        s.max_speed() < 1e-6,
-        "the liquid moves at {} m/s",
-        s.max_speed()
-    );
+    let (v, _) = fall(None, PressureScheme::Converged);
+    assert!(v < 1e-6, "the liquid moves at {v} m/s");
+    let (v, c) = fall(Some("accurate"), PressureScheme::Converged);
+    assert!(v < 0.005 * c, "accurate: the liquid moves at {v} m/s");
+    fall(Some("standard"), PressureScheme::Explicit);
 }

@@ -37,7 +37,7 @@ mod surface;
 use crate::kernel::Wendland;
 use crate::memory::{self, OutOfMemory};
 use crate::neighbours::{at, List, Neighbours};
-use crate::scene::ConvergedOptions;
+use crate::scene::{ConvergedOptions, DensityOption};
 use crate::solver::Config;
 use krylov::{Krylov, Operator, Outcome};
 use rayon::prelude::*;
@@ -280,6 +280,7 @@ impl Converged {
         let (inv_dt, inv_dt2) = (1.0 / dt, 1.0 / (dt * dt));
         let table = &self.table;
         let rhat = &self.rhat;
+        let blend = self.opts.density_blend;
         let n = star.len();
         self.diag
             .par_iter_mut()
@@ -327,7 +328,7 @@ impl Converged {
                 }
                 let rho_num = rhat[i] * c.rho0 * c.lattice_sum;
                 let div = -c.m * sdiv / c.rho0;
-                let src = c.ppe_source(rho_num, div, dt, inv_dt, inv_dt2);
+                let src = source(c, blend, rho_num, div, inv_dt, inv_dt2);
                 let s = table.distance(rhat[i]);
                 *fixed = s <= 0.0 || sa <= 0.0;
                 let mnorm = (mx * mx + mz * mz).sqrt();
@@ -361,6 +362,27 @@ impl Converged {
     pub(crate) fn voids(&self) -> &[Void] {
         &self.void
     }
+}
+
+/// The PPE source of the converged step for a particle with kernel-summation density `rho_num`
+/// and velocity divergence `div` (D6): the whole divergence, div u*/dt, plus the
+/// density-invariance term α (ρ0 − ρ*)/(ρ0 dt²) of the summation density, in the interior and
+/// bounded by the drift cap as in D7.
+///
+/// Unlike D7's blend, the divergence keeps its full weight: (1 − α) div u*/dt leaves a share α
+/// of the divergence in every step, a compressibility that lengthened the small-wave period with
+/// α (h/L = 0.25, dp = 7 mm, 3 mm wave: −1.14, −0.65, −0.20, +0.76 % against eq. 2.24 at α =
+/// 0.01, 0.05, 0.1, 0.2). With the whole divergence, α restores the liquid's volume after
+/// sloshing: at α = 0.01 the surface of T3 under a held tilt stood 0.1–0.27 mm high after the
+/// ramp, at α = 0.05 within ±0.1 mm of the still level (docs/investigations).
+#[inline(always)]
+fn source(c: &Config, blend: f64, rho_num: f64, div: f64, inv_dt: f64, inv_dt2: f64) -> f64 {
+    let drho = if c.density == DensityOption::Summation && rho_num >= c.interior_rho {
+        ((c.rho0 - rho_num / c.lattice_sum) / c.rho0).clamp(-c.drift_cap, c.drift_cap)
+    } else {
+        0.0
+    };
+    div * inv_dt + blend * drho * inv_dt2
 }
 
 /// The PPE operator of step 4, matrix-free on the step's neighbour lists.
