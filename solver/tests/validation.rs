@@ -161,7 +161,7 @@ fn v2_dam_break_surge_front() {
 
 /// V2 with the converged pressure scheme (the same bounds).
 #[test]
-#[ignore = "known: the converged scheme's surge front runs 6-13 % ahead of Martin & Moyce (the explicit scheme 5-10 %); residual column within bounds"]
+#[ignore = "known: the converged scheme's surge front runs 5.6-13.8 % ahead of Martin & Moyce (the explicit scheme 4.7-9.6 %); residual column within bounds"]
 fn v2_dam_break_surge_front_converged() {
     v2_dam_break(PressureScheme::Converged);
 }
