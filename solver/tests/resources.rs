@@ -79,7 +79,7 @@ fn oversized_scenes_are_refused_naming_the_field_the_value_and_the_bound() {
 
     let mut settle = Scene::default();
     settle.numerics.dt = 1e-7;
-    settle.initial.settle = 60.0;
+    settle.initial.settle = Some(60.0);
     assert_problem(
         &problems(&settle),
         "initial.settle",
