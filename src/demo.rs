@@ -38,7 +38,7 @@ pub fn case(o: &DemoOptions) -> Result<Case, String> {
     let mut comm_step = 5e-4;
     if let Some(p) = &o.preset {
         comm_step = tld_solver::scene::preset(p)
-            .ok_or_else(|| format!("--preset {p}: expected draft, standard or fine"))?
+            .ok_or_else(|| format!("--preset {p}: expected draft, standard, fine or accurate"))?
             .dt;
     }
     let noise = BandLimitedNoise::thesis(o.sigma, o.seed);

@@ -243,7 +243,7 @@ variables! {
         SceneLink::Real(|s, v| s.liquid.g = v, |s| s.liquid.g, "liquid.g"));
     SCENE: StringVr = string("scene", "Optional scene file (TOML): a name in the FMU's resources/ or an absolute path; scalars set by the host override it",
         SceneLink::Scene("scene"));
-    PRESET: StringVr = string("preset", "Accuracy preset draft, standard or fine (overrides dp and dt); empty = use dp and dt",
+    PRESET: StringVr = string("preset", "Accuracy preset draft, standard, fine (explicit pressure) or accurate (converged pressure); overrides dp, dt and the pressure scheme; empty = use dp and dt",
         SceneLink::Preset("numerics.preset"));
 }
 

@@ -255,8 +255,14 @@ fn oversized_case(case: &str) -> Fmi2Status {
             }
         }
         "within_bounds_beyond_memory" => {
-            // 900 000 fluid particles: inside the bounds, about 2 GB, beyond this child's 1 GiB
-            f.init(&[("L", 3.0), ("h", 0.3), ("dp", 1e-3), ("dt", 5e-5)], None)
+            // 900 000 fluid particles: inside the bounds, about 2 GB, beyond this child's 1 GiB;
+            // from the lattice (the default settled start of that many particles is refused by
+            // its own cost bound before any allocation)
+            let lattice = "[initial]\nsettle = 0.0\n";
+            f.init(
+                &[("L", 3.0), ("h", 0.3), ("dp", 1e-3), ("dt", 5e-5)],
+                Some(lattice),
+            )
         }
         _ => panic!("unknown case {case}"),
     };
