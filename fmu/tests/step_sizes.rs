@@ -6,7 +6,9 @@
 
 use std::f64::consts::PI;
 use TunedLiquidDamper::shell::scalar::TypedVr;
-use TunedLiquidDamper::vars::{AX, AZ, DP, DT, ETA_CENTER, ETA_LEFT, ETA_RIGHT, FX, FZ, PRESET};
+use TunedLiquidDamper::vars::{
+    AX, AZ, DP, DT, ETA_CENTER, ETA_LEFT, ETA_RIGHT, FX, FZ, PRESET, SCENE,
+};
 use TunedLiquidDamper::Component as Instance;
 
 /// A draft-preset T3 instance (dp = 10 mm, dt = 1 ms), initialised at t = 0.
@@ -254,6 +256,9 @@ fn a_state_saved_inside_an_internal_step_replays_bit_for_bit() {
 fn a_do_step_beyond_the_step_bound_is_refused_at_once() {
     let mut i = Instance::new("tiny-dt", None, None, false);
     i.set_real(&[DP.vr(), DT.vr()], &[0.014, 1e-9]).unwrap();
+    // from the lattice: the default settled start at this dt is refused by its own cost bound
+    i.set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])
+        .unwrap();
     i.enter_initialization().unwrap();
     i.exit_initialization().unwrap();
     let started = std::time::Instant::now();
