@@ -66,14 +66,18 @@ pub fn measure_with(
     })
 }
 
-/// As [`measure`], through the packaged FMU (`target/fmu/TunedLiquidDamper.fmu`, rebuilt when
-/// stale) at its defaults (T3 with screens, dt = 5e-4 s): one fmi2DoStep per SPH step with `ax`
-/// set before it and every output (`Fx`, `Fz`, the three `eta`) read after it, as the
-/// co-simulation master does. The FMU runs on
-/// its own rayon pool, sized by `RAYON_NUM_THREADS` (default: all cores). Returns the result
+/// As [`measure`], through the packaged FMU (`target/fmu/TunedLiquidDamper.fmu`; with `rebuild`
+/// rebuilt when stale, else packaged only when missing) at its defaults (T3 with screens,
+/// dt = 5e-4 s): one fmi2DoStep per SPH step with `ax` set before it and every output (`Fx`,
+/// `Fz`, the three `eta`) read after it, as the co-simulation master does. The FMU runs on its
+/// own rayon pool, sized by `RAYON_NUM_THREADS` (default: all cores). Returns the result
 /// and the fluid particle count.
-pub fn measure_fmu(duration: f64, x0_l: f64) -> Result<(BenchResult, usize), String> {
-    let fmu = ensure_fmu(true)?;
+pub fn measure_fmu(
+    duration: f64,
+    x0_l: f64,
+    rebuild: bool,
+) -> Result<(BenchResult, usize), String> {
+    let fmu = ensure_fmu(rebuild)?;
     let mut tld = FmuTld::load(&fmu, "bench", &[], false)?;
     let t = Scene::t3_with_screens();
     let n_fluid = Solver::new(&t).map_err(|e| e.to_string())?.n_fluid();

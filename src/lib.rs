@@ -9,7 +9,7 @@
 //! * experiments: [`run`] (a standalone run with the scene's excitation), [`sweep`] (frequency
 //!   sweeps beside the mechanical model), [`cosim`] (structure–TLD cases through the FMU),
 //!   [`demo`] (the main job), [`soak`] (the containment soak), [`study`] (accuracy–cost) and
-//!   [`mod@bench`] (wall time per simulated second);
+//!   [`mod@bench`] (wall time per simulated second) and [`peer`] (beside a registry peer);
 //! * output: [`table`] (CSV with units in the headers), [`plot`] (SVG/PNG), [`progress`] (bars).
 //!
 //! ```no_run
@@ -31,6 +31,7 @@ pub mod cosim;
 pub mod demo;
 pub mod fmu_host;
 pub mod mechanical;
+pub mod peer;
 pub mod plot;
 pub mod progress;
 pub mod run;

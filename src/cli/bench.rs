@@ -3,6 +3,7 @@
 use clap::Args;
 use std::path::PathBuf;
 use tld::bench;
+use tld::peer::{self, Peer, Plan, Tank};
 use tld_solver::{Scene, Solver};
 
 #[derive(Args)]
@@ -20,9 +21,52 @@ pub struct BenchArgs {
     /// SPH step; threads = RAYON_NUM_THREADS or all cores.
     #[arg(long, conflicts_with_all = ["effects", "scene"])]
     fmu: bool,
+    /// With --fmu: use the packaged FMU as it is (target/fmu/TunedLiquidDamper.fmu), packaging
+    /// it only when missing.
+    #[arg(long, requires = "fmu")]
+    no_rebuild: bool,
+    /// Thread counts of the direct benchmark (and of --peer), comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
+    threads: Vec<usize>,
+    /// Print one JSON line per case (wall_per_sim, particle_steps_per_s, fluid, threads, path).
+    #[arg(long)]
+    json: bool,
+    /// Instead: the project (through the FMU and directly) beside a registry peer on the same
+    /// tank, dp, dt and simulated time, alternating, with the ratio of every pair. Known peer:
+    /// splishsplash (SPlisHSPlasH 2.19 DFSPH from PyPI, installed into --peer-venv on first use).
+    #[arg(long, conflicts_with_all = ["effects", "scene", "fmu", "json"])]
+    peer: Option<Peer>,
+    /// With --peer: rounds per thread count (each round: FMU, peer, direct).
+    #[arg(long, default_value_t = 3, requires = "peer")]
+    rounds: usize,
+    /// With --peer: the Python environment that has (or gets) the peer; default
+    /// target/bench-venv (created with `python3 -m venv`, or $PYTHON).
+    #[arg(long, requires = "peer")]
+    peer_venv: Option<PathBuf>,
+    /// With --peer: print the commands of one round and exit (nothing is installed or run).
+    #[arg(long, requires = "peer")]
+    dry_run: bool,
+}
+
+/// One JSON line of `--json`.
+fn json_line(path: &str, threads: &str, fluid: usize, r: &bench::BenchResult) -> String {
+    serde_json::json!({
+        "path": path,
+        "threads": threads,
+        "fluid": fluid,
+        "wall_per_sim": r.wall_per_sim,
+        "particle_steps_per_s": r.particle_steps_per_s,
+    })
+    .to_string()
 }
 
 pub fn main(a: BenchArgs) -> Result<(), String> {
+    if let Some(p) = a.peer {
+        return side_by_side(&a, p);
+    }
+    if a.threads.is_empty() || a.threads.contains(&0) {
+        return Err("--threads: give thread counts >= 1, e.g. --threads 1,2".into());
+    }
     if a.effects {
         println!(
             "{:<80} {:>8}",
@@ -35,11 +79,15 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
         return Ok(());
     }
     if a.fmu {
-        let (r, n) = bench::measure_fmu(a.duration, 0.005)?;
+        let (r, n) = bench::measure_fmu(a.duration, 0.005, !a.no_rebuild)?;
         let threads = std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             format!("all cores ({cores})")
         });
+        if a.json {
+            println!("{}", json_line("fmu", &threads, n, &r));
+            return Ok(());
+        }
         println!(
             "T3 through the FMU: {n} fluid particles, dt = 5e-4 s, one doStep per SPH step, resonant X0/L = 0.005, threads = {threads}"
         );
@@ -50,20 +98,108 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
         return Ok(());
     }
     let s = super::load_scene(&a.scene, Scene::t3_with_screens())?;
-    println!(
-        "T3 benchmark: {} fluid particles, dt = {} s, resonant X0/L = 0.005",
-        Solver::new(&s).map_err(|e| e.to_string())?.n_fluid(),
-        s.numerics.dt
-    );
-    println!(
-        "{:>8} {:>22} {:>20}",
-        "threads", "wall-s per simulated s", "particle-steps/s"
-    );
-    for threads in [1, 2] {
-        let r = bench::with_threads(threads, || bench::measure(&s, a.duration, 0.005))?;
+    let n = Solver::new(&s).map_err(|e| e.to_string())?.n_fluid();
+    if !a.json {
         println!(
-            "{threads:>8} {:>22.3} {:>20.3e}",
-            r.wall_per_sim, r.particle_steps_per_s
+            "T3 benchmark: {n} fluid particles, dt = {} s, resonant X0/L = 0.005",
+            s.numerics.dt
+        );
+        println!(
+            "{:>8} {:>22} {:>20}",
+            "threads", "wall-s per simulated s", "particle-steps/s"
+        );
+    }
+    for &threads in &a.threads {
+        let r = bench::with_threads(threads, || bench::measure(&s, a.duration, 0.005))?;
+        if a.json {
+            println!("{}", json_line("solver", &threads.to_string(), n, &r));
+        } else {
+            println!(
+                "{threads:>8} {:>22.3} {:>20.3e}",
+                r.wall_per_sim, r.particle_steps_per_s
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `--peer`: the project and the peer alternating, a table of every round and the medians.
+fn side_by_side(a: &BenchArgs, p: Peer) -> Result<(), String> {
+    if a.threads.is_empty() || a.threads.contains(&0) || a.rounds == 0 {
+        return Err("--peer: give --threads >= 1 and --rounds >= 1".into());
+    }
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        return Err(format!("--duration: must be > 0 s, got {}", a.duration));
+    }
+    let venv = a.peer_venv.clone().unwrap_or_else(peer::default_venv);
+    let tld = std::env::current_exe().map_err(|e| format!("the tld executable: {e}"))?;
+    let scene = Scene::t3_with_screens();
+    let mut plan = Plan {
+        peer: p,
+        threads: a.threads.clone(),
+        rounds: a.rounds,
+        duration: a.duration,
+        python: venv.join("bin").join("python"),
+        tld,
+        tank: Tank::of(&scene, 0.005),
+    };
+    if a.dry_run {
+        let script = venv.join("splishsplash_tank.py");
+        for side in [peer::Side::Fmu, peer::Side::Peer, peer::Side::Direct] {
+            for &t in &plan.threads {
+                println!("{}", peer::show(&peer::command(&plan, side, t, &script)));
+            }
+        }
+        return Ok(());
+    }
+    plan.python = peer::ensure_peer_python(&venv, p)?;
+    tld::fmu_host::ensure_fmu(true)?;
+    let n = Solver::new(&scene).map_err(|e| e.to_string())?.n_fluid();
+    println!(
+        "T3 ({n} fluid particles, dp = {} m, dt = {} s, resonant X0/L = 0.005, {} simulated s \
+         timed after 0.2 s): the project (FMU default: 2 screens) beside {} (no screens), \
+         runs in the order FMU, peer, direct",
+        plan.tank.dp,
+        plan.tank.dt,
+        plan.duration,
+        peer::SPLISHSPLASH_PACKAGE
+    );
+    println!(
+        "{:>7} {:>5} | {:>27} | {:>27} | {:>27} | {:>8} {:>11}",
+        "threads",
+        "load",
+        "FMU wall-s/s, p-steps/s",
+        "peer wall-s/s, p-steps/s",
+        "direct wall-s/s, p-steps/s",
+        "peer/FMU",
+        "peer/direct"
+    );
+    let cell =
+        |t: &peer::Timing| format!("{:>8.3} {:>18.3e}", t.wall_per_sim, t.particle_steps_per_s);
+    let rounds = peer::run(&plan, |r| {
+        let (rf, rd) = r.ratios();
+        println!(
+            "{:>7} {:>5} | {:>27} | {:>27} | {:>27} | {:>7.2}x {:>10.2}x",
+            r.threads,
+            r.load.map_or("-".into(), |l| format!("{l:.1}")),
+            cell(&r.fmu),
+            cell(&r.peer),
+            cell(&r.direct),
+            rf,
+            rd
+        );
+    })?;
+    for &t in &plan.threads {
+        let of: Vec<&peer::Round> = rounds.iter().filter(|r| r.threads == t).collect();
+        let med = |f: &dyn Fn(&peer::Round) -> f64| peer::median(of.iter().map(|r| f(r)).collect());
+        println!(
+            "median, {t} thread(s): FMU {:.3}, peer {:.3}, direct {:.3} wall-s per simulated s; \
+             the project is {:.2}x (FMU) and {:.2}x (direct) as fast as the peer",
+            med(&|r| r.fmu.wall_per_sim),
+            med(&|r| r.peer.wall_per_sim),
+            med(&|r| r.direct.wall_per_sim),
+            med(&|r| r.ratios().0),
+            med(&|r| r.ratios().1)
         );
     }
     Ok(())
