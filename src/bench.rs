@@ -15,6 +15,11 @@ pub struct BenchResult {
     pub wall_per_sim: f64,
     /// Fluid particle-steps per wall second.
     pub particle_steps_per_s: f64,
+    /// Share of the timed steps that ran on one thread (the solver's automatic thread choice,
+    /// `tld_solver::ThreadPolicy`); `None` through the FMU, which logs its choice instead.
+    pub one_thread_share: Option<f64>,
+    /// The FMU's log lines about its thread choice during the run.
+    pub thread_notes: Vec<String>,
 }
 
 /// Time `duration` simulated seconds of `scene` at resonance (X0/L = `x0_l`) after a 0.2 s warm-up.
@@ -50,9 +55,11 @@ pub fn measure_with(
     let (t0, n0) = (Instant::now(), s.steps());
     let tsim0 = s.time();
     let mut sink = 0.0;
+    let mut one_thread = 0u64;
     while s.time() < tsim0 + duration {
         let a = accel(s.time());
         s.step(dt, a).map_err(|e| e.to_string())?;
+        one_thread += (s.step_threads() == 1) as u64;
         if read_probes {
             sink += s.probe_elevations().iter().sum::<f64>();
         }
@@ -63,14 +70,16 @@ pub fn measure_with(
     Ok(BenchResult {
         wall_per_sim: wall / (s.time() - tsim0),
         particle_steps_per_s: steps * s.n_fluid() as f64 / wall,
+        one_thread_share: Some(one_thread as f64 / steps),
+        thread_notes: Vec::new(),
     })
 }
 
-/// As [`measure`], through the packaged FMU (`target/fmu/TunedLiquidDamper.fmu`; with `rebuild`
-/// rebuilt when stale, else packaged only when missing) at its defaults (T3 with screens,
-/// dt = 5e-4 s): one fmi2DoStep per SPH step with `ax` set before it and every output (`Fx`,
-/// `Fz`, the three `eta`) read after it, as the co-simulation master does. The FMU runs on its
-/// own rayon pool, sized by `RAYON_NUM_THREADS` (default: all cores). Returns the result
+/// As [`measure`], through the packaged FMU (`target/fmu/TunedLiquidDamper.fmu`, rebuilt when
+/// stale, or only when missing unless `rebuild`) at its defaults (T3 with screens, dt = 5e-4 s): one fmi2DoStep per SPH step with `ax`
+/// set before it and every output (`Fx`, `Fz`, the three `eta`) read after it, as the
+/// co-simulation master does. The FMU runs on
+/// its own rayon pool, sized by `RAYON_NUM_THREADS` (default: all cores). Returns the result
 /// and the fluid particle count.
 pub fn measure_fmu(
     duration: f64,
@@ -78,7 +87,7 @@ pub fn measure_fmu(
     rebuild: bool,
 ) -> Result<(BenchResult, usize), String> {
     let fmu = ensure_fmu(rebuild)?;
-    let mut tld = FmuTld::load(&fmu, "bench", &[], false)?;
+    let mut tld = FmuTld::load(&fmu, "bench", &[], true)?;
     let t = Scene::t3_with_screens();
     let n_fluid = Solver::new(&t).map_err(|e| e.to_string())?.n_fluid();
     let base = Harmonic::base_displacement(x0_l * t.tank.length, omega1(&t));
@@ -100,6 +109,12 @@ pub fn measure_fmu(
         BenchResult {
             wall_per_sim: wall / (n as f64 * dt),
             particle_steps_per_s: (n * n_fluid) as f64 / wall,
+            one_thread_share: None,
+            thread_notes: tld
+                .take_log()
+                .into_iter()
+                .filter(|l| l.contains("threads:"))
+                .collect(),
         },
         n_fluid,
     ))

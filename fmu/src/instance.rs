@@ -797,6 +797,9 @@ impl Instance {
         });
         match stepped {
             Ok((completed, eta)) => {
+                if let Some(note) = self.solver.as_mut().and_then(Solver::take_thread_note) {
+                    self.event(&note);
+                }
                 self.time = t + h;
                 // a doStep ending inside the pending internal step leaves the outputs as they were
                 if completed > 0 {

@@ -1,4 +1,4 @@
-//! Thread blocks of the per-step parallel loops (DESIGN §6).
+//! Thread blocks of the per-step parallel loops (DESIGN §6), and how many threads a step uses.
 //!
 //! Every per-particle loop of a step is split into the same contiguous blocks of particle
 //! indices, one per thread (rounded up to a power of two), instead of rayon's default adaptive
@@ -8,10 +8,400 @@
 //! in its own cache: measured on the 2-core machine, adaptive splitting made the second thread's
 //! share of the passes ~40 % slower than the same work on one thread (the lists migrated between
 //! cores every loop). Results do not depend on the split: every item is computed independently.
+//!
+//! # The step's width
+//!
+//! A step forks and joins about ten times, so when another process holds the second core each
+//! join waits for a descheduled thread, and two threads can be slower than one. The *width* of
+//! a step is how many of the pool's threads its loops are split for ([`with_width`]); at width 1
+//! no loop splits, so the step runs on the calling thread alone with no synchronisation, and the
+//! pool's other threads sleep. Since no item depends on the split, the width never changes a
+//! number, and it may change between any two steps.
+//!
+//! [`StepThreads`] chooses the width per solver ([`ThreadPolicy::Auto`], the default): it times
+//! short alternating runs of steps at the pool's width and at width 1 and keeps one thread
+//! when the pool's threads do not pay, trying again from time to time (the load of a shared
+//! machine changes). `TLD_STEP_THREADS=all` (or [`ThreadPolicy::All`]) keeps every thread of the
+//! pool, as without the choice; `RAYON_NUM_THREADS=1` makes the pool itself one thread.
+
+use std::cell::Cell;
+use std::time::Instant;
+
+thread_local! {
+    /// Width of the step running on this thread (0: the pool's thread count).
+    static WIDTH: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Threads the loops started from this thread are split for: the step's width, at most the
+/// pool's thread count.
+pub(crate) fn width() -> usize {
+    let pool = rayon::current_num_threads();
+    match WIDTH.with(Cell::get) {
+        0 => pool,
+        w => w.min(pool),
+    }
+}
+
+/// Run `f` with the loops it starts from this thread split for `threads` threads (0: the pool's
+/// count), restoring the previous width afterwards (also on unwinding).
+pub(crate) fn with_width<R>(threads: usize, f: impl FnOnce() -> R) -> R {
+    struct Restore(usize);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            WIDTH.with(|w| w.set(self.0));
+        }
+    }
+    let _restore = Restore(WIDTH.with(|w| w.replace(threads)));
+    f()
+}
 
 /// Minimum items per rayon task (`with_min_len`) so that a loop over `n` items splits into
-/// exactly one contiguous block per thread (the thread count rounded up to a power of two).
+/// exactly one contiguous block per thread of the step's width (rounded up to a power of two);
+/// at width 1 the loop does not split.
 pub(crate) fn min_len(n: usize) -> usize {
-    let blocks = rayon::current_num_threads().next_power_of_two();
+    let blocks = width().next_power_of_two();
     (n / blocks).max(1)
+}
+
+/// Minimum items per task of a loop whose tasks are `grain` items at any width above 1 (loops
+/// with uneven items, split finely for balance); at width 1 the loop does not split.
+pub(crate) fn grain(n: usize, grain: usize) -> usize {
+    if width() == 1 {
+        n.max(1)
+    } else {
+        grain
+    }
+}
+
+/// Which threads of the pool a solver's steps use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ThreadPolicy {
+    /// Measure the pool's threads against one from time to time and use whichever is faster
+    /// (the default; `TLD_STEP_THREADS=auto`).
+    #[default]
+    Auto,
+    /// Every thread of the pool, always (`TLD_STEP_THREADS=all`).
+    All,
+    /// One thread: the steps run on the calling thread alone.
+    One,
+}
+
+impl ThreadPolicy {
+    /// The policy named by `TLD_STEP_THREADS` (`auto`, `all` or `one`; unset or empty: `auto`),
+    /// or an error naming the variable and the value.
+    pub fn from_env() -> Result<ThreadPolicy, String> {
+        match std::env::var("TLD_STEP_THREADS") {
+            Err(_) => Ok(ThreadPolicy::Auto),
+            Ok(v) => match v.trim() {
+                "" | "auto" => Ok(ThreadPolicy::Auto),
+                "all" => Ok(ThreadPolicy::All),
+                "one" | "1" => Ok(ThreadPolicy::One),
+                other => Err(format!(
+                    "TLD_STEP_THREADS = '{other}' is not auto, all or one; using auto"
+                )),
+            },
+        }
+    }
+}
+
+/// Steps per timed run of a trial.
+const TRIAL_RUN: u32 = 16;
+/// Pairs of runs (pool width, width 1) per trial.
+const TRIAL_PAIRS: usize = 6;
+/// The pool's threads are kept when they take at most this fraction of one thread's time.
+const PAYS: f64 = 0.95;
+/// Steps between the end of a trial and the next one; doubled while the choice stays the same,
+/// up to [`MAX_INTERVAL`].
+const FIRST_INTERVAL: u64 = 2_000;
+const MAX_INTERVAL: u64 = 64_000;
+
+/// Where a solver's thread choice stands.
+#[derive(Clone, Debug)]
+enum Phase {
+    /// Timing run `run` of the current trial (pairs of a run at the pool's width and one at
+    /// width 1, in the order AB BA AB …), its `done` timed steps so far, `warm` once its
+    /// first (untimed) step is taken.
+    Trial {
+        run: usize,
+        done: u32,
+        warm: bool,
+        wide: [f64; TRIAL_PAIRS],
+        narrow: [f64; TRIAL_PAIRS],
+    },
+    /// Stepping at `width` for `left` more steps before the next trial.
+    Chosen { width: usize, left: u64 },
+}
+
+impl Phase {
+    fn trial() -> Phase {
+        Phase::Trial {
+            run: 0,
+            done: 0,
+            warm: false,
+            wide: [0.0; TRIAL_PAIRS],
+            narrow: [0.0; TRIAL_PAIRS],
+        }
+    }
+}
+
+/// The thread choice of one solver (see the module docs); not part of its state: it changes
+/// timing only, never a number.
+#[derive(Clone, Debug)]
+pub(crate) struct StepThreads {
+    policy: ThreadPolicy,
+    phase: Phase,
+    /// Width of the last choice (0: none yet) and the steps until the next trial after it.
+    chosen: usize,
+    interval: u64,
+    /// Width of the last step.
+    last: usize,
+    /// A message for the host's log (a new choice, or a bad `TLD_STEP_THREADS`).
+    note: Option<String>,
+}
+
+impl StepThreads {
+    /// The choice of `TLD_STEP_THREADS` (a bad value is noted and taken as `auto`).
+    pub fn from_env() -> StepThreads {
+        let (policy, note) = match ThreadPolicy::from_env() {
+            Ok(p) => (p, None),
+            Err(e) => (ThreadPolicy::Auto, Some(e)),
+        };
+        let mut s = StepThreads::new(policy);
+        s.note = note;
+        s
+    }
+
+    /// A choice under `policy`, starting with a trial.
+    pub fn new(policy: ThreadPolicy) -> StepThreads {
+        StepThreads {
+            policy,
+            phase: Phase::trial(),
+            chosen: 0,
+            interval: FIRST_INTERVAL,
+            last: 0,
+            note: None,
+        }
+    }
+
+    /// Set the policy (a new trial starts under `Auto`).
+    pub fn set_policy(&mut self, policy: ThreadPolicy) {
+        let note = self.note.take();
+        *self = StepThreads::new(policy);
+        self.note = note;
+    }
+
+    /// The policy.
+    pub fn policy(&self) -> ThreadPolicy {
+        self.policy
+    }
+
+    /// Width of the last step (0 before the first).
+    pub fn last_width(&self) -> usize {
+        self.last
+    }
+
+    /// The pending message for the host's log, if any.
+    pub fn take_note(&mut self) -> Option<String> {
+        self.note.take()
+    }
+
+    /// Run one step `f` at the width the policy gives now, timing it when a trial needs it.
+    pub fn step<R>(&mut self, f: impl FnOnce() -> R) -> R {
+        let pool = rayon::current_num_threads();
+        let width = match self.policy {
+            ThreadPolicy::All => pool,
+            ThreadPolicy::One => 1,
+            ThreadPolicy::Auto if pool == 1 => 1,
+            ThreadPolicy::Auto => match &self.phase {
+                // AB BA AB …: wide narrow, narrow wide, …, so a drifting machine speed cancels
+                Phase::Trial { run, .. } => {
+                    if (run % 2 == 0) != ((run / 2) % 2 == 1) {
+                        pool
+                    } else {
+                        1
+                    }
+                }
+                Phase::Chosen { width, .. } => (*width).min(pool),
+            },
+        };
+        self.last = width;
+        if self.policy != ThreadPolicy::Auto || pool == 1 {
+            return with_width(width, f);
+        }
+        let t0 = Instant::now();
+        let r = with_width(width, f);
+        let elapsed = t0.elapsed().as_secs_f64();
+        self.account(width == pool, pool, elapsed);
+        r
+    }
+
+    /// Book one step of `elapsed` seconds (at the pool's width if `wide`).
+    fn account(&mut self, wide: bool, pool: usize, elapsed: f64) {
+        match &mut self.phase {
+            Phase::Chosen { left, .. } => {
+                *left = left.saturating_sub(1);
+                if *left == 0 {
+                    self.phase = Phase::trial();
+                }
+            }
+            Phase::Trial {
+                run,
+                done,
+                warm,
+                wide: tw,
+                narrow: tn,
+            } => {
+                // the first step of a run is not timed: it pays for switching (the other
+                // thread waking up, or the caches of the other core's block)
+                if !*warm {
+                    *warm = true;
+                    return;
+                }
+                *done += 1;
+                let slot = *run / 2;
+                if wide {
+                    tw[slot] += elapsed;
+                } else {
+                    tn[slot] += elapsed;
+                }
+                if *done < TRIAL_RUN {
+                    return;
+                }
+                *done = 0;
+                *warm = false;
+                *run += 1;
+                if *run < 2 * TRIAL_PAIRS {
+                    return;
+                }
+                let mut ratios: Vec<f64> = tw.iter().zip(tn.iter()).map(|(w, n)| w / n).collect();
+                ratios.sort_by(f64::total_cmp);
+                let ratio = 0.5 * (ratios[TRIAL_PAIRS / 2 - 1] + ratios[TRIAL_PAIRS / 2]);
+                let width = if ratio <= PAYS { pool } else { 1 };
+                if width == self.chosen {
+                    self.interval = (2 * self.interval).min(MAX_INTERVAL);
+                } else {
+                    self.interval = FIRST_INTERVAL;
+                    let (w, n): (f64, f64) = (tw.iter().sum(), tn.iter().sum());
+                    let steps = (TRIAL_PAIRS as u32 * TRIAL_RUN) as f64;
+                    self.note = Some(format!(
+                        "threads: {pool} threads took {ratio:.2} times the wall time of 1 per step \
+                         (median of {TRIAL_PAIRS} alternating pairs of {TRIAL_RUN} steps; {:.0} vs \
+                         {:.0} us per step): stepping with {width} thread{} (measured again in {} \
+                         steps; TLD_STEP_THREADS=all keeps every thread, RAYON_NUM_THREADS=1 makes \
+                         one)",
+                        1e6 * w / steps,
+                        1e6 * n / steps,
+                        if width == 1 { "" } else { "s" },
+                        self.interval
+                    ));
+                    self.chosen = width;
+                }
+                self.phase = Phase::Chosen {
+                    width,
+                    left: self.interval,
+                };
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Feed a trial with steps of `wide` s at the pool's width and `narrow` s at width 1, in
+    /// the order the trial asks for them, until it decides (after the steps of the current
+    /// choice, if one is in force).
+    fn decide(t: &mut StepThreads, pool: usize, wide: f64, narrow: f64) -> usize {
+        while let Phase::Chosen { width, .. } = t.phase {
+            t.account(width == pool, pool, 1e-3);
+        }
+        for _ in 0..2 * TRIAL_PAIRS * (TRIAL_RUN as usize + 1) {
+            let Phase::Trial { run, .. } = t.phase else {
+                break;
+            };
+            let is_wide = (run % 2 == 0) != ((run / 2) % 2 == 1);
+            t.account(is_wide, pool, if is_wide { wide } else { narrow });
+        }
+        match t.phase {
+            Phase::Chosen { width, .. } => width,
+            Phase::Trial { .. } => panic!("no decision after a whole trial"),
+        }
+    }
+
+    #[test]
+    fn two_threads_are_kept_only_when_they_pay() {
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
+        let note = t.take_note().expect("the first choice is logged");
+        assert!(note.contains("stepping with 2 threads"), "{note}");
+        assert!(note.contains("TLD_STEP_THREADS=all"), "{note}");
+        // the same choice again: not logged, and the next trial comes later
+        let Phase::Chosen { left, .. } = t.phase else {
+            unreachable!()
+        };
+        assert_eq!(left, FIRST_INTERVAL);
+        for _ in 0..left {
+            t.account(true, 2, 1e-3);
+        }
+        assert!(
+            matches!(t.phase, Phase::Trial { .. }),
+            "a new trial after the interval"
+        );
+        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
+        assert_eq!(t.take_note(), None);
+        assert_eq!(t.interval, 2 * FIRST_INTERVAL);
+        // the machine gets crowded: two threads no longer pay (within 5 %), one is chosen
+        assert_eq!(decide(&mut t, 2, 0.97e-3, 1.0e-3), 1);
+        let note = t.take_note().expect("a new choice is logged");
+        assert!(note.contains("stepping with 1 thread "), "{note}");
+        assert_eq!(t.interval, FIRST_INTERVAL);
+    }
+
+    #[test]
+    fn a_few_disturbed_runs_do_not_decide() {
+        // two of the six pairs have a wide run 5 times slower (a descheduled thread): the
+        // median of the pair ratios still sees two threads paying
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        let mut k = 0;
+        while let Phase::Trial { run, .. } = t.phase {
+            let is_wide = (run % 2 == 0) != ((run / 2) % 2 == 1);
+            let slow = is_wide && run / 2 < 2;
+            t.account(
+                is_wide,
+                2,
+                if !is_wide {
+                    1e-3
+                } else if slow {
+                    3e-3
+                } else {
+                    0.6e-3
+                },
+            );
+            k += 1;
+            assert!(k < 1000);
+        }
+        assert!(matches!(t.phase, Phase::Chosen { width: 2, .. }));
+    }
+
+    #[test]
+    fn width_scopes_nest_and_bound_the_loops() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            assert_eq!(width(), 2);
+            assert_eq!(min_len(1000), 500);
+            with_width(1, || {
+                assert_eq!(min_len(1000), 1000);
+                assert_eq!(grain(1000, 64), 1000);
+                with_width(0, || assert_eq!(grain(1000, 64), 64));
+                assert_eq!(width(), 1);
+            });
+            assert_eq!(width(), 2);
+            // a width above the pool's is the pool's
+            with_width(8, || assert_eq!(width(), 2));
+        });
+    }
 }

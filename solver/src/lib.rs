@@ -24,6 +24,7 @@ pub mod scene;
 mod solver;
 mod state;
 
+pub use blocks::ThreadPolicy;
 pub use clock::GRID_TOLERANCE;
 pub use memory::OutOfMemory;
 pub use scene::{bounds, Domain};

@@ -374,7 +374,7 @@ fn gather(
         .par_chunks_mut(cap)
         .zip(cand.count.par_iter_mut())
         .enumerate()
-        .with_min_len(64)
+        .with_min_len(crate::blocks::grain(px.len(), 64))
         .for_each(|(i, (slots, count))| {
             let (xi, zi) = (px[i], pz[i]);
             let mut n = 0usize;
@@ -789,7 +789,7 @@ impl Neighbours {
         let asymmetric = AtomicBool::new(false);
         (0..cand.count.len())
             .into_par_iter()
-            .with_min_len(128)
+            .with_min_len(crate::blocks::grain(cand.count.len(), 128))
             .for_each(|i| {
                 let a = cand.off[i] as usize;
                 for (s, &j) in cand.of(i).iter().enumerate() {
@@ -840,7 +840,7 @@ impl Neighbours {
         let asymmetric = AtomicBool::new(false);
         (0..wf.count.len())
             .into_par_iter()
-            .with_min_len(128)
+            .with_min_len(crate::blocks::grain(wf.count.len(), 128))
             .for_each(|k| {
                 let a = wf.off[k] as usize;
                 for (s, &i) in wf.of(k).iter().enumerate() {

@@ -13,7 +13,7 @@
 //! 7. correction (D10) with the symmetric pressure gradient (D3); wall pair forces (D13);
 //! 8. positions `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, reflection (D15), momentum force (D13), guard.
 
-use crate::blocks;
+use crate::blocks::{self, ThreadPolicy};
 use crate::clock::StepClock;
 use crate::kernel::Wendland;
 use crate::lattice::Lattice;
@@ -232,6 +232,8 @@ pub struct Solver {
     pub(crate) clock: StepClock,
     /// Reused snapshot of the state at the start of `advance` (step refinement).
     snapshot: Option<crate::state::SolverState>,
+    /// How many of the pool's threads the steps use (timing only, never a number).
+    threads: blocks::StepThreads,
     // scratch
     /// [x*, z*, u*, w*] of the step's fluid particles, packed so that a pass reads a neighbour's
     /// intermediate state in one load (written by the prediction, D5).
@@ -380,6 +382,7 @@ impl Solver {
             refinements: 0,
             clock: StepClock::default(),
             snapshot: None,
+            threads: blocks::StepThreads::from_env(),
             star: memory::filled(nf, [0.0; 4], fluid)?,
             us: zeros(nf, fluid)?,
             ws: zeros(nf, fluid)?,
@@ -621,10 +624,13 @@ impl Solver {
     /// [`Solver::probe_elevations`] with the probes in parallel (the same values), for callers
     /// already inside the thread pool, such as the FMU's doStep.
     pub fn probe_elevations_par(&self) -> Vec<f64> {
-        self.probes
-            .par_iter()
-            .map(|&xp| self.elevation_at(xp))
-            .collect()
+        blocks::with_width(self.threads.last_width(), || {
+            self.probes
+                .par_iter()
+                .with_min_len(blocks::min_len(self.probes.len()))
+                .map(|&xp| self.elevation_at(xp))
+                .collect()
+        })
     }
 
     /// Free-surface elevation at x = xp (D14): the highest z where sum_j m W(xp, z) >= 0.5 rho0,
@@ -789,8 +795,42 @@ impl Solver {
         Ok(())
     }
 
-    /// One internal step: the body of [`Solver::step`] and of the grid steps of `advance`.
+    /// Which of the pool's threads the steps use ([`ThreadPolicy`]; default `TLD_STEP_THREADS`,
+    /// else [`ThreadPolicy::Auto`]). Never changes a number, only the wall time.
+    pub fn set_thread_policy(&mut self, policy: ThreadPolicy) {
+        self.threads.set_policy(policy);
+    }
+
+    /// The thread policy of the steps.
+    pub fn thread_policy(&self) -> ThreadPolicy {
+        self.threads.policy()
+    }
+
+    /// Threads the last step used (0 before the first step).
+    pub fn step_threads(&self) -> usize {
+        self.threads.last_width()
+    }
+
+    /// A message for the host's log about the thread choice (a new choice under
+    /// [`ThreadPolicy::Auto`], or a bad `TLD_STEP_THREADS`), once.
+    pub fn take_thread_note(&mut self) -> Option<String> {
+        self.threads.take_note()
+    }
+
+    /// One internal step: the body of [`Solver::step`] and of the grid steps of `advance`, at
+    /// the width the thread choice gives (`blocks`).
     fn step_on_grid(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
+        let mut threads = std::mem::replace(
+            &mut self.threads,
+            blocks::StepThreads::new(ThreadPolicy::All),
+        );
+        let r = threads.step(|| self.step_at_width(dt, a));
+        self.threads = threads;
+        r
+    }
+
+    /// [`Solver::step_on_grid`] inside the width of its thread choice.
+    fn step_at_width(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
         let t = self.time;
         let fail = |message: String| StepError {
             time: t,
@@ -849,11 +889,13 @@ impl Solver {
                 self.ax_extra[i as usize] = 0.0;
             }
         }
+        let ns = s.work.len();
         s.work
             .par_iter_mut()
             .zip(s.u_prev.par_chunks_mut(ng))
             .zip(s.force.par_iter_mut())
             .enumerate()
+            .with_min_len(blocks::min_len(ns))
             .try_for_each(|(k, ((sw, u_prev), force))| -> Result<(), OutOfMemory> {
                 let xs = sx[k];
                 let what = "the screens";

@@ -2,7 +2,7 @@
 //! Release mode (`cargo test --release`); short simulated times and coarse dp where enough.
 
 use std::f64::consts::PI;
-use tld_solver::{BaseAccel, DensityOption, Scene, Screen, Solver};
+use tld_solver::{BaseAccel, DensityOption, Scene, Screen, Solver, ThreadPolicy};
 
 /// Linear first-mode angular frequency, eq. 2.24.
 fn omega1(l: f64, h: f64, g: f64) -> f64 {
@@ -553,6 +553,55 @@ fn results_do_not_depend_on_the_thread_count() {
     let one = run(1);
     assert_eq!(one, run(2), "2 threads differ from 1");
     assert_eq!(one, run(3), "3 threads differ from 1");
+    // the steps' width switching mid-run (as the automatic thread choice does): in a pool of
+    // 2 threads, 1 and 2 threads alternating every 7 steps, and the automatic choice itself
+    let switching = |policy: Option<ThreadPolicy>| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut k = 0;
+                let mut widths = [false; 3];
+                let mut s = Solver::new(&sc).unwrap();
+                let dt = s.dt();
+                while s.time() < 1.0 - 0.5 * dt {
+                    let p = policy.unwrap_or(if (k / 7) % 2 == 0 {
+                        ThreadPolicy::One
+                    } else {
+                        ThreadPolicy::All
+                    });
+                    if s.thread_policy() != p {
+                        s.set_thread_policy(p);
+                    }
+                    s.step(dt, acc(s.time())).unwrap();
+                    widths[s.step_threads()] = true;
+                    k += 1;
+                }
+                let (x, z) = s.positions();
+                (
+                    (
+                        x.to_vec(),
+                        z.to_vec(),
+                        s.pressures().to_vec(),
+                        s.force(),
+                        s.probe_elevations(),
+                    ),
+                    widths,
+                )
+            })
+    };
+    let (alternating, widths) = switching(None);
+    assert_eq!(widths, [false, true, true], "both widths taken");
+    assert_eq!(
+        one, alternating,
+        "1 and 2 threads alternating differ from 1"
+    );
+    let (auto, _) = switching(Some(ThreadPolicy::Auto));
+    assert_eq!(
+        one, auto,
+        "the automatic thread choice differs from 1 thread"
+    );
 }
 
 /// D13: the wall-pair and fluid-momentum tank forces agree on a sloshing case (low-pass filtered).

@@ -56,6 +56,7 @@ fn json_line(path: &str, threads: &str, fluid: usize, r: &bench::BenchResult) ->
         "fluid": fluid,
         "wall_per_sim": r.wall_per_sim,
         "particle_steps_per_s": r.particle_steps_per_s,
+        "one_thread_share": r.one_thread_share,
     })
     .to_string()
 }
@@ -84,6 +85,9 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             format!("all cores ({cores})")
         });
+        for note in &r.thread_notes {
+            eprintln!("{note}");
+        }
         if a.json {
             println!("{}", json_line("fmu", &threads, n, &r));
             return Ok(());
@@ -105,8 +109,8 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
             s.numerics.dt
         );
         println!(
-            "{:>8} {:>22} {:>20}",
-            "threads", "wall-s per simulated s", "particle-steps/s"
+            "{:>8} {:>22} {:>20} {:>26}",
+            "threads", "wall-s per simulated s", "particle-steps/s", "steps on 1 thread (auto)"
         );
     }
     for &threads in &a.threads {
@@ -115,8 +119,10 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
             println!("{}", json_line("solver", &threads.to_string(), n, &r));
         } else {
             println!(
-                "{threads:>8} {:>22.3} {:>20.3e}",
-                r.wall_per_sim, r.particle_steps_per_s
+                "{threads:>8} {:>22.3} {:>20.3e} {:>25.0}%",
+                r.wall_per_sim,
+                r.particle_steps_per_s,
+                100.0 * r.one_thread_share.unwrap_or(f64::NAN)
             );
         }
     }
