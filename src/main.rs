@@ -21,7 +21,7 @@ enum Cmd {
     Fmu(cli::fmu::FmuArgs),
     /// Accuracy–cost study (docs/accuracy-cost.md): dp x dt grid on T3 — (a) free-sloshing period vs eq. 2.24, (b) a resonant sweep point vs the finest run, (c) SDOF–TLD RMS displacement vs the finest run; appends to OUT/accuracy-cost.csv, writes a markdown table and a Pareto plot (error vs wall-s per simulated s).
     Study(cli::study::StudyArgs),
-    /// Benchmark T3 at defaults under resonant sine base motion X0/L = 0.005: prints wall-s per simulated s and particle-steps/s for 1 and 2 threads.
+    /// Benchmark T3 at defaults under resonant sine base motion X0/L = 0.005: prints wall-s per simulated s and particle-steps/s for 1 and 2 threads (--threads); --fmu through the FMU; --peer splishsplash beside SPlisHSPlasH 2.19 DFSPH (PyPI, installed into target/bench-venv), alternating, with the ratio of every pair.
     Bench(cli::bench::BenchArgs),
     /// Main job: package the FMU, couple the thesis's 'Random' SDOF structure (Table 3.1) to the T3 TLD through it under sigma_F = 165 N band-limited white noise; prints RMS/peak, zeta_eff (eq. 5.11), wall time; writes out/demo/history.csv, maf.csv (squared MAF: eq. 3.17, H1, bare, linear mechanical model), maf.svg, history.svg.
     Demo(cli::demo::DemoArgs),

@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 use tld_cosim::excitation::{Harmonic, Signal};
 use tld_cosim::mech::{FreqPoint, RectTank};
 use tld_cosim::post;
-use tld_solver::{BaseAccel, Scene, Solver};
+use tld_solver::{BaseAccel, Scene, Solver, ThreadPolicy};
 
 /// Column headers shared by the SPH sweep CSV and the mechanical-model CSV (so `tld compare` can
 /// pair them by name). Wave heights over the still depth h, forces over `m_w ω² X0` (eq. 2.27).
@@ -135,8 +135,22 @@ pub fn run_point(
     opt: &PointOptions,
     pb: Option<&ProgressBar>,
 ) -> Result<PointResult, String> {
+    run_point_with(scene, beta, opt, pb, None)
+}
+
+/// [`run_point`] with the solver's steps under `threads` (None: the solver's default).
+fn run_point_with(
+    scene: &Scene,
+    beta: f64,
+    opt: &PointOptions,
+    pb: Option<&ProgressBar>,
+    threads: Option<ThreadPolicy>,
+) -> Result<PointResult, String> {
     let t_wall = std::time::Instant::now();
     let mut s = Solver::new(scene).map_err(|e| e.to_string())?;
+    if let Some(p) = threads {
+        s.set_thread_policy(p);
+    }
     let omega = beta * omega1(scene);
     let base = Harmonic::base_displacement(opt.x0, omega);
     let xp = PROBE_X * scene.tank.length;
@@ -223,6 +237,11 @@ pub fn run_point(
 
 /// Run every β in parallel (rayon `par_iter`, each frequency its own [`Solver`]; the solver's own
 /// rayon loops nest inside), with one progress bar over all simulated seconds. Results in β order.
+///
+/// With at least as many frequencies as threads each solver steps on one thread
+/// ([`ThreadPolicy::One`]): independent cases on one core each simulate more seconds per wall
+/// second than one case on every core (docs/performance.md, "Ensembles"). Fewer frequencies than
+/// threads keep the solver's automatic choice.
 pub fn sweep(
     scene: &Scene,
     betas: &[f64],
@@ -235,9 +254,10 @@ pub fn sweep(
             &format!("sweep {} frequencies", betas.len()),
         )
     });
+    let policy = (betas.len() >= rayon::current_num_threads()).then_some(ThreadPolicy::One);
     let res: Result<Vec<_>, String> = betas
         .par_iter()
-        .map(|&b| run_point(scene, b, opt, pb.as_ref()))
+        .map(|&b| run_point_with(scene, b, opt, pb.as_ref(), policy))
         .collect();
     if let Some(pb) = pb {
         pb.finish_and_clear();
