@@ -33,7 +33,7 @@ fn main() -> Result<(), String> {
         vec![165.0]
     };
     let dt = tld_solver::scene::preset(&preset)
-        .ok_or("PRESET: draft, standard or fine")?
+        .ok_or("PRESET: draft, standard, fine or accurate")?
         .dt;
     let fmu = ensure_fmu(true)?;
     let Sdof { ms, cs, ks, .. } = Sdof::thesis_random();

@@ -77,6 +77,53 @@ pub enum ForceMethod {
     Walls,
 }
 
+/// The pressure step (D7–D10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureScheme {
+    /// The thesis's explicit scheme: one Jacobi update of the PPE per step (D8), P = 0 on the
+    /// surface particles (D9), the symmetric pressure gradient (D3).
+    #[default]
+    Explicit,
+    /// The PPE solved to a tolerance every step, with P = 0 at the real free surface, the
+    /// void-aware pressure gradient and particle shifting (`crate::ppe`; options in
+    /// `numerics.converged`).
+    Converged,
+}
+
+/// Most Krylov iterations per step accepted in `numerics.converged.max_iterations`.
+pub const MAX_PPE_ITERATIONS: usize = 10_000;
+
+/// Largest accepted shifting coefficient `numerics.converged.shifting`.
+pub const MAX_SHIFTING: f64 = 10.0;
+
+/// Options of the converged pressure scheme (`numerics.pressure = "converged"`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ConvergedOptions {
+    /// Relative residual at which the PPE solve stops, ||b - A P|| <= tolerance ||b||.
+    pub tolerance: f64,
+    /// Most Krylov iterations per step (the step fails beyond them).
+    pub max_iterations: usize,
+    /// Particle-shifting coefficient A of dr = -A h |u| dt grad C (0 = no shifting).
+    pub shifting: f64,
+    /// Weight α of the density-invariance term of the converged PPE source,
+    /// div u*/dt + α (ρ0 − ρ*)/(ρ0 dt²), with the summation density (D6; with the continuity
+    /// density the term is the divergence again and the source is div u*/dt).
+    pub density_blend: f64,
+}
+
+impl Default for ConvergedOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1.0e-4,
+            max_iterations: 500,
+            shifting: 2.0,
+            density_blend: 0.05,
+        }
+    }
+}
+
 /// Numerical parameters (D1–D10).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -102,6 +149,10 @@ pub struct Numerics {
     pub cfl: f64,
     /// Which estimate is reported as Fx, Fz (D13).
     pub force: ForceMethod,
+    /// The pressure step: explicit (thesis, default) or converged.
+    pub pressure: PressureScheme,
+    /// Options of the converged pressure step.
+    pub converged: ConvergedOptions,
 }
 
 impl Default for Numerics {
@@ -117,6 +168,8 @@ impl Default for Numerics {
             free_surface: 0.9,
             cfl: 0.1,
             force: ForceMethod::Momentum,
+            pressure: PressureScheme::Explicit,
+            converged: ConvergedOptions::default(),
         }
     }
 }
@@ -268,6 +321,18 @@ pub struct Excitation {
 /// Longest accepted settling time `initial.settle` (s).
 pub const MAX_SETTLE: f64 = 60.0;
 
+/// Settling time of the equilibrium start when `initial.settle` is not given (s): the shortest
+/// measured to hold the V1 tank afterwards (no particle moves more than 0.5 dp over 10 s at
+/// h/dp = 1.2 and 1.4; 2 s left 0.52 dp at h/dp = 1.4).
+pub const DEFAULT_SETTLE: f64 = 3.0;
+
+/// Settling time of the equilibrium start of the converged pressure scheme when `initial.settle`
+/// is not given (s). Measured on T3 with screens at the `accurate` preset: after 3 s the
+/// arrangement still relaxes (kinetic energy 2.7e-4 J at rest, single probes jitter to 0.053 dp
+/// over the next 10 s); after 6 s 2e-5 J and 0.007 dp. At its 4x step that is half the steps of
+/// the explicit scheme's 3 s.
+pub const DEFAULT_SETTLE_CONVERGED: f64 = 6.0;
+
 /// Resource bounds of a scene, checked by [`Scene::validate`] before anything is allocated, so
 /// that no scene can exhaust a host's memory or keep it busy for hours at initialisation
 /// (docs/fmu.md, "Resource bounds"). The memory figures are measured (`memory_per_particle`
@@ -348,8 +413,23 @@ pub struct Initial {
     pub column_length: Option<f64>,
     /// Settling time (s) before t = 0: the start lattice is run at rest with its velocities
     /// damped, then the clock and the velocities are reset, so the run starts from the discrete
-    /// equilibrium instead of the square lattice. 0 (default) = start from the lattice.
-    pub settle: f64,
+    /// equilibrium instead of the square lattice (`crate::start`). Not given: the equilibrium
+    /// start of [`DEFAULT_SETTLE`] s when the liquid fills the tank length, none for a dam-break
+    /// column (it would collapse); 0 = start from the square lattice.
+    pub settle: Option<f64>,
+}
+
+impl Initial {
+    /// The settling time this initial condition asks for (s) with the pressure scheme
+    /// `pressure`, the default resolved.
+    pub fn settle_time(&self, pressure: PressureScheme) -> f64 {
+        match (self.settle, self.column_length, pressure) {
+            (Some(t), _, _) => t,
+            (None, None, PressureScheme::Explicit) => DEFAULT_SETTLE,
+            (None, None, PressureScheme::Converged) => DEFAULT_SETTLE_CONVERGED,
+            (None, Some(_), _) => 0.0,
+        }
+    }
 }
 
 /// A complete scene. All sections are optional in TOML.
@@ -408,7 +488,7 @@ impl fmt::Display for SceneErrors {
 
 impl std::error::Error for SceneErrors {}
 
-/// A named accuracy/cost preset: particle spacing and time step.
+/// A named accuracy/cost preset: particle spacing, time step and pressure scheme.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Preset {
     /// Preset name.
@@ -417,26 +497,61 @@ pub struct Preset {
     pub dp: f64,
     /// Time step (s).
     pub dt: f64,
+    /// Pressure step.
+    pub pressure: PressureScheme,
+    /// CFL number of the time-step guard, when the preset sets it (else `numerics.cfl`).
+    pub cfl: Option<f64>,
+    /// Intermediate density source (D6), when the preset sets it (else `numerics.density`).
+    pub density: Option<DensityOption>,
 }
 
-/// The named presets (DESIGN §7). Their measured cost and error are in `docs/accuracy-cost.md`.
-pub const PRESETS: [Preset; 3] = [
+/// The named presets (DESIGN §7). Their measured cost and error are in `docs/accuracy-cost.md`;
+/// `accurate` is the converged pressure scheme (`crate::ppe`) at the standard dp and a 4x step.
+pub const PRESETS: [Preset; 4] = [
     Preset {
         name: "draft",
         dp: 0.010,
         dt: 1.0e-3,
+        pressure: PressureScheme::Explicit,
+        cfl: None,
+        density: None,
     },
     Preset {
         name: "standard",
         dp: 0.007,
         dt: 5.0e-4,
+        pressure: PressureScheme::Explicit,
+        cfl: None,
+        density: None,
     },
     Preset {
         name: "fine",
         dp: 0.005,
         dt: 5.0e-4,
+        pressure: PressureScheme::Explicit,
+        cfl: None,
+        density: None,
+    },
+    Preset {
+        name: "accurate",
+        dp: 0.007,
+        dt: 2.0e-3,
+        pressure: PressureScheme::Converged,
+        cfl: Some(ACCURATE_CFL),
+        density: Some(DensityOption::Summation),
     },
 ];
+
+/// CFL number of the `accurate` preset's time-step guard: the converged projection holds a
+/// resonant T3 run (X0/L = 0.01, 20 s) at dt = 4 ms (measured), so its 2 ms step is guarded at
+/// 2.5 times the explicit scheme's 0.1. The preset also takes the summation density (D6): with the
+/// continuity density the 2 ms step lets the held-tilt surface rise by 2–5 % of the tilt.
+pub const ACCURATE_CFL: f64 = 0.25;
+
+/// The preset names, for messages.
+fn preset_names() -> String {
+    PRESETS.map(|p| p.name).join(", ")
+}
 
 /// Look a preset up by name.
 pub fn preset(name: &str) -> Option<Preset> {
@@ -488,7 +603,7 @@ impl Scene {
         }
     }
 
-    /// Apply `numerics.preset` (if any) to dp and dt.
+    /// Apply `numerics.preset` (if any) to dp, dt and the pressure scheme.
     pub fn resolved(&self) -> Result<Scene, SceneErrors> {
         let mut s = self.clone();
         if let Some(name) = &self.numerics.preset {
@@ -496,11 +611,18 @@ impl Scene {
                 Some(p) => {
                     s.numerics.dp = p.dp;
                     s.numerics.dt = p.dt;
+                    s.numerics.pressure = p.pressure;
+                    if let Some(cfl) = p.cfl {
+                        s.numerics.cfl = cfl;
+                    }
+                    if let Some(density) = p.density {
+                        s.numerics.density = density;
+                    }
                 }
                 None => {
                     return Err(SceneErrors(vec![SceneProblem {
                         field: "numerics.preset".into(),
-                        reason: format!("unknown preset '{name}' (known: draft, standard, fine)"),
+                        reason: format!("unknown preset '{name}' (known: {})", preset_names()),
                     }]))
                 }
             }
@@ -616,7 +738,7 @@ impl Scene {
                 ),
             );
         }
-        let settle = self.initial.settle;
+        let settle = self.initial.settle_time(n.pressure);
         if settle.is_finite() && settle > 0.0 {
             let work = (settle / n.dt).round() * d.n_fluid();
             if work > bounds::SETTLE_PARTICLE_STEPS {
@@ -625,11 +747,17 @@ impl Scene {
                     format!(
                         "settling {settle} s at dt = {} s is {:.0} steps of {} fluid particles = \
                          {work:.3e} particle steps, more than the bound of {:.0e} (minutes of \
-                         initialisation): settle for less time or at a coarser dp",
+                         initialisation){}: settle for less time or at a coarser dp",
                         n.dt,
                         (settle / n.dt).round(),
                         d.n_fluid(),
-                        bounds::SETTLE_PARTICLE_STEPS
+                        bounds::SETTLE_PARTICLE_STEPS,
+                        if self.initial.settle.is_none() {
+                            " (the default equilibrium start; initial.settle = 0 starts from \
+                             the lattice)"
+                        } else {
+                            ""
+                        }
                     ),
                 );
             }
@@ -678,7 +806,7 @@ impl Scene {
             if preset(name).is_none() {
                 bad(
                     "numerics.preset",
-                    format!("unknown preset '{name}' (known: draft, standard, fine)"),
+                    format!("unknown preset '{name}' (known: {})", preset_names()),
                 );
             }
         }
@@ -771,6 +899,34 @@ impl Scene {
             bad(
                 "numerics.free_surface",
                 format!("must be in (0, 1), got {}", n.free_surface),
+            );
+        }
+        let cv = &n.converged;
+        if !(cv.tolerance.is_finite() && cv.tolerance > 0.0 && cv.tolerance < 1.0) {
+            bad(
+                "numerics.converged.tolerance",
+                format!("must be in (0, 1), got {}", cv.tolerance),
+            );
+        }
+        if !(1..=MAX_PPE_ITERATIONS).contains(&cv.max_iterations) {
+            bad(
+                "numerics.converged.max_iterations",
+                format!(
+                    "must be in [1, {MAX_PPE_ITERATIONS}], got {}",
+                    cv.max_iterations
+                ),
+            );
+        }
+        if !(cv.shifting.is_finite() && (0.0..=MAX_SHIFTING).contains(&cv.shifting)) {
+            bad(
+                "numerics.converged.shifting",
+                format!("must be in [0, {MAX_SHIFTING}], got {}", cv.shifting),
+            );
+        }
+        if !(cv.density_blend.is_finite() && (0.0..=1.0).contains(&cv.density_blend)) {
+            bad(
+                "numerics.converged.density_blend",
+                format!("must be in [0, 1], got {}", cv.density_blend),
             );
         }
         let h = self.smoothing_length();
@@ -877,7 +1033,7 @@ impl Scene {
                 );
             }
         }
-        let settle = self.initial.settle;
+        let settle = self.initial.settle_time(self.numerics.pressure);
         if !(settle.is_finite() && (0.0..=MAX_SETTLE).contains(&settle)) {
             bad(
                 "initial.settle",
@@ -1039,7 +1195,7 @@ mod tests {
             ..Screen::default()
         });
         s.probes.x.push(2.0);
-        s.initial.settle = f64::NAN;
+        s.initial.settle = Some(f64::NAN);
         let e = s.validate().unwrap_err();
         let fields: Vec<_> = e.0.iter().map(|p| p.field.as_str()).collect();
         for f in [
@@ -1061,6 +1217,35 @@ mod tests {
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("too coarse"), "{e}");
         assert!(e.contains("numerics.dt"), "{e}");
+    }
+
+    #[test]
+    fn accurate_preset_selects_the_converged_scheme() {
+        let mut s = Scene::t3_with_screens();
+        s.numerics.preset = Some("accurate".into());
+        let r = s.resolved().unwrap();
+        assert_eq!(r.numerics.pressure, PressureScheme::Converged);
+        assert_eq!((r.numerics.dp, r.numerics.dt), (0.007, 2.0e-3));
+        assert_eq!(r.numerics.cfl, ACCURATE_CFL);
+        assert_eq!(r.numerics.density, DensityOption::Summation);
+        r.validate().unwrap();
+        s.numerics.preset = Some("precise".into());
+        let e = s.resolved().unwrap_err().to_string();
+        assert!(e.contains("draft, standard, fine, accurate"), "{e}");
+    }
+
+    #[test]
+    fn settle_default_is_the_equilibrium_start_except_for_a_column() {
+        let mut i = Initial::default();
+        assert_eq!(i.settle_time(PressureScheme::Explicit), DEFAULT_SETTLE);
+        assert_eq!(
+            i.settle_time(PressureScheme::Converged),
+            DEFAULT_SETTLE_CONVERGED
+        );
+        i.column_length = Some(0.1);
+        assert_eq!(i.settle_time(PressureScheme::Converged), 0.0);
+        i.settle = Some(2.0);
+        assert_eq!(i.settle_time(PressureScheme::Explicit), 2.0);
     }
 
     #[test]
