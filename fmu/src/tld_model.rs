@@ -172,7 +172,13 @@ impl Model for TldModel {
     /// Checks the cost, then advances the solver on its own grid of internal steps dt
     /// (`Solver::advance`, docs/fmu.md "Communication step size"): the outputs change only when
     /// an internal step completes.
-    fn do_step(&mut self, _t: f64, h: f64, values: &mut Values) -> Result<(), StepFailure> {
+    fn do_step(
+        &mut self,
+        _t: f64,
+        h: f64,
+        values: &mut Values,
+        log: &Logger,
+    ) -> Result<(), StepFailure> {
         let (ax, az) = (values.real(AX), values.real(AZ));
         let solver = &mut self.solver;
         let (steps, bound) = (solver.steps_for(h), max_steps_per_do_step(solver.n_fluid()));
@@ -199,6 +205,9 @@ impl Model for TldModel {
         });
         match stepped {
             Ok((completed, eta)) => {
+                if let Some(note) = self.solver.take_thread_note() {
+                    log.event(&note);
+                }
                 // a doStep ending inside the pending internal step leaves the outputs as they were
                 if completed > 0 {
                     self.outputs_dirty = [true; 3];

@@ -27,6 +27,7 @@ mod solver;
 mod start;
 mod state;
 
+pub use blocks::ThreadPolicy;
 pub use clock::GRID_TOLERANCE;
 pub use memory::OutOfMemory;
 pub use ppe::PpeStats;

@@ -65,8 +65,15 @@ pub trait Model: Sized {
     fn update_outputs(&mut self, requested: &[usize], values: &mut Values);
 
     /// Advance from the communication point `t` by `h` with the inputs in `values` (the shell
-    /// checked `t`, `h` and the inputs); the model may store outputs in `values`.
-    fn do_step(&mut self, t: f64, h: f64, values: &mut Values) -> Result<(), StepFailure>;
+    /// checked `t`, `h` and the inputs); the model may store outputs in `values` and log events
+    /// of the step (e.g. a change of its thread choice) through `log`.
+    fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        values: &mut Values,
+        log: &Logger,
+    ) -> Result<(), StepFailure>;
 
     /// A fingerprint of the parameters the model was built from: a saved state restores only
     /// into a model with the same.
@@ -380,7 +387,7 @@ impl<M: Model> Instance<M> {
             }
         }
         let model = self.model.as_mut().ok_or("no model (internal error)")?;
-        match model.do_step(t, h, &mut self.values) {
+        match model.do_step(t, h, &mut self.values, &self.log) {
             Ok(()) => {
                 self.time = t + h;
                 Ok(())
