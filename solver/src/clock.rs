@@ -16,7 +16,7 @@
 //!
 //! [`Solver::advance`]: crate::Solver::advance
 
-use crate::solver::BaseAccel;
+use crate::tank::BaseAccel;
 
 /// A communication point within this fraction of dt of a grid time counts as that grid time
 /// (absorbs the rounding of `t + h` sums: a caller stepping on multiples of dt completes

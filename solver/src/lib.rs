@@ -1,9 +1,17 @@
 //! # tld-solver — explicit ISPH model of a sloshing rectangular tuned liquid damper
 //!
 //! A 2-D explicit incompressible SPH (ISPH) model of a rectangular tank with damping screens,
-//! simulated in the tank frame with the base acceleration as a body force (DESIGN §3, D1–D15).
-//! The step is assembled once from the [`Scene`]'s effects (DESIGN §4): no screens → no screen
-//! stage, open top → no lid particles, nu = 0 → no viscous pass, probes evaluated only when asked.
+//! simulated in the tank frame with the base acceleration as a body force; docs/model.md gives
+//! the formulation (D1–D15) and what the code adds to it.
+//!
+//! The crate's house: [`Solver`] (module `solver`) owns the particles (module `fluid`: the
+//! fluid's state, the wall particles, a step's scratch), the numerical parameters (`params`),
+//! the neighbour lists (`neighbours`) and the effects of its scene — screens (`screens`),
+//! containment (`containment`), probes (`probes`) — and runs the passes of a step (`step`) on
+//! the step grid of `clock`. [`SolverState`] (module `state`) is a snapshot of the dynamic
+//! state and its byte format. The step is assembled from the [`Scene`]'s effects: no screens →
+//! no screen stage, open top → no lid particles, nu = 0 → no viscous term, no buffer zone or
+//! reflection → passes compiled without them, probes evaluated only when asked.
 //!
 //! ```no_run
 //! use tld_solver::{Scene, Solver, BaseAccel};
@@ -16,19 +24,25 @@
 #![warn(missing_docs)]
 mod blocks;
 pub mod clock;
+mod containment;
+mod fluid;
 pub mod kernel;
 mod lattice;
 mod memory;
 mod neighbours;
+mod params;
+mod probes;
 pub mod scene;
+mod screens;
 mod solver;
 mod state;
+mod step;
+mod tank;
 
 pub use clock::GRID_TOLERANCE;
 pub use memory::OutOfMemory;
 pub use scene::{bounds, Domain};
 pub use scene::{DensityOption, ForceMethod, Initial, Scene, SceneErrors, SceneProblem, Screen};
-pub use solver::{
-    BaseAccel, Force, Solver, StepError, BYTES_PER_FLUID, BYTES_PER_WALL, MAX_REFINEMENTS,
-};
+pub use solver::{Solver, StepError, BYTES_PER_FLUID, BYTES_PER_WALL, MAX_REFINEMENTS};
 pub use state::SolverState;
+pub use tank::{BaseAccel, Force};

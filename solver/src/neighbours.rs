@@ -91,19 +91,20 @@ pub(crate) struct Nb {
 }
 
 impl Nb {
-    /// W(r_ij).
+    /// Kernel value W(r_ij) (1/m2).
     #[inline]
-    pub fn w(&self) -> f64 {
+    pub fn kernel(&self) -> f64 {
         self.w as f64
     }
-    /// (1/r) dW/dr, so grad_i W_ij = x_ij * f.
+    /// Gradient factor (1/r) dW/dr (1/m4), so grad_i W_ij = x_ij times it.
     #[inline]
-    pub fn f(&self) -> f64 {
+    pub fn grad_factor(&self) -> f64 {
         self.f as f64
     }
-    /// Laplacian geometry factor -x_ij . grad_i W_ij / (r^2 + eta^2) > 0 (D4, D8).
+    /// Laplacian factor -x_ij . grad_i W_ij / (r^2 + eta^2) > 0 (1/m4), the pair weight of the
+    /// viscous term and the PPE (docs/model.md#d4-laplacian-and-viscosity).
     #[inline]
-    pub fn c(&self) -> f64 {
+    pub fn laplacian_factor(&self) -> f64 {
         self.c as f64
     }
 }

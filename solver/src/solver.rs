@@ -1,47 +1,25 @@
-//! The explicit ISPH time step (D5–D11, D13, D15) and its outputs (D14, containment).
-//!
-//! Order of one step of size dt with base acceleration a = (ax, az):
-//! 1. screens (D12, only when the scene has screens): ghost velocities and drag, reaction on the fluid;
-//! 2. prediction (D5): `u* = u + dt (nu lap u + g - a + f_screen/m)`, `x* = x + dt u*`;
-//!    the viscous sum reuses the previous step's neighbour list (built at x*_{n-1}, which differs
-//!    from x^n by O(dt^2 |du/dt|)); free-slip walls take no viscous pairs (Adami 2012);
-//! 3. neighbour lists at x* (cell lists, W and grad W computed once);
-//! 4. walls (D11): free-slip dummy velocity from u* (support q <= q_b, D15) and Adami pressure from P^n;
-//! 5. one fused fluid pass: free-surface density (D9), divergence of u* (D6), intermediate density
-//!    (D6, summation or continuity), blended PPE source (D7) and one explicit Jacobi update (D8);
-//! 6. wall pressure from P^{n+1} (D11);
-//! 7. correction (D10) with the symmetric pressure gradient (D3); wall pair forces (D13);
-//! 8. positions `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, reflection (D15), momentum force (D13), guard.
+//! The explicit ISPH solver of a scene: its particles ([`crate::fluid`]), neighbour lists and
+//! effects ([`crate::screens`], [`crate::containment`], [`crate::probes`]), the step grid of
+//! [`Solver::advance`] with its refinement at the time-step limit, and the step assembled from
+//! the passes of [`crate::step`] (docs/model.md#one-time-step).
 
-use crate::blocks;
 use crate::clock::StepClock;
-use crate::kernel::Wendland;
+use crate::containment::Containment;
+use crate::fluid::{FluidState, StepScratch, WallParticles};
 use crate::lattice::Lattice;
 use crate::memory::{self, OutOfMemory};
-use crate::neighbours::{at, BuildError, Neighbours};
-use crate::scene::{DensityOption, Domain, ForceMethod, Scene, SceneErrors, SceneProblem};
+use crate::neighbours::{BuildError, Neighbours};
+use crate::params::Parameters;
+use crate::scene::{ForceMethod, Scene, SceneErrors, SceneProblem};
+use crate::screens::Screens;
+use crate::state::SolverState;
+use crate::step::{self, BodyForce};
+use crate::tank::{BaseAccel, Force, TankForces};
 use rayon::prelude::*;
 use std::fmt;
 
-/// Absolute acceleration of the tank (m/s2): ax along L, az up (gravity excluded).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct BaseAccel {
-    /// Horizontal acceleration (m/s2).
-    pub ax: f64,
-    /// Vertical acceleration (m/s2), up positive.
-    pub az: f64,
-}
-
-/// Force of the liquid on the tank (N), already multiplied by the breadth b.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Force {
-    /// Horizontal component (N).
-    pub fx: f64,
-    /// Vertical component (N), up positive: -rho g h L b at rest.
-    pub fz: f64,
-}
-
-/// Why a step failed: bad input, numerical blow-up or a time-step limit violation (DESIGN §3).
+/// Why a step failed: bad input, numerical blow-up or a time-step limit violation
+/// (docs/model.md#time-step).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepError {
     /// Simulated time at the start of the failed step (s).
@@ -75,185 +53,40 @@ impl fmt::Display for StepError {
 
 impl std::error::Error for StepError {}
 
-/// The summation-density term of the PPE (D6 option `summation`) acts only on particles whose
-/// kernel-summation density is at least this fraction of the full-lattice value: near the free
-/// surface the kernel is truncated and the density deficit is geometric, not a volume error.
-/// Measured (T3, at rest): applying it there drives a pseudo-acoustic breathing mode (Fz ±30 %).
-pub const INTERIOR_DENSITY: f64 = 0.97;
-
-/// Bound on the relative density error fed to the PPE blend (D7); keeps the density-invariant
-/// term a slow drift correction (measured: at rest T3 settles after a one-off surface
-/// relaxation of ~0.5 dp, where the continuity option keeps rising ~2 mm/s).
-pub const DRIFT_CAP: f64 = 0.005;
-
-/// Fixed parameters of a built solver.
-#[derive(Clone, Debug)]
-pub(crate) struct Config {
-    pub rho0: f64,
-    pub nu: f64,
-    pub g: f64,
-    pub dt_max: f64,
-    pub m: f64,
-    pub h: f64,
-    pub kernel: Wendland,
-    pub eta2: f64,
-    pub alpha: f64,
-    pub rho_fs: f64,
-    pub density: DensityOption,
-    pub lattice_sum: f64,
-    pub cfl: f64,
-    pub length: f64,
-    pub height: f64,
-    pub depth: f64,
-    pub breadth: f64,
-    pub ceiling: bool,
-    pub reflection: bool,
-    pub buffer_zone: bool,
-    pub q_wall: f64,
-    pub force_method: ForceMethod,
-    pub drift_cap: f64,
-    pub interior_rho: f64,
-    /// Distance beyond the tank walls (m) past which a fluid particle is lost (D15): the wall
-    /// layers plus one kernel support, so it no longer interacts with anything.
-    pub lost_margin: f64,
-    /// Where fluid particles may be (`Scene::domain`): a particle outside ends the step.
-    pub domain: Domain,
-}
-
-/// Screen stage (D12): ghost particles at fixed x over the tank height.
-#[derive(Clone, Debug)]
-pub(crate) struct Screens {
-    pub kernel: Wendland,
-    pub shepard: bool,
-    /// Screen positions (m), loss, added-mass coefficients and areas.
-    pub x: Vec<f64>,
-    pub cl: Vec<f64>,
-    pub cm: Vec<f64>,
-    pub area: Vec<f64>,
-    /// Ghost spacing (m) and count per screen.
-    pub dzg: f64,
-    pub ng: usize,
-    /// Ghost velocities of the previous step (state, for a_s = dU/dt).
-    pub u_prev: Vec<f64>,
-    pub have_prev: bool,
-    /// Per-screen force on the tank (N/m) of the last step.
-    pub force: Vec<f64>,
-    /// Per-screen scratch (the screens are processed in parallel).
-    work: Vec<ScreenWork>,
-}
-
-impl Screens {
-    /// The screen stage of a scene with screens, its scratch sized for the particles near each
-    /// screen at rest with room for twice as many (it grows, fallibly, beyond).
-    fn new(scene: &Scene, lat: &Lattice, h: f64) -> Result<Screens, OutOfMemory> {
-        let what = "the screens";
-        let hs = scene.screen_options.h_factor * h;
-        let kernel = Wendland::new(hs);
-        let reach = kernel.support();
-        let ng = ((scene.tank.height / lat.dz) - 1e-9).ceil() as usize;
-        let ns = scene.screens.len();
-        let rows = (scene.tank.depth / lat.dz).round();
-        let band = (2.0 * (2.0 * reach / lat.dx + 2.0) * rows).min(lat.fluid.len() as f64) as usize;
-        let per_particle = (2.0 * reach / lat.dz) as usize + 2;
-        let mut work = Vec::with_capacity(ns);
-        for _ in 0..ns {
-            work.push(ScreenWork {
-                u: memory::filled(ng, 0.0, what)?,
-                sw: memory::filled(ng, 0.0, what)?,
-                svw: memory::filled(ng, 0.0, what)?,
-                fg: memory::filled(ng, 0.0, what)?,
-                band: memory::with_capacity(band, what)?,
-                range: memory::with_capacity(band, what)?,
-                fi: memory::with_capacity(band, what)?,
-                wcache: memory::with_capacity(band * per_particle, what)?,
-            });
-        }
-        Ok(Screens {
-            kernel,
-            shepard: scene.screen_options.shepard,
-            x: scene
-                .screens
-                .iter()
-                .map(|s| s.x * scene.tank.length)
-                .collect(),
-            cl: scene.screens.iter().map(|s| s.cl).collect(),
-            cm: scene.screens.iter().map(|s| s.cm).collect(),
-            area: scene.screens.iter().map(|s| s.area).collect(),
-            dzg: lat.dz,
-            ng,
-            u_prev: memory::filled(ns * ng, 0.0, what)?,
-            have_prev: false,
-            force: memory::filled(ns, 0.0, what)?,
-            work,
-        })
-    }
-}
-
-/// Scratch of one screen's stage (no allocation once sized).
-#[derive(Clone, Debug)]
-struct ScreenWork {
-    /// Per-ghost scratch: velocity, kernel sums, and the reaction per unit kernel weight
-    /// -F_g / sum_f W_gf (F_g the ghost's force per unit breadth, N/m).
-    u: Vec<f64>,
-    sw: Vec<f64>,
-    svw: Vec<f64>,
-    fg: Vec<f64>,
-    /// Fluid particles within the band of the screen.
-    band: Vec<u32>,
-    /// Ghosts lo..hi within the screen kernel's reach of each band particle.
-    range: Vec<(u32, u32)>,
-    /// Reaction acceleration times m of each band particle (applied in screen order).
-    fi: Vec<f64>,
-    /// Kernel weights of (band particle, ghost) pairs.
-    wcache: Vec<f64>,
-}
-
 /// The explicit ISPH TLD solver: particles, neighbour lists and the effects of its scene.
 pub struct Solver {
-    pub(crate) cfg: Config,
-    pub(crate) screens: Option<Screens>,
-    probes: Vec<f64>,
-    // fluid state
-    pub(crate) x: Vec<f64>,
-    pub(crate) z: Vec<f64>,
-    pub(crate) u: Vec<f64>,
-    pub(crate) w: Vec<f64>,
-    pub(crate) p: Vec<f64>,
-    /// Intermediate positions of the last step: the neighbour lists were built there.
-    pub(crate) xs: Vec<f64>,
-    pub(crate) zs: Vec<f64>,
-    pub(crate) time: f64,
-    pub(crate) steps: u64,
-    pub(crate) force_momentum: Force,
-    pub(crate) force_walls: Force,
-    pub(crate) reflections: u64,
-    pub(crate) refinements: u64,
-    /// Position on the step grid of `advance` and its pending partial step (state).
-    pub(crate) clock: StepClock,
-    /// Reused snapshot of the state at the start of `advance` (step refinement).
-    snapshot: Option<crate::state::SolverState>,
-    // scratch
-    /// [x*, z*, u*, w*] of the step's fluid particles, packed so that a pass reads a neighbour's
-    /// intermediate state in one load (written by the prediction, D5).
-    star: Vec<[f64; 4]>,
-    us: Vec<f64>,
-    ws: Vec<f64>,
-    p_new: Vec<f64>,
-    rho_num: Vec<f64>,
-    ax_extra: Vec<f64>,
-    fwx: Vec<f64>,
-    fwz: Vec<f64>,
-    // walls
-    wx: Vec<f64>,
-    wz: Vec<f64>,
-    wnx: Vec<f64>,
-    wnz: Vec<f64>,
-    wp: Vec<f64>,
-    wu: Vec<f64>,
-    ww: Vec<f64>,
-    wsum: Vec<f64>,
-    wbody: Vec<f64>,
+    /// Numerical and physical parameters.
+    params: Parameters,
+    /// The fluid particles at the current time level.
+    fluid: FluidState,
+    /// The wall particles.
+    walls: WallParticles,
+    /// Per-particle scratch of a step.
+    scratch: StepScratch,
+    /// Neighbour lists of the last step (built at the predicted positions).
     nl: Neighbours,
+    /// The screens (None without screens: no screen stage).
+    screens: Option<Screens>,
+    /// Containment: reflection, lid, lost particles.
+    containment: Containment,
+    /// Buffer zone of the correction (scene `containment.buffer_zone`).
+    buffer_zone: bool,
+    /// Probe positions (m).
+    probes: Vec<f64>,
+    /// The tank forces of the last step.
+    forces: TankForces,
+    /// Simulated time (s): the end of the last completed internal step.
+    time: f64,
+    /// Internal steps taken.
+    steps: u64,
+    /// Particle reflections so far.
+    reflections: u64,
+    /// Refinement events of [`Solver::advance`].
+    refinements: u64,
+    /// Position on the step grid of `advance` and its pending partial step (state).
+    clock: StepClock,
+    /// Reused snapshot of the state at the start of `advance` (step refinement).
+    snapshot: Option<SolverState>,
 }
 
 impl Solver {
@@ -288,9 +121,10 @@ impl Solver {
             }]),
         };
         let mut s = Solver::allocate(&scene).map_err(built)?;
-        s.set_forces_at_rest();
-        let xc = memory::copy(&s.x, "the fluid particles").map_err(out_of_memory)?;
-        let zc = memory::copy(&s.z, "the fluid particles").map_err(out_of_memory)?;
+        s.forces = s.forces_at_rest();
+        let what = "the fluid particles";
+        let xc = memory::copy(&s.fluid.x, what).map_err(out_of_memory)?;
+        let zc = memory::copy(&s.fluid.z, what).map_err(out_of_memory)?;
         s.rebuild_neighbours(&xc, &zc).map_err(built)?;
         if scene.initial.settle > 0.0 {
             s.settle(scene.initial.settle).map_err(|e| {
@@ -307,98 +141,40 @@ impl Solver {
     /// lists not built yet).
     fn allocate(scene: &Scene) -> Result<Solver, BuildError> {
         let lat = Lattice::new(scene)?;
-        let n = &scene.numerics;
-        let h = n.h_dp * n.dp;
-        let kernel = Wendland::new(h);
-        let rho0 = scene.liquid.rho;
-        let domain = scene.domain();
-        let cfg = Config {
-            rho0,
-            nu: scene.liquid.nu,
-            g: scene.liquid.g,
-            dt_max: n.dt,
-            m: rho0 * lat.dx * lat.dz,
-            h,
-            kernel,
-            eta2: (n.eta_h * h).powi(2),
-            alpha: n.alpha,
-            rho_fs: n.free_surface * rho0,
-            density: n.density,
-            lattice_sum: kernel.lattice_sum(n.dp),
-            cfl: n.cfl,
-            length: scene.tank.length,
-            height: scene.tank.height,
-            depth: scene.tank.depth,
-            breadth: scene.tank.breadth,
-            ceiling: scene.tank.ceiling,
-            reflection: scene.containment.reflection,
-            buffer_zone: scene.containment.buffer_zone,
-            q_wall: scene.containment.wall_velocity_q,
-            force_method: n.force,
-            interior_rho: INTERIOR_DENSITY * kernel.lattice_sum(n.dp) * rho0,
-            drift_cap: DRIFT_CAP,
-            lost_margin: scene.walls.layers as f64 * n.dp + kernel.support(),
-            domain,
-        };
-        let nf = lat.fluid.len();
-        let nw = lat.wall.len();
-        let fluid = "the fluid particles";
-        let walls = "the wall particles";
-        let x = memory::collect(lat.fluid.iter().map(|p| p[0]), fluid)?;
-        let z = memory::collect(lat.fluid.iter().map(|p| p[1]), fluid)?;
-        let p = memory::collect(z.iter().map(|&z| rho0 * cfg.g * (cfg.depth - z)), fluid)?;
-        let wx = memory::collect(lat.wall.iter().map(|p| p[0]), walls)?;
-        let wz = memory::collect(lat.wall.iter().map(|p| p[1]), walls)?;
-        let screens = if scene.screens.is_empty() {
-            None
-        } else {
-            Some(Screens::new(scene, &lat, h)?)
-        };
+        let params = Parameters::new(scene, &lat);
+        let (rho0, g) = (params.rest_density, params.gravity);
+        let fluid = FluidState::at_rest(&lat, rho0, g, params.still_depth)?;
+        let walls = WallParticles::new(&lat)?;
+        let screens = Screens::of(scene, &lat, params.smoothing_length)?;
         // the walls lie inside the domain by construction (`Scene::domain`)
-        let nl = Neighbours::new(nf, (&wx, &wz), &kernel, &domain)?;
-        let zeros = |n: usize, what| memory::filled(n, 0.0, what);
+        let nl = Neighbours::new(
+            fluid.len(),
+            (&walls.x, &walls.z),
+            &params.kernel,
+            &params.domain,
+        )?;
         let mut s = Solver {
             screens,
+            containment: Containment::new(scene, params.kernel.support()),
+            buffer_zone: scene.containment.buffer_zone,
             probes: scene
                 .probes
                 .x
                 .iter()
                 .map(|f| f * scene.tank.length)
                 .collect(),
-            xs: memory::copy(&x, fluid)?,
-            zs: memory::copy(&z, fluid)?,
-            u: zeros(nf, fluid)?,
-            w: zeros(nf, fluid)?,
-            p,
-            x,
-            z,
+            scratch: StepScratch::new(fluid.len())?,
+            fluid,
+            walls,
+            nl,
+            forces: TankForces::default(),
             time: 0.0,
             steps: 0,
-            force_momentum: Force::default(),
-            force_walls: Force::default(),
             reflections: 0,
             refinements: 0,
             clock: StepClock::default(),
             snapshot: None,
-            star: memory::filled(nf, [0.0; 4], fluid)?,
-            us: zeros(nf, fluid)?,
-            ws: zeros(nf, fluid)?,
-            p_new: zeros(nf, fluid)?,
-            rho_num: zeros(nf, fluid)?,
-            ax_extra: zeros(nf, fluid)?,
-            fwx: zeros(nf, fluid)?,
-            fwz: zeros(nf, fluid)?,
-            wnx: memory::collect(lat.normal.iter().map(|n| n[0]), walls)?,
-            wnz: memory::collect(lat.normal.iter().map(|n| n[1]), walls)?,
-            wp: zeros(nw, walls)?,
-            wu: zeros(nw, walls)?,
-            ww: zeros(nw, walls)?,
-            wsum: zeros(nw, walls)?,
-            wbody: zeros(nw, walls)?,
-            wx,
-            wz,
-            nl,
-            cfg,
+            params,
         };
         // the snapshot of `advance`'s step refinement, allocated now rather than at the first step
         s.snapshot = Some(s.try_state()?);
@@ -410,68 +186,59 @@ impl Solver {
     /// velocities and the counters, keeping the settled positions and pressures. The surface row
     /// and the near-wall columns relax by up to ~2 dp from the square lattice in the first
     /// seconds (docs/investigations/v1-max-drift.md); a settled start begins at the discrete
-    /// equilibrium instead.
+    /// equilibrium instead (docs/model.md#settled-start-initialsettle).
     fn settle(&mut self, duration: f64) -> Result<(), StepError> {
-        let dt = self.cfg.dt_max;
+        let dt = self.params.time_step;
         let keep = (-dt / SETTLE_DAMPING).exp();
         for _ in 0..(duration / dt).round() as u64 {
             self.step(dt, BaseAccel::default())?;
-            self.u
+            self.fluid
+                .u
                 .iter_mut()
-                .chain(self.w.iter_mut())
+                .chain(self.fluid.w.iter_mut())
                 .for_each(|v| *v *= keep);
         }
-        self.u.fill(0.0);
-        self.w.fill(0.0);
+        self.fluid.u.fill(0.0);
+        self.fluid.w.fill(0.0);
         self.time = 0.0;
         self.clock = StepClock::default();
         self.steps = 0;
         self.refinements = 0;
         self.reflections = 0;
         if let Some(sc) = self.screens.as_mut() {
-            sc.have_prev = false;
-            sc.u_prev.fill(0.0);
-            sc.force.fill(0.0);
+            sc.reset();
         }
-        self.set_forces_at_rest();
+        self.forces = self.forces_at_rest();
         Ok(())
     }
 
-    /// Both D13 force estimates of the liquid at rest: Fx = 0, Fz = −(liquid weight) (DESIGN §2).
-    fn set_forces_at_rest(&mut self) {
-        let weight = -self.total_mass() * self.cfg.g * self.cfg.breadth;
-        self.force_momentum = Force {
-            fx: 0.0,
-            fz: weight,
-        };
-        self.force_walls = self.force_momentum;
+    /// Both tank-force estimates of the liquid at rest: Fx = 0, Fz = −(liquid weight)
+    /// (docs/model.md#d13-tank-force).
+    fn forces_at_rest(&self) -> TankForces {
+        TankForces::at_rest(self.total_mass() * self.params.gravity * self.params.breadth)
     }
 
-    /// Candidate-list build positions (state: a restore rebuilds identical lists from them).
-    pub(crate) fn nl_candidate_positions(&self) -> (&[f64], &[f64]) {
-        self.nl.candidate_positions()
-    }
-
-    /// Rebuild the candidate lists at (xc, zc) and the neighbour lists at the stored intermediate
+    /// Rebuild the candidate lists at (xc, zc) and the neighbour lists at the stored predicted
     /// positions (after a state restore).
-    pub(crate) fn rebuild_neighbours(&mut self, xc: &[f64], zc: &[f64]) -> Result<(), BuildError> {
+    fn rebuild_neighbours(&mut self, xc: &[f64], zc: &[f64]) -> Result<(), BuildError> {
+        let k = &self.params.kernel;
         self.nl
-            .rebuild_candidates(xc, zc, &self.wx, &self.wz, &self.cfg.kernel)?;
+            .rebuild_candidates(xc, zc, &self.walls.x, &self.walls.z, k)?;
         self.refresh_neighbours()?;
         self.nl.compact_all();
         Ok(())
     }
 
-    /// Neighbour lists and pair quantities at the intermediate positions x* (candidate lists
+    /// Neighbour lists and pair quantities at the predicted positions x* (candidate lists
     /// rebuilt only when a particle moved more than half the skin).
     fn refresh_neighbours(&mut self) -> Result<(), BuildError> {
         self.nl.build(
-            &self.xs,
-            &self.zs,
-            &self.wx,
-            &self.wz,
-            &self.cfg.kernel,
-            self.cfg.eta2,
+            &self.fluid.predicted_x,
+            &self.fluid.predicted_z,
+            &self.walls.x,
+            &self.walls.z,
+            &self.params.kernel,
+            self.params.laplacian_eta2,
         )
     }
 
@@ -487,90 +254,92 @@ impl Solver {
 
     /// Internal time step bound dt (s).
     pub fn dt(&self) -> f64 {
-        self.cfg.dt_max
+        self.params.time_step
     }
 
     /// Number of fluid particles.
     pub fn n_fluid(&self) -> usize {
-        self.x.len()
+        self.fluid.len()
     }
 
     /// Number of wall (dummy) particles, lid included.
     pub fn n_wall(&self) -> usize {
-        self.wx.len()
+        self.walls.len()
     }
 
     /// Number of screen ghost particles (0 without screens).
     pub fn n_screen(&self) -> usize {
-        self.screens.as_ref().map_or(0, |s| s.x.len() * s.ng)
+        self.screens.as_ref().map_or(0, Screens::n_ghosts)
     }
 
     /// Mass of one fluid particle per unit breadth (kg/m).
     pub fn particle_mass(&self) -> f64 {
-        self.cfg.m
+        self.params.particle_mass
     }
 
     /// Smoothing length h (m).
     pub fn smoothing_length(&self) -> f64 {
-        self.cfg.h
+        self.params.smoothing_length
     }
 
     /// Total liquid mass per unit breadth (kg/m).
     pub fn total_mass(&self) -> f64 {
-        self.cfg.m * self.x.len() as f64
+        self.params.particle_mass * self.fluid.len() as f64
     }
 
     /// Liquid mass m_w = rho L h b (kg).
     pub fn liquid_mass(&self) -> f64 {
-        self.total_mass() * self.cfg.breadth
+        self.total_mass() * self.params.breadth
     }
 
     /// Fluid positions (x, z) in m.
     pub fn positions(&self) -> (&[f64], &[f64]) {
-        (&self.x, &self.z)
+        (&self.fluid.x, &self.fluid.z)
     }
 
     /// Fluid velocities relative to the tank (u, w) in m/s.
     pub fn velocities(&self) -> (&[f64], &[f64]) {
-        (&self.u, &self.w)
+        (&self.fluid.u, &self.fluid.w)
     }
 
     /// Fluid pressures (Pa).
     pub fn pressures(&self) -> &[f64] {
-        &self.p
+        &self.fluid.pressure
     }
 
     /// Wall particle positions (x, z) and their pressures of the last step (Pa).
     pub fn walls(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.wx, &self.wz, &self.wp)
+        (&self.walls.x, &self.walls.z, &self.walls.pressure)
     }
 
-    /// Tank force (N) by the scene's D13 method.
+    /// Tank force (N) by the scene's method (docs/model.md#d13-tank-force).
     pub fn force(&self) -> Force {
-        match self.cfg.force_method {
-            ForceMethod::Momentum => self.force_momentum,
-            ForceMethod::Walls => self.force_walls,
+        match self.params.force_method {
+            ForceMethod::Momentum => self.forces.momentum,
+            ForceMethod::Walls => self.forces.walls,
         }
     }
 
-    /// Tank force from the change of fluid momentum (D13 cross-check form, eq. 6.24–6.25), N.
+    /// Tank force from the change of fluid momentum (docs/model.md#d13-tank-force, the
+    /// cross-check form, eq. 6.24–6.25), N.
     pub fn force_momentum(&self) -> Force {
-        self.force_momentum
+        self.forces.momentum
     }
 
-    /// Tank force from the fluid–wall pair pressure forces plus the screen reactions (D13), N.
+    /// Tank force from the fluid–wall pair pressure forces plus the screen reactions
+    /// (docs/model.md#d13-tank-force), N.
     pub fn force_walls(&self) -> Force {
-        self.force_walls
+        self.forces.walls
     }
 
     /// Horizontal force of each screen on the tank in the last step (N, times b).
     pub fn screen_forces(&self) -> Vec<f64> {
         self.screens.as_ref().map_or(Vec::new(), |s| {
-            s.force.iter().map(|f| f * self.cfg.breadth).collect()
+            s.force.iter().map(|f| f * self.params.breadth).collect()
         })
     }
 
-    /// Number of particle reflections (D15) so far.
+    /// Number of particle reflections (docs/model.md#d15-containment) so far.
     pub fn reflections(&self) -> u64 {
         self.reflections
     }
@@ -579,27 +348,29 @@ impl Solver {
     /// below their top, 0 <= x <= L and 0 <= z <= H, with or without a lid (liquid above the wall
     /// top of an open tank, spray or liquid thrown out, is not inside).
     pub fn fluid_inside(&self) -> f64 {
-        let (l, top) = (self.cfg.length, self.cfg.height);
+        let (l, top) = (self.params.tank_length, self.params.tank_height);
         let inside = self
+            .fluid
             .x
             .iter()
-            .zip(&self.z)
+            .zip(&self.fluid.z)
             .filter(|(&x, &z)| (0.0..=l).contains(&x) && (0.0..=top).contains(&z))
             .count();
-        inside as f64 / self.x.len() as f64
+        inside as f64 / self.fluid.len() as f64
     }
 
     /// Kinetic energy of the liquid relative to the tank (J, times b).
     pub fn kinetic_energy(&self) -> f64 {
-        let s: f64 = self.u.iter().zip(&self.w).map(|(u, w)| u * u + w * w).sum();
-        0.5 * self.cfg.m * s * self.cfg.breadth
+        let f = &self.fluid;
+        let s: f64 = f.u.iter().zip(&f.w).map(|(u, w)| u * u + w * w).sum();
+        0.5 * self.params.particle_mass * s * self.params.breadth
     }
 
     /// Maximum particle speed relative to the tank (m/s).
     pub fn max_speed(&self) -> f64 {
-        self.u
-            .iter()
-            .zip(&self.w)
+        let f = &self.fluid;
+        f.u.iter()
+            .zip(&f.w)
             .map(|(u, w)| u * u + w * w)
             .fold(0.0, f64::max)
             .sqrt()
@@ -610,7 +381,8 @@ impl Solver {
         &self.probes
     }
 
-    /// Free-surface elevation above the still level at each probe (D14), m.
+    /// Free-surface elevation above the still level at each probe
+    /// (docs/model.md#d14-wave-height-probes), m.
     pub fn probe_elevations(&self) -> Vec<f64> {
         self.probes
             .iter()
@@ -627,62 +399,87 @@ impl Solver {
             .collect()
     }
 
-    /// Free-surface elevation at x = xp (D14): the highest z where sum_j m W(xp, z) >= 0.5 rho0,
-    /// linearly interpolated, minus the still depth h.
-    ///
-    /// The density is sampled downwards on a grid of 0.05 h from one kernel support above the
-    /// highest particle of the probe's column; each sample sums only over the column's particles
-    /// within one support in z (the column is sorted by height once), so a probe costs about a
-    /// quarter of the kernel evaluations of summing the whole column at every sample.
+    /// Free-surface elevation at x = xp (m, docs/model.md#d14-wave-height-probes): the highest
+    /// z where sum_j m W(xp, z) >= 0.5 rho0, linearly interpolated, minus the still depth h.
     pub fn elevation_at(&self, xp: f64) -> f64 {
-        let k = &self.cfg.kernel;
-        let reach = k.support();
-        // the particles of the probe's column, highest first
-        let mut column: Vec<(f64, f64)> = self
-            .x
-            .iter()
-            .zip(&self.z)
-            .filter(|(&x, _)| (x - xp).abs() < reach)
-            .map(|(&x, &z)| (x - xp, z))
-            .collect();
-        if column.is_empty() {
-            return -self.cfg.depth;
-        }
-        column.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let ztop = column[0].1;
-        // [first, last) = the column's particles with |z - zq| < reach, zq decreasing
-        let (mut first, mut last) = (0, 0);
-        let mut density = |zq: f64| -> f64 {
-            while first < column.len() && column[first].1 >= zq + reach {
-                first += 1;
-            }
-            while last < column.len() && column[last].1 > zq - reach {
-                last += 1;
-            }
-            // first <= last: a particle at or above zq + reach is also above zq - reach
-            let s: f64 = column[first..last]
-                .iter()
-                .map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
-                .sum();
-            s * self.cfg.m
-        };
-        let target = 0.5 * self.cfg.rho0;
-        let step = 0.05 * self.cfg.h;
-        let mut zq = ztop + reach;
-        let mut prev = density(zq);
-        while zq > -reach {
-            let znext = zq - step;
-            let d = density(znext);
-            if d >= target {
-                let frac = (target - d) / (prev - d);
-                return znext + frac * step - self.cfg.depth;
-            }
-            prev = d;
-            zq = znext;
-        }
-        -self.cfg.depth
+        crate::probes::elevation_at(&self.fluid, &self.params, xp)
     }
 
+    /// Capture the dynamic state (infallible form of [`Solver::try_state`]; panics if the
+    /// memory is refused).
+    pub fn state(&self) -> SolverState {
+        self.try_state()
+            .unwrap_or_else(|e| panic!("solver state: {e}"))
+    }
+
+    /// Capture the dynamic state, its arrays allocated fallibly.
+    pub fn try_state(&self) -> Result<SolverState, OutOfMemory> {
+        let ns = self.screens.as_ref().map_or(0, |s| s.ghost_velocity.len());
+        let mut st = SolverState::with_capacity(self.fluid.len(), ns, self.params.domain)?;
+        self.state_into(&mut st);
+        Ok(st)
+    }
+
+    /// Capture the dynamic state into `st`, reusing its buffers (no allocation once sized).
+    fn state_into(&self, st: &mut SolverState) {
+        st.time = self.time;
+        st.steps = self.steps;
+        st.reflections = self.reflections;
+        st.clock = self.clock;
+        st.forces = self.forces;
+        st.domain = self.params.domain;
+        let f = &self.fluid;
+        let (xc, zc) = self.nl.candidate_positions();
+        let srcs = [
+            &f.x,
+            &f.z,
+            &f.u,
+            &f.w,
+            &f.pressure,
+            &f.predicted_x,
+            &f.predicted_z,
+            xc,
+            zc,
+        ];
+        crate::blocks::copy_nine(st.particle_arrays_mut(), srcs.map(|a| &a[..]));
+        match &self.screens {
+            Some(s) => {
+                st.screen_velocity_known = s.have_previous;
+                st.screen_velocity.clone_from(&s.ghost_velocity);
+            }
+            None => {
+                st.screen_velocity_known = false;
+                st.screen_velocity.clear();
+            }
+        }
+    }
+
+    /// Restore a state captured from a solver of the same scene. The state is checked first
+    /// (sizes, this solver's domain, [`SolverState::check`]): a refused state changes nothing.
+    pub fn set_state(&mut self, st: &SolverState) -> Result<(), String> {
+        let ns = self.screens.as_ref().map_or(0, |s| s.ghost_velocity.len());
+        let (n, dt) = (self.fluid.len(), self.params.time_step);
+        st.check_for(n, ns, &self.params.domain, dt)?;
+        self.time = st.time;
+        self.clock = st.clock;
+        self.steps = st.steps;
+        self.reflections = st.reflections;
+        self.forces = st.forces;
+        let (f, g) = (&mut self.fluid, &st.fluid);
+        f.x.copy_from_slice(&g.x);
+        f.z.copy_from_slice(&g.z);
+        f.u.copy_from_slice(&g.u);
+        f.w.copy_from_slice(&g.w);
+        f.pressure.copy_from_slice(&g.pressure);
+        f.predicted_x.copy_from_slice(&g.predicted_x);
+        f.predicted_z.copy_from_slice(&g.predicted_z);
+        if let Some(s) = self.screens.as_mut() {
+            s.ghost_velocity.copy_from_slice(&st.screen_velocity);
+            s.have_previous = st.screen_velocity_known;
+        }
+        self.rebuild_neighbours(&st.candidate_x, &st.candidate_z)
+            .map_err(|e| e.to_string())
+    }
     /// Advance by `duration` seconds (> 0) of the caller's time with the acceleration `a` held
     /// over them, on the solver's own step grid (module `clock`): every internal step of
     /// exactly dt whose end the call reaches is taken, each driven by the time average of the
@@ -691,7 +488,7 @@ impl Solver {
     /// step: the state and its outputs are unchanged). [`Solver::time`] is then the time of the
     /// last completed step, less than dt behind the caller's ([`Solver::reached`]).
     ///
-    /// When a step breaks the time-step limit (DESIGN §3: dt <= cfl h / u_max, e.g. a splash at
+    /// When a step breaks the time-step limit (docs/model.md#time-step: dt <= cfl h / u_max, e.g. a splash at
     /// resonance) the call's internal steps are all redone from the call's initial state, each
     /// split in two, up to [`MAX_REFINEMENTS`] times; [`Solver::refinements`] counts these
     /// events. The limit is never exceeded silently: if the finest split still breaks it, the
@@ -714,7 +511,7 @@ impl Solver {
                 a.ax, a.az
             )));
         }
-        let dt = self.cfg.dt_max;
+        let dt = self.params.time_step;
         let plan = self.clock.plan(duration, a, dt);
         if plan.steps == 0 {
             self.clock = plan.next;
@@ -766,7 +563,7 @@ impl Solver {
     /// Internal steps a call of [`Solver::advance`] covering `duration` seconds would take
     /// (before any refinement at the time-step limit): the cost of that call.
     pub fn steps_for(&self, duration: f64) -> u64 {
-        self.clock.steps_for(duration, self.cfg.dt_max)
+        self.clock.steps_for(duration, self.params.time_step)
     }
 
     /// The caller's time reached by [`Solver::advance`] (s): [`Solver::time`] plus the covered
@@ -807,18 +604,23 @@ impl Solver {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(fail(format!("time step must be finite and > 0, got {dt}")));
         }
-        let (bx, bz) = (-a.ax, -self.cfg.g - a.az); // body force per unit mass in the tank frame (D5)
-        self.screen_stage(dt).map_err(fail)?;
-        self.predict(dt, bx, bz);
+        // body force per unit mass in the tank frame (docs/model.md#d5-prediction)
+        let body = BodyForce {
+            x: -a.ax,
+            z: -self.params.gravity - a.az,
+        };
+        if let Some(s) = self.screens.as_mut() {
+            let accel = &mut self.scratch.screen_accel_x;
+            s.stage(&self.fluid, &self.params, dt, accel)
+                .map_err(|e| fail(e.into()))?;
+        }
+        self.predict(dt, body);
         self.refresh_neighbours().map_err(|e| fail(e.to_string()))?;
-        self.walls_from_fluid(dt, bx, bz);
-        self.pressure_update(dt);
-        self.wall_pressure();
-        self.correct(dt);
-        self.finish(dt, a).map_err(|(limit, message)| StepError {
+        self.pressure_and_correction(dt, body);
+        self.finish(dt, a).map_err(|e| StepError {
             time: t,
-            message,
-            time_step_limit: limit,
+            message: e.message,
+            time_step_limit: e.time_step_limit,
         })?;
         self.time += dt;
         // saturating: a restored state may carry any count
@@ -826,613 +628,84 @@ impl Solver {
         Ok(())
     }
 
-    /// D12: screen ghost velocities, Morison forces, reaction distributed to the fluid. The
-    /// screens are independent until their reactions are added to the fluid (in screen order).
-    ///
-    /// The scratch grows (fallibly) when more particles crowd near a screen than it holds.
-    fn screen_stage(&mut self, dt: f64) -> Result<(), String> {
-        let Some(s) = self.screens.as_mut() else {
-            return Ok(());
+    /// The prediction pass in the variant of the scene's effects (viscosity, screens).
+    fn predict(&mut self, dt: f64, body: BodyForce) {
+        let (p, fluid, ff) = (&self.params, &mut self.fluid, &self.nl.ff);
+        let (accel, out) = (
+            &self.scratch.screen_accel_x,
+            &mut self.scratch.predicted[..],
+        );
+        let pass = match (p.viscosity > 0.0, self.screens.is_some()) {
+            (true, true) => step::predict::predict::<true, true>,
+            (true, false) => step::predict::predict::<true, false>,
+            (false, true) => step::predict::predict::<false, true>,
+            (false, false) => step::predict::predict::<false, false>,
         };
-        let m = self.cfg.m;
-        let vol = m / self.cfg.rho0;
-        let rho0 = self.cfg.rho0;
-        let lattice_sum = self.cfg.lattice_sum;
-        let (x, z, u) = (&self.x, &self.z, &self.u);
-        let (kernel, shepard, have_prev, dzg, ng) = (s.kernel, s.shepard, s.have_prev, s.dzg, s.ng);
-        let reach = kernel.support();
-        let (sx, cl, cm, area) = (&s.x, &s.cl, &s.cm, &s.area);
-        // the reactions of the last step sit on its band particles only: clear just those (a
-        // full-array clear from this thread would pull the other thread's block into its cache)
-        for w in &s.work {
-            for &i in &w.band {
-                self.ax_extra[i as usize] = 0.0;
-            }
+        pass(p, fluid, ff, accel, dt, body, out);
+    }
+
+    /// Walls from the prediction and P^n, the explicit pressure update, walls from P^{n+1},
+    /// and the correction (in the variant with or without the buffer zone).
+    fn pressure_and_correction(&mut self, dt: f64, body: BodyForce) {
+        let p = &self.params;
+        let predicted = &self.scratch.predicted;
+        {
+            let [_, _, wf] = self.nl.fused();
+            let pressure = &self.fluid.pressure;
+            step::walls::velocity_and_pressure(
+                p,
+                dt,
+                body,
+                predicted,
+                pressure,
+                &mut self.walls,
+                &wf,
+            );
         }
-        s.work
-            .par_iter_mut()
-            .zip(s.u_prev.par_chunks_mut(ng))
-            .zip(s.force.par_iter_mut())
-            .enumerate()
-            .try_for_each(|(k, ((sw, u_prev), force))| -> Result<(), OutOfMemory> {
-                let xs = sx[k];
-                let what = "the screens";
-                sw.band.clear();
-                for (i, &x) in x.iter().enumerate() {
-                    if (x - xs).abs() < reach {
-                        memory::grow(&mut sw.band, 1, what)?;
-                        sw.band.push(i as u32);
-                    }
-                }
-                sw.u.iter_mut().for_each(|v| *v = 0.0);
-                sw.sw.iter_mut().for_each(|v| *v = 0.0);
-                sw.svw.iter_mut().for_each(|v| *v = 0.0);
-                let ghost_range = |z: f64| {
-                    // ghosts lo..hi (empty for a particle beyond the screen's top or bottom)
-                    let lo = ((((z - reach) / dzg) - 0.5).ceil().max(0.0) as usize).min(ng);
-                    let hi = ((((z + reach) / dzg) - 0.5).floor() as i64).min(ng as i64 - 1);
-                    (lo, (hi + 1).max(lo as i64) as usize)
-                };
-                // one kernel evaluation per (particle, ghost) pair, cached for the distribution below
-                sw.wcache.clear();
-                sw.range.clear();
-                memory::grow(&mut sw.range, sw.band.len(), what)?;
-                for &i in &sw.band {
-                    let i = i as usize;
-                    let (lo, hi) = ghost_range(z[i]);
-                    sw.range.push((lo as u32, hi as u32));
-                    let c0 = sw.wcache.len();
-                    memory::grow(&mut sw.wcache, hi - lo, what)?;
-                    sw.wcache.resize(c0 + (hi - lo), 0.0);
-                    let wgt = &mut sw.wcache[c0..];
-                    ghost_weights(&kernel, x[i] - xs, z[i], dzg, lo, wgt);
-                    let (su, ssvw, ssw) =
-                        (&mut sw.u[lo..hi], &mut sw.svw[lo..hi], &mut sw.sw[lo..hi]);
-                    for (((su, ssvw), ssw), &wgt) in su.iter_mut().zip(ssvw).zip(ssw).zip(&*wgt) {
-                        *su += vol * u[i] * wgt;
-                        *ssvw += vol * wgt;
-                        *ssw += wgt;
-                    }
-                }
-                // screen velocity U_s (un-normalised by default, D12), drag + added mass per ghost
-                let mut total = 0.0;
-                for (g, up) in u_prev.iter_mut().enumerate() {
-                    let ug = if shepard {
-                        if sw.svw[g] > 0.5 * lattice_sum {
-                            sw.u[g] / sw.svw[g]
-                        } else {
-                            0.0
-                        }
-                    } else {
-                        sw.u[g]
-                    };
-                    let acc = if have_prev { (ug - *up) / dt } else { 0.0 };
-                    *up = ug;
-                    let f = screen_force(cl[k], cm[k], area[k], rho0, ug, acc) * dzg;
-                    total += f;
-                    // the ghost's reaction per unit kernel weight: -F_s / sum_f' W_sf'
-                    sw.fg[g] = if sw.sw[g] > 0.0 { -f / sw.sw[g] } else { 0.0 };
-                }
-                *force = total;
-                // reaction -F_s W_sf / sum_f' W_sf' from every ghost onto the fluid
-                let mut c0 = 0;
-                sw.fi.clear();
-                memory::grow(&mut sw.fi, sw.range.len(), what)?;
-                for &(lo, hi) in &sw.range {
-                    let (lo, hi) = (lo as usize, hi as usize);
-                    let wgt = &sw.wcache[c0..c0 + (hi - lo)];
-                    c0 += hi - lo;
-                    let fi: f64 = sw.fg[lo..hi].iter().zip(wgt).map(|(fr, w)| fr * w).sum();
-                    sw.fi.push(fi);
-                }
-                Ok(())
-            })?;
-        s.have_prev = true;
-        for w in &s.work {
-            for (&i, &fi) in w.band.iter().zip(&w.fi) {
-                self.ax_extra[i as usize] += fi / m;
-            }
+        {
+            let [ff, fw, _] = self.nl.fused();
+            let next = &mut self.scratch.pressure_next;
+            let (pressure, walls) = (&self.fluid.pressure, &self.walls);
+            step::pressure::explicit_update(p, dt, predicted, pressure, walls, &ff, &fw, next);
         }
-        Ok(())
-    }
-
-    /// D5: predicted velocity and position.
-    fn predict(&mut self, dt: f64, bx: f64, bz: f64) {
-        let c = &self.cfg;
-        let (x, z, u, w) = (&self.x, &self.z, &self.u, &self.w);
-        let ff = &self.nl.ff;
-        let screens = self.screens.is_some();
-        let ax_extra = &self.ax_extra;
-        let visc = c.nu > 0.0;
-        // nu lap u (D4, Morris): 4 m nu / (2 rho0) * x.gradW / (r^2 + eta^2) = -(2 m nu / rho0) c_ij,
-        // with the pair factor c_ij of the list built at x*_{n-1} (differs from x^n by O(dt^2)).
-        let kv = 2.0 * c.m * c.nu / c.rho0;
-        self.us
-            .par_iter_mut()
-            .zip(self.ws.par_iter_mut())
-            .zip(self.xs.par_iter_mut().zip(self.zs.par_iter_mut()))
-            .zip(self.star.par_iter_mut())
-            .enumerate()
-            .with_min_len(blocks::min_len(self.x.len()))
-            .for_each(|(i, (((us, ws), (xs, zs)), star))| {
-                let (mut lu, mut lw) = (0.0, 0.0);
-                if visc {
-                    for nb in ff.of(i) {
-                        let j = nb.j as usize;
-                        // SAFETY: list indices are within the fluid arrays (`at`).
-                        let (uj, wj) = unsafe { (at(u, j), at(w, j)) };
-                        lu -= nb.c() * (u[i] - uj);
-                        lw -= nb.c() * (w[i] - wj);
-                    }
-                    lu *= kv;
-                    lw *= kv;
-                }
-                let extra = if screens { ax_extra[i] } else { 0.0 };
-                *us = u[i] + dt * (lu + bx + extra);
-                *ws = w[i] + dt * (lw + bz);
-                *xs = x[i] + dt * *us;
-                *zs = z[i] + dt * *ws;
-                *star = [*xs, *zs, *us, *ws];
-            });
-    }
-
-    /// D11: free-slip dummy velocities from u* (support q <= q_b) and Adami pressure from P^n.
-    /// Stores the kernel sum and body-force term per wall for the second pressure pass.
-    ///
-    /// The normal component is reflected about the uniform body-force increment dt (g - a):
-    /// `u_w = u~ - 2 ((u~ - dt b) . n) n`. A uniform field is divergence-free and its wall
-    /// condition is already carried by the body-force term of the Adami pressure (Neumann
-    /// condition); reflecting it as well made the discrete hydrostatic state inconsistent (a
-    /// spurious compression source at every wall each step: measured, the bottom pressure crept
-    /// up 10 % and the column rose ~1 dp in 4 s at rest).
-    fn walls_from_fluid(&mut self, dt: f64, bx: f64, bz: f64) {
-        let c = &self.cfg;
-        let (star, p) = (&self.star, &self.p);
-        let (wx, wz, wnx, wnz) = (&self.wx, &self.wz, &self.wnx, &self.wnz);
-        let [_, _, wf] = self.nl.fused();
-        let rq2 = (c.q_wall * c.h).powi(2);
-        self.wp
-            .par_iter_mut()
-            .zip(self.wu.par_iter_mut().zip(self.ww.par_iter_mut()))
-            .zip(self.wsum.par_iter_mut().zip(self.wbody.par_iter_mut()))
-            .enumerate()
-            .with_min_len(blocks::min_len(self.wx.len()))
-            .for_each(|(k, ((wp, (wu, ww)), (wsum, wbody)))| {
-                let (mut sw, mut spw, mut sxw, mut szw) = (0.0, 0.0, 0.0, 0.0);
-                let (mut svw, mut su, mut sv) = (0.0, 0.0, 0.0);
-                let visit = |j: usize, w: f64, _: f64, _: f64| {
-                    // SAFETY: list indices are within the fluid arrays (`at`).
-                    let ([xj, zj, uj, wj], pj) = unsafe { (at(star, j), at(p, j)) };
-                    let dx = wx[k] - xj;
-                    let dz = wz[k] - zj;
-                    sw += w;
-                    spw += pj * w;
-                    sxw += dx * w;
-                    szw += dz * w;
-                    if dx * dx + dz * dz <= rq2 {
-                        svw += w;
-                        su += uj * w;
-                        sv += wj * w;
-                    }
-                };
-                // SAFETY: each wall is visited once, by the thread of its block.
-                unsafe { wf.visit(k, visit) };
-                *wsum = sw;
-                if sw > 0.0 {
-                    *wbody = c.rho0 * (bx * sxw + bz * szw);
-                    *wp = ((spw + *wbody) / sw).max(0.0);
-                } else {
-                    *wbody = 0.0;
-                    *wp = 0.0;
-                }
-                if svw > 0.0 {
-                    let (ux, uz) = (su / svw, sv / svw);
-                    let un = (ux - dt * bx) * wnx[k] + (uz - dt * bz) * wnz[k];
-                    *wu = ux - 2.0 * un * wnx[k];
-                    *ww = uz - 2.0 * un * wnz[k];
-                } else {
-                    // no fluid within the velocity support: u = 0 (D11). Measured alternatives
-                    // (the body-force increment, or the full-support average) made the column
-                    // compress slowly at rest (bottom pressure -3.8 % over 60 s); u = 0 holds it.
-                    *wu = 0.0;
-                    *ww = 0.0;
-                }
-            });
-    }
-
-    /// D6–D9: one fused pass over the fluid at x*: free-surface density, divergence of u*,
-    /// intermediate density, blended source and one explicit Jacobi update of the PPE.
-    fn pressure_update(&mut self, dt: f64) {
-        let c = &self.cfg;
-        let (star, p) = (&self.star, &self.p);
-        let (wx, wz, wu, ww, wp) = (&self.wx, &self.wz, &self.wu, &self.ww, &self.wp);
-        let [ff, fw, _] = self.nl.fused();
-        let w0 = c.kernel.w(0.0);
-        let kc = 2.0 * c.m / (c.rho0 * c.rho0); // 8 m / (rho_i + rho_j)^2 with rho = rho0
-        let inv_dt = 1.0 / dt;
-        let inv_dt2 = inv_dt * inv_dt;
-        self.p_new
-            .par_iter_mut()
-            .zip(self.rho_num.par_iter_mut())
-            .enumerate()
-            .with_min_len(blocks::min_len(self.x.len()))
-            .for_each(|(i, (pn, rn))| {
-                let [xi, zi, ui, wi] = star[i];
-                let (mut sw, mut sdiv, mut sc, mut scp) = (w0, 0.0, 0.0, 0.0);
-                // SAFETY (both visits): each particle is visited once, by the thread of its block;
-                // list indices are within the fluid and wall arrays (`at`).
-                unsafe {
-                    ff.visit(i, |j, w, f, lap| {
-                        let ([xj, zj, uj, wj], pj) = (at(star, j), at(p, j));
-                        let dx = xi - xj;
-                        let dz = zi - zj;
-                        sw += w;
-                        sdiv += ((ui - uj) * dx + (wi - wj) * dz) * f;
-                        let cij = kc * lap;
-                        sc += cij;
-                        scp += cij * pj;
-                    });
-                    fw.visit(i, |j, w, f, lap| {
-                        let dx = xi - at(wx, j);
-                        let dz = zi - at(wz, j);
-                        sw += w;
-                        sdiv += ((ui - at(wu, j)) * dx + (wi - at(ww, j)) * dz) * f;
-                        let cij = kc * lap;
-                        sc += cij;
-                        scp += cij * at(wp, j);
-                    });
-                }
-                let rho_num = c.m * sw;
-                *rn = rho_num;
-                let div = -c.m * sdiv / c.rho0;
-                let rho_star = match c.density {
-                    DensityOption::Summation => rho_num / c.lattice_sum,
-                    DensityOption::Continuity => c.rho0 * (1.0 - dt * div),
-                };
-                let interior = rho_num >= c.interior_rho;
-                let drho = if interior {
-                    ((c.rho0 - rho_star) / c.rho0).clamp(-c.drift_cap, c.drift_cap)
-                } else {
-                    0.0
-                };
-                let src = c.alpha * drho * inv_dt2 + (1.0 - c.alpha) * div * inv_dt;
-                *pn = if rho_num < c.rho_fs || sc <= 0.0 {
-                    0.0
-                } else {
-                    ((scp - src) / sc).max(0.0)
-                };
-            });
-        std::mem::swap(&mut self.p, &mut self.p_new);
-    }
-
-    /// D11: wall pressure from the updated fluid pressure (kernel sums reused).
-    fn wall_pressure(&mut self) {
-        let (p, wf) = (&self.p, &self.nl.wf);
-        let (wsum, wbody) = (&self.wsum, &self.wbody);
-        self.wp
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(blocks::min_len(self.wx.len()))
-            .for_each(|(k, wp)| {
-                if wsum[k] > 0.0 {
-                    // SAFETY: list indices are within the fluid arrays (`at`).
-                    let spw: f64 = wf
-                        .of(k)
-                        .iter()
-                        .map(|nb| unsafe { at(p, nb.j as usize) } * nb.w())
-                        .sum();
-                    *wp = ((spw + wbody[k]) / wsum[k]).max(0.0);
-                } else {
-                    *wp = 0.0;
-                }
-            });
-    }
-
-    /// D10 velocity correction with the symmetric pressure gradient (D3); per-particle force of
-    /// the walls' pressure pairs, whose reaction is the wall part of the D13 tank force.
-    fn correct(&mut self, dt: f64) {
-        let c = &self.cfg;
-        let (star, p) = (&self.star, &self.p);
-        let (wx, wz, wp) = (&self.wx, &self.wz, &self.wp);
+        std::mem::swap(&mut self.fluid.pressure, &mut self.scratch.pressure_next);
+        step::walls::pressure_from_fluid(&self.fluid.pressure, &self.nl.wf, &mut self.walls);
+        let correct = if self.buffer_zone {
+            step::correct::correct::<true>
+        } else {
+            step::correct::correct::<false>
+        };
         let (ff, fw) = (&self.nl.ff, &self.nl.fw);
-        let km = c.m / (c.rho0 * c.rho0);
-        let buffer = c.buffer_zone;
-        self.us
-            .par_iter_mut()
-            .zip(self.ws.par_iter_mut())
-            .zip(self.fwx.par_iter_mut().zip(self.fwz.par_iter_mut()))
-            .enumerate()
-            .with_min_len(blocks::min_len(self.x.len()))
-            .for_each(|(i, ((us, ws), (fwx, fwz)))| {
-                let ([xi, zi, _, _], pi) = (star[i], p[i]);
-                let (mut gx, mut gz) = (0.0, 0.0);
-                for nb in ff.of(i) {
-                    let j = nb.j as usize;
-                    // SAFETY: list indices are within the fluid arrays (`at`).
-                    let ([xj, zj, _, _], pj) = unsafe { (at(star, j), at(p, j)) };
-                    let s = (pi + pj) * nb.f();
-                    gx += s * (xi - xj);
-                    gz += s * (zi - zj);
-                }
-                let (mut hx, mut hz) = (0.0, 0.0);
-                for nb in fw.of(i) {
-                    let j = nb.j as usize;
-                    // SAFETY: list indices are within the wall arrays (`at`).
-                    let ([xj, zj], pj) = unsafe { ([at(wx, j), at(wz, j)], at(wp, j)) };
-                    let dx = xi - xj;
-                    let dz = zi - zj;
-                    if buffer && *us * dx + *ws * dz > 0.0 {
-                        continue;
-                    }
-                    let s = (pi + pj) * nb.f();
-                    hx += s * dx;
-                    hz += s * dz;
-                }
-                *us -= dt * km * (gx + hx);
-                *ws -= dt * km * (gz + hz);
-                // reaction on the walls: + m * (grad P / rho)_wall-part
-                *fwx = c.m * km * hx;
-                *fwz = c.m * km * hz;
-            });
+        correct(
+            p,
+            dt,
+            &self.fluid.pressure,
+            &self.walls,
+            ff,
+            fw,
+            &mut self.scratch,
+        );
     }
 
-    /// D10 position update, D15 reflection, D13 forces, stability guard.
-    ///
-    /// Runs over fixed chunks of [`FINISH_CHUNK`] particles in parallel (each thread on its own
-    /// block, so the arrays stay in the cache of the thread that uses them next); the chunk sums
-    /// (momentum change, wall forces, counts, fastest particle) are combined in chunk order, so
-    /// the result does not depend on the thread count.
-    fn finish(&mut self, dt: f64, a: BaseAccel) -> Result<(), (bool, String)> {
-        let c = &self.cfg;
-        let n = self.x.len();
-        let nchunks = n.div_ceil(FINISH_CHUNK);
-        let (us, ws, fwx, fwz) = (&self.us, &self.ws, &self.fwx, &self.fwz);
-        let parts: Vec<FinishPart> = self
-            .x
-            .par_chunks_mut(FINISH_CHUNK)
-            .zip(self.z.par_chunks_mut(FINISH_CHUNK))
-            .zip(
-                self.u
-                    .par_chunks_mut(FINISH_CHUNK)
-                    .zip(self.w.par_chunks_mut(FINISH_CHUNK)),
-            )
-            .enumerate()
-            .with_min_len(blocks::min_len(nchunks))
-            .map(|(k, ((x, z), (u, w)))| {
-                let i0 = k * FINISH_CHUNK;
-                let r = i0..i0 + x.len();
-                FinishChunk {
-                    i0,
-                    x,
-                    z,
-                    u,
-                    w,
-                    us: &us[r.clone()],
-                    ws: &ws[r.clone()],
-                    fwx: &fwx[r.clone()],
-                    fwz: &fwz[r],
-                }
-                .finish(c, dt)
-            })
-            .collect();
-        let mut tot = FinishPart::default();
-        for p in &parts {
-            if let Some(e) = &p.error {
-                return Err((false, e.clone()));
-            }
-            tot.dpx += p.dpx;
-            tot.dpz += p.dpz;
-            tot.fwx += p.fwx;
-            tot.fwz += p.fwz;
-            tot.lost += p.lost;
-            tot.reflections += p.reflections;
-            if p.umax2 > tot.umax2 {
-                tot.umax2 = p.umax2;
-                tot.worst = p.worst;
-            }
-        }
-        self.reflections = self.reflections.saturating_add(tot.reflections);
-        let mass = c.m * (n - tot.lost) as f64;
-        let b = c.breadth;
-        self.force_momentum = Force {
-            fx: -b * (c.m * tot.dpx / dt + mass * a.ax),
-            fz: -b * (c.m * tot.dpz / dt + mass * (a.az + c.g)),
+    /// The end of the step (in the variant with or without reflection).
+    fn finish(&mut self, dt: f64, a: BaseAccel) -> Result<(), step::finish::Unfinished> {
+        let finish = if self.containment.reflection {
+            step::finish::finish::<true>
+        } else {
+            step::finish::finish::<false>
         };
-        let mut fx = tot.fwx;
-        if let Some(s) = &self.screens {
-            fx += s.force.iter().sum::<f64>();
-        }
-        self.force_walls = Force {
-            fx: b * fx,
-            fz: b * tot.fwz,
-        };
-        let (umax, worst) = (tot.umax2.sqrt(), tot.worst);
-        if umax > 0.0 && dt > c.cfl * c.h / umax {
-            return Err((true, format!(
-                "time-step limit violated: dt = {dt:.3e} s > cfl * (smoothing length) / u_max = {} * {:.4} m / {umax:.3} m/s = {:.3e} s; fluid particle {worst} at (x, z) = ({:.4}, {:.4}) m moves at {umax:.3} m/s. Reduce dt or the excitation.",
-                c.cfl,
-                c.h,
-                c.cfl * c.h / umax,
-                self.x[worst],
-                self.z[worst]
-            )));
-        }
-        Ok(())
-    }
-}
-
-/// Particles per chunk of [`Solver::finish`] (fixed, so its sums are the same for any thread count).
-const FINISH_CHUNK: usize = 256;
-
-/// Sums of one chunk of [`Solver::finish`].
-#[derive(Default)]
-struct FinishPart {
-    /// Momentum change per particle mass (m/s), summed.
-    dpx: f64,
-    dpz: f64,
-    /// Wall pair forces per unit breadth (N/m), summed.
-    fwx: f64,
-    fwz: f64,
-    /// Largest squared speed (m2/s2) and its particle (the first one in index order).
-    umax2: f64,
-    worst: usize,
-    lost: usize,
-    reflections: u64,
-    /// The first non-finite particle of the chunk, as a message.
-    error: Option<String>,
-}
-
-/// Whether a fluid particle at (x, z) has left the tank past its wall layers (only possible
-/// without reflection, or through an open top and down outside a wall).
-fn is_lost(c: &Config, x: f64, z: f64) -> bool {
-    let d = c.lost_margin;
-    x < -d || x > c.length + d || z < -d || (c.ceiling && z > c.height + d)
-}
-
-/// One chunk of [`Solver::finish`]: the particles `i0..i0 + x.len()`.
-struct FinishChunk<'a> {
-    /// Index of the chunk's first particle.
-    i0: usize,
-    /// Positions and velocities at t^n, updated in place to t^{n+1}.
-    x: &'a mut [f64],
-    z: &'a mut [f64],
-    u: &'a mut [f64],
-    w: &'a mut [f64],
-    /// Corrected velocities u^{n+1} (D10) before reflection.
-    us: &'a [f64],
-    ws: &'a [f64],
-    /// Wall pair forces on the particles (D13), per unit breadth.
-    fwx: &'a [f64],
-    fwz: &'a [f64],
-}
-
-impl FinishChunk<'_> {
-    /// New positions and velocities in place, reflection (D15), and the chunk's sums.
-    fn finish(self, c: &Config, dt: f64) -> FinishPart {
-        let FinishChunk {
-            i0,
-            x,
-            z,
-            u,
-            w,
-            us,
-            ws,
-            fwx,
-            fwz,
-        } = self;
-        let (l, hh) = (c.length, c.height);
-        let mut part = FinishPart {
-            fwx: fwx.iter().sum(),
-            fwz: fwz.iter().sum(),
-            ..FinishPart::default()
-        };
-        for k in 0..x.len() {
-            if is_lost(c, x[k], z[k]) {
-                // D15: a particle past the wall layers (no reflection) is out of the liquid for
-                // good: parked where it left, at rest, out of the forces and the time-step guard.
-                u[k] = 0.0;
-                w[k] = 0.0;
-                part.lost += 1;
-                continue;
-            }
-            let (mut un, mut wn) = (us[k], ws[k]);
-            let mut xn = x[k] + 0.5 * dt * (u[k] + un);
-            let mut zn = z[k] + 0.5 * dt * (w[k] + wn);
-            if !(xn.is_finite() && zn.is_finite() && un.is_finite() && wn.is_finite()) {
-                part.error = Some(format!(
-                    "non-finite state of fluid particle {} (x = {xn}, z = {zn}, u = {un}, w = {wn}): the step diverged",
-                    i0 + k
-                ));
-                return part;
-            }
-            if !c.domain.contains(xn, zn) {
-                part.error = Some(format!(
-                    "fluid particle {} would move to (x, z) = ({xn:.4}, {zn:.4}) m at (u, w) = \
-                     ({un:.3}, {wn:.3}) m/s, outside the simulated domain ({}): liquid thrown \
-                     above 10 H over an open tank, or the step diverged",
-                    i0 + k,
-                    c.domain
-                ));
-                return part;
-            }
-            if c.reflection {
-                let mut hit = false;
-                if xn < 0.0 {
-                    xn = (-xn).min(0.5 * l);
-                    un = un.abs();
-                    hit = true;
-                } else if xn > l {
-                    xn = (2.0 * l - xn).max(0.5 * l);
-                    un = -un.abs();
-                    hit = true;
-                }
-                if zn < 0.0 {
-                    zn = (-zn).min(0.5 * hh);
-                    wn = wn.abs();
-                    hit = true;
-                } else if c.ceiling && zn > hh {
-                    zn = (2.0 * hh - zn).max(0.5 * hh);
-                    wn = -wn.abs();
-                    hit = true;
-                }
-                if hit {
-                    part.reflections += 1;
-                }
-            }
-            part.dpx += un - u[k];
-            part.dpz += wn - w[k];
-            let s2 = un * un + wn * wn;
-            if s2 > part.umax2 {
-                part.umax2 = s2;
-                part.worst = i0 + k;
-            }
-            x[k] = xn;
-            z[k] = zn;
-            u[k] = un;
-            w[k] = wn;
-        }
-        part
-    }
-}
-
-/// Morison force per unit height and breadth of one screen ghost (D12):
-/// `1/2 Cl rho |U_s| U_s + Cm rho A_s a_s`.
-#[inline]
-fn screen_force(cl: f64, cm: f64, area: f64, rho0: f64, ug: f64, acc: f64) -> f64 {
-    0.5 * cl * rho0 * ug.abs() * ug + cm * rho0 * area * acc
-}
-
-/// Screen-kernel weights W_sf(h_s) of one fluid particle (dx from the screen, height z) and the
-/// consecutive ghosts lo, lo + 1, … at heights (g + 1/2) dzg, one per element of `out`.
-fn ghost_weights(kernel: &Wendland, dx: f64, z: f64, dzg: f64, lo: usize, out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU supports AVX (checked just above).
-        unsafe { ghost_weights_avx(kernel, dx, z, dzg, lo, out) };
-        return;
-    }
-    ghost_weights_generic(kernel, dx, z, dzg, lo, out);
-}
-
-/// [`ghost_weights_generic`] compiled with AVX (correctly rounded sqrt: the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn ghost_weights_avx(
-    kernel: &Wendland,
-    dx: f64,
-    z: f64,
-    dzg: f64,
-    lo: usize,
-    out: &mut [f64],
-) {
-    ghost_weights_generic(kernel, dx, z, dzg, lo, out);
-}
-
-#[inline(always)]
-fn ghost_weights_generic(kernel: &Wendland, dx: f64, z: f64, dzg: f64, lo: usize, out: &mut [f64]) {
-    for (k, w) in out.iter_mut().enumerate() {
-        let dz = z - ((lo + k) as f64 + 0.5) * dzg;
-        *w = kernel.w_select((dx * dx + dz * dz).sqrt());
+        let screens = self.screens.as_ref().map(|s| s.force.iter().sum::<f64>());
+        finish(
+            &self.params,
+            &self.containment,
+            dt,
+            a,
+            screens,
+            &mut self.fluid,
+            &self.scratch,
+            &mut self.forces,
+            &mut self.reflections,
+        )
     }
 }
 
@@ -1440,41 +713,44 @@ fn ghost_weights_generic(kernel: &Wendland, dx: f64, z: f64, dzg: f64, lo: usize
 mod tests {
     use super::*;
 
-    /// D14 by brute force: the whole column summed at every 0.05 h grid point from one support
+    /// The probe elevation by brute force: the whole column summed at every 0.05 h grid point from one support
     /// above the column top down.
     fn elevation_fine_scan(s: &Solver, xp: f64) -> f64 {
-        let k = &s.cfg.kernel;
+        let k = &s.params.kernel;
         let reach = k.support();
-        let col: Vec<(f64, f64)> = (0..s.x.len())
-            .filter(|&i| (s.x[i] - xp).abs() < reach)
-            .map(|i| (s.x[i] - xp, s.z[i]))
+        let col: Vec<(f64, f64)> = (0..s.fluid.len())
+            .filter(|&i| (s.fluid.x[i] - xp).abs() < reach)
+            .map(|i| (s.fluid.x[i] - xp, s.fluid.z[i]))
             .collect();
         let Some(ztop) = col.iter().map(|c| c.1).reduce(f64::max) else {
-            return -s.cfg.depth;
+            return -s.params.still_depth;
         };
         let density = |zq: f64| {
-            s.cfg.m
+            s.params.particle_mass
                 * col
                     .iter()
                     .map(|&(dx, z)| k.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
                     .sum::<f64>()
         };
-        let (target, step) = (0.5 * s.cfg.rho0, 0.05 * s.cfg.h);
+        let (target, step) = (
+            0.5 * s.params.rest_density,
+            0.05 * s.params.smoothing_length,
+        );
         let mut zq = ztop + reach;
         let mut prev = density(zq);
         while zq > -reach {
             let z = zq - step;
             let d = density(z);
             if d >= target {
-                return z + (target - d) / (prev - d) * step - s.cfg.depth;
+                return z + (target - d) / (prev - d) * step - s.params.still_depth;
             }
             prev = d;
             zq = z;
         }
-        -s.cfg.depth
+        -s.params.still_depth
     }
 
-    /// D14: the windowed probe sums find the same surface as summing the whole column at every
+    /// Probes (docs/model.md#d14-wave-height-probes): the windowed probe sums find the same surface as summing the whole column at every
     /// grid point, on a breaking resonant wave (T3 at dp = 14 mm, X0/L = 0.02: steep crests, splashes
     /// at the walls), at 97 positions across the tank and 4 instants.
     #[test]
@@ -1508,7 +784,7 @@ mod tests {
         assert_eq!(checked, 4 * 97);
     }
 
-    /// D15: without reflection a particle thrown out of the tank is lost — parked, counted by
+    /// Containment (docs/model.md#d15-containment): without reflection a particle thrown out of the tank is lost — parked, counted by
     /// `fluid_inside`, out of the tank force — and the run goes on (it used to fall forever until
     /// its speed broke the time-step guard, stopping the whole simulation).
     #[test]
@@ -1525,11 +801,13 @@ mod tests {
         let n = s.n_fluid();
         // throw the top-right particle out through the right wall and down
         let k = (0..n)
-            .max_by(|&a, &b| (s.x[a] + s.z[a]).total_cmp(&(s.x[b] + s.z[b])))
+            .max_by(|&a, &b| {
+                (s.fluid.x[a] + s.fluid.z[a]).total_cmp(&(s.fluid.x[b] + s.fluid.z[b]))
+            })
             .unwrap();
-        s.x[k] = sc.tank.length + 0.05;
-        s.u[k] = 1.0;
-        s.w[k] = -1.0;
+        s.fluid.x[k] = sc.tank.length + 0.05;
+        s.fluid.u[k] = 1.0;
+        s.fluid.w[k] = -1.0;
         let dt = s.dt();
         let rest = BaseAccel { ax: 0.0, az: 0.0 };
         let mut fz = 0.0;
@@ -1541,15 +819,15 @@ mod tests {
             }
         }
         let fz = fz / (steps - steps / 2) as f64;
-        assert!(s.x[k] > sc.tank.length + s.cfg.lost_margin);
+        assert!(s.fluid.x[k] > sc.tank.length + s.containment.lost_margin);
         assert!(
-            s.z[k].is_finite() && s.z[k] > -1.0,
+            s.fluid.z[k].is_finite() && s.fluid.z[k] > -1.0,
             "parked, not falling: z = {}",
-            s.z[k]
+            s.fluid.z[k]
         );
         assert_eq!(s.fluid_inside(), (n - 1) as f64 / n as f64);
-        // the tank carries the weight of the particles that stayed (fluid-momentum force, D13)
-        let weight = s.cfg.m * (n - 1) as f64 * s.cfg.g * s.cfg.breadth;
+        // the tank carries the weight of the particles that stayed (fluid-momentum force)
+        let weight = s.params.particle_mass * (n - 1) as f64 * s.params.gravity * s.params.breadth;
         assert!((fz + weight).abs() < 0.01 * weight, "Fz {fz} vs -{weight}");
     }
 }

@@ -14,23 +14,36 @@
 //! or break its invariants.
 
 use crate::clock::{Held, StepClock};
+use crate::fluid::FluidState;
 use crate::memory::{self, OutOfMemory};
 use crate::scene::Domain;
-use crate::solver::{BaseAccel, Force, Solver};
-use rayon::prelude::*;
+use crate::tank::{BaseAccel, Force, TankForces};
 
-/// Dynamic state of a [`Solver`].
+/// Dynamic state of a [`crate::Solver`] ([`crate::Solver::state`], [`crate::Solver::set_state`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverState {
-    time: f64,
-    steps: u64,
-    reflections: u64,
-    have_prev: bool,
-    forces: [f64; 4],
-    domain: [f64; 4],
-    arrays: [Vec<f64>; 9],
-    screen_prev: Vec<f64>,
-    clock: StepClock,
+    /// Simulated time (s).
+    pub(crate) time: f64,
+    /// Internal steps taken.
+    pub(crate) steps: u64,
+    /// Particle reflections so far.
+    pub(crate) reflections: u64,
+    /// The tank forces of the last step.
+    pub(crate) forces: TankForces,
+    /// The simulated domain of the solver the state was taken from.
+    pub(crate) domain: Domain,
+    /// The fluid particles.
+    pub(crate) fluid: FluidState,
+    /// Positions at which the candidate neighbour lists were built, x (m).
+    pub(crate) candidate_x: Vec<f64>,
+    /// As [`SolverState::candidate_x`], z (m).
+    pub(crate) candidate_z: Vec<f64>,
+    /// Ghost velocities of the screens' last step (m/s; empty without screens).
+    pub(crate) screen_velocity: Vec<f64>,
+    /// Whether [`SolverState::screen_velocity`] holds a step's values.
+    pub(crate) screen_velocity_known: bool,
+    /// Position on the step grid and the pending partial step.
+    pub(crate) clock: StepClock,
 }
 
 const MAGIC: &[u8; 8] = b"TLDSTAT4";
@@ -41,155 +54,73 @@ const CLOCK_BYTES: usize = 8 * 8;
 /// Bytes before the arrays: magic, five u64 words, time, four forces, four domain bounds.
 const HEADER: usize = 8 + 5 * 8 + 8 + 4 * 8 + 4 * 8;
 
-/// Names of the nine per-particle arrays, for messages.
-const ARRAYS: [&str; 9] = ["x", "z", "u", "w", "p", "x*", "z*", "x_c", "z_c"];
+/// Per-particle arrays of a state, in the order of the serialised format.
+const PARTICLE_ARRAYS: usize = 9;
+
+/// Names of the per-particle arrays in the serialised order, for messages.
+const ARRAY_NAMES: [&str; PARTICLE_ARRAYS] = ["x", "z", "u", "w", "p", "x*", "z*", "x_c", "z_c"];
 
 fn domain_array(d: &Domain) -> [f64; 4] {
     [d.x0, d.x1, d.z0, d.z1]
 }
 
-impl Solver {
-    /// Capture the dynamic state (infallible form of [`Solver::try_state`]; panics if the
-    /// memory is refused).
-    pub fn state(&self) -> SolverState {
-        self.try_state()
-            .unwrap_or_else(|e| panic!("solver state: {e}"))
-    }
-
-    /// Capture the dynamic state, its arrays allocated fallibly.
-    pub fn try_state(&self) -> Result<SolverState, OutOfMemory> {
-        let n = self.x.len();
+impl SolverState {
+    /// A state of `n` fluid particles and `ns` screen ghosts, its arrays reserved fallibly
+    /// (to be filled by the solver).
+    pub(crate) fn with_capacity(n: usize, ns: usize, domain: Domain) -> Result<Self, OutOfMemory> {
         let what = "a solver state";
         let mut st = SolverState {
             time: 0.0,
             steps: 0,
             reflections: 0,
-            have_prev: false,
-            forces: [0.0; 4],
-            domain: [0.0; 4],
-            arrays: Default::default(),
-            screen_prev: Vec::new(),
+            forces: TankForces::default(),
+            domain,
+            fluid: FluidState::default(),
+            candidate_x: Vec::new(),
+            candidate_z: Vec::new(),
+            screen_velocity: Vec::new(),
+            screen_velocity_known: false,
             clock: StepClock::default(),
         };
-        for a in &mut st.arrays {
+        for a in st.particle_arrays_mut() {
             memory::reserve(a, n, what)?;
         }
-        let ns = self.screens.as_ref().map_or(0, |s| s.u_prev.len());
-        memory::reserve(&mut st.screen_prev, ns, what)?;
-        self.state_into(&mut st);
+        memory::reserve(&mut st.screen_velocity, ns, what)?;
         Ok(st)
     }
 
-    /// Capture the dynamic state into `st`, reusing its buffers (no allocation once sized).
-    pub(crate) fn state_into(&self, st: &mut SolverState) {
-        st.time = self.time;
-        st.steps = self.steps;
-        st.reflections = self.reflections;
-        st.clock = self.clock;
-        st.have_prev = self.screens.as_ref().is_some_and(|s| s.have_prev);
-        st.forces = [
-            self.force_momentum.fx,
-            self.force_momentum.fz,
-            self.force_walls.fx,
-            self.force_walls.fz,
-        ];
-        st.domain = domain_array(&self.cfg.domain);
-        let (xc, zc) = self.nl_candidate_positions();
-        let srcs: [&[f64]; 9] = [
-            &self.x, &self.z, &self.u, &self.w, &self.p, &self.xs, &self.zs, xc, zc,
-        ];
-        // copied by thread blocks, all arrays in one parallel loop (no allocation): each thread
-        // copies the particles it works on (`crate::blocks`); every array has the fluid's length
-        let len = crate::blocks::min_len(self.x.len());
-        for (dst, src) in st.arrays.iter_mut().zip(srcs) {
-            dst.resize(src.len(), 0.0);
-        }
-        let [d0, d1, d2, d3, d4, d5, d6, d7, d8] = &mut st.arrays;
-        (
-            d0.par_chunks_mut(len),
-            d1.par_chunks_mut(len),
-            d2.par_chunks_mut(len),
-            d3.par_chunks_mut(len),
-            d4.par_chunks_mut(len),
-            d5.par_chunks_mut(len),
-            d6.par_chunks_mut(len),
-            d7.par_chunks_mut(len),
-            d8.par_chunks_mut(len),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(b, (c0, c1, c2, c3, c4, c5, c6, c7, c8))| {
-                let i0 = b * len;
-                for (c, s) in [c0, c1, c2, c3, c4, c5, c6, c7, c8].into_iter().zip(srcs) {
-                    c.copy_from_slice(&s[i0..i0 + c.len()]);
-                }
-            });
-        match &self.screens {
-            Some(s) => st.screen_prev.clone_from(&s.u_prev),
-            None => st.screen_prev.clear(),
-        }
+    /// The per-particle arrays in the serialised order ([`ARRAY_NAMES`]).
+    pub(crate) fn particle_arrays(&self) -> [&[f64]; PARTICLE_ARRAYS] {
+        let f = &self.fluid;
+        [
+            &f.x,
+            &f.z,
+            &f.u,
+            &f.w,
+            &f.pressure,
+            &f.predicted_x,
+            &f.predicted_z,
+            &self.candidate_x,
+            &self.candidate_z,
+        ]
     }
 
-    /// Restore a state captured from a solver of the same scene. The state is checked first
-    /// (sizes, this solver's domain, [`SolverState::check`]): a refused state changes nothing.
-    pub fn set_state(&mut self, st: &SolverState) -> Result<(), String> {
-        let n = self.x.len();
-        if st.arrays.iter().any(|a| a.len() != n) {
-            return Err(format!(
-                "state holds {} particles, this solver has {n}",
-                st.arrays[0].len()
-            ));
-        }
-        let ns = self.screens.as_ref().map_or(0, |s| s.u_prev.len());
-        if st.screen_prev.len() != ns {
-            return Err(format!(
-                "state holds {} screen ghosts, this solver has {ns}",
-                st.screen_prev.len()
-            ));
-        }
-        let own = domain_array(&self.cfg.domain);
-        if st.domain.map(f64::to_bits) != own.map(f64::to_bits) {
-            return Err(format!(
-                "the state's simulated domain {:?} is not this solver's {own:?} (another tank)",
-                st.domain
-            ));
-        }
-        st.check()?;
-        if st.clock.into >= self.cfg.dt_max {
-            return Err(format!(
-                "state's pending step covers {} s, more than this solver's dt = {} s",
-                st.clock.into, self.cfg.dt_max
-            ));
-        }
-        self.time = st.time;
-        self.clock = st.clock;
-        self.steps = st.steps;
-        self.reflections = st.reflections;
-        self.force_momentum = Force {
-            fx: st.forces[0],
-            fz: st.forces[1],
-        };
-        self.force_walls = Force {
-            fx: st.forces[2],
-            fz: st.forces[3],
-        };
-        let [x, z, u, w, p, xs, zs, xc, zc] = &st.arrays;
-        self.x.copy_from_slice(x);
-        self.z.copy_from_slice(z);
-        self.u.copy_from_slice(u);
-        self.w.copy_from_slice(w);
-        self.p.copy_from_slice(p);
-        self.xs.copy_from_slice(xs);
-        self.zs.copy_from_slice(zs);
-        if let Some(s) = self.screens.as_mut() {
-            s.u_prev.copy_from_slice(&st.screen_prev);
-            s.have_prev = st.have_prev;
-        }
-        self.rebuild_neighbours(xc, zc).map_err(|e| e.to_string())
+    /// The per-particle arrays in the serialised order, to fill.
+    pub(crate) fn particle_arrays_mut(&mut self) -> [&mut Vec<f64>; PARTICLE_ARRAYS] {
+        let f = &mut self.fluid;
+        [
+            &mut f.x,
+            &mut f.z,
+            &mut f.u,
+            &mut f.w,
+            &mut f.pressure,
+            &mut f.predicted_x,
+            &mut f.predicted_z,
+            &mut self.candidate_x,
+            &mut self.candidate_z,
+        ]
     }
-}
 
-impl SolverState {
     /// Simulated time of the state (s).
     pub fn time(&self) -> f64 {
         self.time
@@ -197,49 +128,92 @@ impl SolverState {
 
     /// Number of fluid particles of the state.
     pub fn n_fluid(&self) -> usize {
-        self.arrays[0].len()
+        self.fluid.len()
+    }
+
+    /// Whether a solver of `n` fluid particles, `ns` screen ghosts, this `domain` and internal
+    /// step `dt` (s) can take this state: its sizes and domain, [`SolverState::check`], and a
+    /// pending step shorter than dt. The first problem found is the error.
+    pub(crate) fn check_for(
+        &self,
+        n: usize,
+        ns: usize,
+        domain: &Domain,
+        dt: f64,
+    ) -> Result<(), String> {
+        if self.particle_arrays().iter().any(|a| a.len() != n) {
+            return Err(format!(
+                "state holds {} particles, this solver has {n}",
+                self.fluid.len()
+            ));
+        }
+        if self.screen_velocity.len() != ns {
+            return Err(format!(
+                "state holds {} screen ghosts, this solver has {ns}",
+                self.screen_velocity.len()
+            ));
+        }
+        let (theirs, own) = (domain_array(&self.domain), domain_array(domain));
+        if theirs.map(f64::to_bits) != own.map(f64::to_bits) {
+            return Err(format!(
+                "the state's simulated domain {theirs:?} is not this solver's {own:?} (another tank)"
+            ));
+        }
+        self.check()?;
+        if self.clock.into >= dt {
+            return Err(format!(
+                "state's pending step covers {} s, more than this solver's dt = {dt} s",
+                self.clock.into
+            ));
+        }
+        Ok(())
     }
 
     /// The checks of a state any solver could restore: the arrays have one length, the domain
     /// is finite and ordered, time, forces, velocities, pressures and screen velocities are
-    /// finite, pressures are >= 0, the positions x, the intermediate positions x* and the list
+    /// finite, pressures are >= 0, the positions x, the predicted positions x* and the list
     /// build positions x_c are inside the domain, and the step grid's pending step is finite and
     /// consistent. The first problem found is the error.
     pub fn check(&self) -> Result<(), String> {
         check_clock(&self.clock)?;
-        let n = self.arrays[0].len();
-        if self.arrays.iter().any(|a| a.len() != n) {
+        let n = self.fluid.len();
+        let arrays = self.particle_arrays();
+        if arrays.iter().any(|a| a.len() != n) {
             return Err("the particle arrays of the state differ in length".into());
         }
-        let [x0, x1, z0, z1] = self.domain;
-        let domain = Domain { x0, x1, z0, z1 };
+        let domain = self.domain;
         if !domain.is_valid() {
             return Err(format!(
                 "the state's domain {:?} is not a region",
-                self.domain
+                domain_array(&domain)
             ));
         }
         if !self.time.is_finite() {
             return Err(format!("the state's time {} is not finite", self.time));
         }
-        if let Some(f) = self.forces.iter().find(|f| !f.is_finite()) {
+        if let Some(f) = self.force_values().iter().find(|f| !f.is_finite()) {
             return Err(format!("a force of the state is {f}"));
         }
-        for (a, name) in self.arrays.iter().zip(ARRAYS) {
+        for (a, name) in arrays.iter().zip(ARRAY_NAMES) {
             if let Some(i) = a.iter().position(|v| !v.is_finite()) {
                 return Err(format!("{name} of particle {i} is {}", a[i]));
             }
         }
-        if let Some(i) = self.arrays[4].iter().position(|&p| p < 0.0) {
+        let pressure = &self.fluid.pressure;
+        if let Some(i) = pressure.iter().position(|&p| p < 0.0) {
             return Err(format!(
                 "the pressure of particle {i} is {} Pa (the scheme keeps it >= 0)",
-                self.arrays[4][i]
+                pressure[i]
             ));
         }
-        for (k, (a, b)) in [(0, 1), (5, 6), (7, 8)].into_iter().enumerate() {
-            let (xs, zs) = (&self.arrays[a], &self.arrays[b]);
+        let f = &self.fluid;
+        let positions = [
+            ("position", &f.x, &f.z),
+            ("intermediate position", &f.predicted_x, &f.predicted_z),
+            ("list build position", &self.candidate_x, &self.candidate_z),
+        ];
+        for (what, xs, zs) in positions {
             if let Some(i) = (0..n).find(|&i| !domain.contains(xs[i], zs[i])) {
-                let what = ["position", "intermediate position", "list build position"][k];
                 return Err(format!(
                     "the {what} of particle {i}, (x, z) = ({}, {}) m, is outside the simulated \
                      domain ({domain})",
@@ -247,15 +221,21 @@ impl SolverState {
                 ));
             }
         }
-        if let Some(v) = self.screen_prev.iter().find(|v| !v.is_finite()) {
+        if let Some(v) = self.screen_velocity.iter().find(|v| !v.is_finite()) {
             return Err(format!("a screen ghost velocity of the state is {v}"));
         }
         Ok(())
     }
 
+    /// The four force components in the serialised order: momentum fx, fz, walls fx, fz (N).
+    fn force_values(&self) -> [f64; 4] {
+        let (m, w) = (self.forces.momentum, self.forces.walls);
+        [m.fx, m.fz, w.fx, w.fz]
+    }
+
     /// Size of [`SolverState::write_to`]'s bytes.
     pub fn encoded_len(&self) -> usize {
-        HEADER + 8 * (9 * self.arrays[0].len() + self.screen_prev.len()) + CLOCK_BYTES
+        HEADER + 8 * (PARTICLE_ARRAYS * self.fluid.len() + self.screen_velocity.len()) + CLOCK_BYTES
     }
 
     /// Serialise into `out` (exactly [`SolverState::encoded_len`] bytes): magic `TLDSTAT4`, the
@@ -265,20 +245,20 @@ impl SolverState {
     /// ([`clock_bytes`]); little-endian.
     pub fn write_to(&self, out: &mut [u8]) {
         assert_eq!(out.len(), self.encoded_len(), "solver state buffer size");
-        let n = self.arrays[0].len();
         out[..8].copy_from_slice(MAGIC);
         let words = [
-            n as u64,
-            self.screen_prev.len() as u64,
+            self.fluid.len() as u64,
+            self.screen_velocity.len() as u64,
             self.steps,
             self.reflections,
-            self.have_prev as u64,
+            self.screen_velocity_known as u64,
         ];
+        let (forces, domain) = (self.force_values(), domain_array(&self.domain));
         let values = std::iter::once(&self.time)
-            .chain(&self.forces)
-            .chain(&self.domain)
-            .chain(self.arrays.iter().flatten())
-            .chain(&self.screen_prev);
+            .chain(&forces)
+            .chain(&domain)
+            .chain(self.particle_arrays().into_iter().flatten())
+            .chain(&self.screen_velocity);
         let bytes = words
             .iter()
             .map(|w| w.to_le_bytes())
@@ -306,7 +286,7 @@ impl SolverState {
         let word = |k: usize| u64::from_le_bytes(bytes[8 + 8 * k..16 + 8 * k].try_into().unwrap());
         let (n, ns) = (word(0), word(1));
         let expect = n
-            .checked_mul(9)
+            .checked_mul(PARTICLE_ARRAYS as u64)
             .and_then(|v| v.checked_add(ns))
             .and_then(|v| v.checked_mul(8))
             .and_then(|v| v.checked_add((HEADER + CLOCK_BYTES) as u64));
@@ -316,7 +296,7 @@ impl SolverState {
                 bytes.len()
             ));
         }
-        let have_prev = match word(4) {
+        let screen_velocity_known = match word(4) {
             0 => false,
             1 => true,
             v => return Err(format!("the state's screen flag is {v}, not 0 or 1")),
@@ -328,21 +308,34 @@ impl SolverState {
         let array =
             |first: usize, len: usize| memory::collect((first..first + len).map(value), what);
         let first = 9;
-        let mut arrays: [Vec<f64>; 9] = Default::default();
-        for (k, a) in arrays.iter_mut().enumerate() {
-            *a = array(first + k * n, n)?;
-        }
-        let st = SolverState {
+        let force = |k: usize| Force {
+            fx: value(k),
+            fz: value(k + 1),
+        };
+        let mut st = SolverState {
             time: value(0),
             steps: word(2),
             reflections: word(3),
-            have_prev,
-            forces: [value(1), value(2), value(3), value(4)],
-            domain: [value(5), value(6), value(7), value(8)],
-            arrays,
-            screen_prev: array(first + 9 * n, ns)?,
+            forces: TankForces {
+                momentum: force(1),
+                walls: force(3),
+            },
+            domain: Domain {
+                x0: value(5),
+                x1: value(6),
+                z0: value(7),
+                z1: value(8),
+            },
+            fluid: FluidState::default(),
+            candidate_x: Vec::new(),
+            candidate_z: Vec::new(),
+            screen_velocity: array(first + PARTICLE_ARRAYS * n, ns)?,
+            screen_velocity_known,
             clock: clock_from_bytes(&bytes[bytes.len() - CLOCK_BYTES..])?,
         };
+        for (k, a) in st.particle_arrays_mut().into_iter().enumerate() {
+            *a = array(first + k * n, n)?;
+        }
         st.check()?;
         Ok(st)
     }
