@@ -3,8 +3,13 @@
 //! forces, probes, the serialised solver state).
 //!
 //! ```text
-//! cargo run --release -p tld-solver --example state_hash -- [THREADS] [SECONDS]
+//! cargo run --release -p tld-solver --example state_hash -- [THREADS] [SECONDS] [VARIANT] [X0/L]
 //! ```
+//!
+//! VARIANT `screens` (default) is the T3 tank with its screens and the scene's default
+//! effects; `bare` has no screens, no viscosity, the buffer zone on and no reflection;
+//! `violent` has the screens, a lid and ten times the base motion (reflections). X0/L
+//! overrides the variant's base motion amplitude.
 //!
 //! Two builds that print the same hashes for the same arguments step the same bits; a change
 //! meant to keep the numbers (a restructuring, a faster loop) must leave them unchanged, at one
@@ -40,12 +45,32 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let threads: usize = args.next().map_or(1, |a| a.parse().expect("THREADS"));
     let seconds: f64 = args.next().map_or(3.0, |a| a.parse().expect("SECONDS"));
+    let variant = args.next().unwrap_or_else(|| "screens".into());
     let mut scene = Scene::t3_with_screens();
     scene.numerics.dp = 0.01;
     scene.numerics.dt = 1.0e-3;
+    let mut amplitude = 0.005;
+    match variant.as_str() {
+        "screens" => {}
+        "bare" => {
+            scene.screens.clear();
+            scene.liquid.nu = 0.0;
+            scene.containment.buffer_zone = true;
+            scene.containment.reflection = false;
+            amplitude = 0.01;
+        }
+        "violent" => {
+            scene.tank.ceiling = true;
+            amplitude = 0.05;
+        }
+        v => panic!("unknown variant {v} (screens, bare, violent)"),
+    }
+    if let Some(a) = args.next() {
+        amplitude = a.parse().expect("X0/L");
+    }
     let (l, h, g) = (scene.tank.length, scene.tank.depth, scene.liquid.g);
     let w1 = tld_cosim::mech::natural_frequency(1, l, h, g);
-    let x0 = 0.005 * l;
+    let x0 = amplitude * l;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -77,10 +102,11 @@ fn main() {
         let mut state = Hash::new();
         state.bytes(&s.state().to_bytes());
         println!(
-            "threads {threads} t {:.3} s steps {} particles {:016x} outputs {:016x} state {:016x} \
+            "{variant} threads {threads} t {:.3} s steps {} refinements {} particles {:016x} outputs {:016x} state {:016x} \
              reflections {} Fx {:.6e}",
             s.time(),
             s.steps(),
+            s.refinements(),
             particles.0,
             outputs.0,
             state.0,
