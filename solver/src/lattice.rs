@@ -1,5 +1,6 @@
-//! Initial particle lattice of the tank (DESIGN §3): fluid at rest on a square-ish lattice,
-//! wall (dummy) particles in `layers` rows outside the walls (D11), the lid only with a ceiling.
+//! Initial particle lattice of the tank (docs/model.md#start-lattice): fluid at rest on a
+//! square-ish lattice, wall (dummy) particles in `layers` rows outside the walls
+//! (docs/model.md#d11-walls), the lid only with a ceiling.
 
 use crate::memory::{self, OutOfMemory};
 use crate::scene::Scene;

@@ -1,6 +1,7 @@
 //! Cell-list neighbour search (cell size 2h) and the per-step neighbour lists: fluid–fluid,
 //! fluid–wall and wall–fluid, each with the kernel value W and gradient factor (1/r) dW/dr of
-//! the pair computed once per step and reused by every pass of the step (DESIGN §6).
+//! the pair computed once per step and reused by every pass of the step
+//! (docs/model.md#neighbour-lists-and-arithmetic).
 //!
 //! Pair quantities are symmetric, so each distinct candidate pair is evaluated once per step
 //! (fluid–fluid pairs i < j; fluid–wall pairs serve both the fw and the wf lists), in

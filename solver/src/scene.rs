@@ -1,4 +1,4 @@
-//! Scene description (DESIGN §4): tank, liquid, numerics, walls, containment, screens,
+//! Scene description (docs/scene.md): tank, liquid, numerics, walls, containment, screens,
 //! probes and excitation, read from TOML with serde. Every field has a default equal to
 //! the thesis's T3 tank (chapter 3, Table 3.2), so an empty file is a valid scene.
 //!
@@ -57,7 +57,7 @@ impl Default for Liquid {
     }
 }
 
-/// Source of the intermediate density rho* in the PPE blend (D6, formulation-notes §4.3).
+/// Source of the intermediate density rho* in the PPE blend (docs/model.md#d6-intermediate-density).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DensityOption {
@@ -188,7 +188,7 @@ impl Default for Screen {
 pub struct ScreenOptions {
     /// Screen smoothing length over the fluid smoothing length, h_s / h.
     pub h_factor: f64,
-    /// Shepard-normalise the interpolated screen velocity (formulation-notes §6).
+    /// Shepard-normalise the interpolated screen velocity (docs/model.md#d12-damping-screens).
     pub shepard: bool,
 }
 
@@ -339,7 +339,7 @@ impl fmt::Display for Domain {
     }
 }
 
-/// Initial condition: at rest, flat, hydrostatic (DESIGN §2); optionally a dam-break column.
+/// Initial condition: at rest, flat, hydrostatic (docs/model.md#start-lattice); optionally a dam-break column.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct Initial {
@@ -419,7 +419,7 @@ pub struct Preset {
     pub dt: f64,
 }
 
-/// The named presets (DESIGN §7). Their measured cost and error are in `docs/accuracy-cost.md`.
+/// The named presets (docs/accuracy-cost.md#presets). Their measured cost and error are in `docs/accuracy-cost.md`.
 pub const PRESETS: [Preset; 3] = [
     Preset {
         name: "draft",

@@ -441,7 +441,7 @@ impl Solver {
             xc,
             zc,
         ];
-        crate::blocks::copy_nine(st.particle_arrays_mut(), srcs.map(|a| &a[..]));
+        crate::blocks::copy_nine(st.particle_arrays_mut(), srcs);
         match &self.screens {
             Some(s) => {
                 st.screen_velocity_known = s.have_previous;

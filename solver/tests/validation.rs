@@ -1,4 +1,4 @@
-//! Validation ladder V1–V4 of DESIGN §5, the lid case and the D6 density-option measurement.
+//! Validation ladder V1–V4 (docs/validation.md#the-ladder), the lid case and the D6 density-option measurement.
 //! Release mode (`cargo test --release`); short simulated times and coarse dp where enough.
 
 use std::f64::consts::PI;
@@ -520,9 +520,10 @@ fn reproducible_and_state_replay() {
     assert!(tld_solver::SolverState::from_bytes(&bytes[..bytes.len() - 8]).is_err());
 }
 
-/// The thread count does not change the numbers (DESIGN §6: every parallel loop computes each
-/// particle or pair independently; thread blocks only decide who computes it): 1 s of T3 with
-/// screens, vertical input and reflection in pools of 1, 2 and 3 threads, bit for bit.
+/// The thread count does not change the numbers (docs/model.md#neighbour-lists-and-arithmetic:
+/// every parallel loop computes each particle or pair independently; thread blocks only decide
+/// who computes it): 1 s of T3 with screens, vertical input and reflection in pools of 1, 2 and
+/// 3 threads, bit for bit.
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let mut sc = Scene::t3_with_screens();
