@@ -3,13 +3,13 @@
 //! forces, probes, the serialised solver state).
 //!
 //! ```text
-//! cargo run --release -p tld-solver --example state_hash -- [THREADS] [SECONDS] [VARIANT] [X0/L]
+//! cargo run --release -p tld-solver --example state_hash -- [THREADS] [SECONDS] [VARIANT] [X0/L] [DP]
 //! ```
 //!
 //! VARIANT `screens` (default) is the T3 tank with its screens and the scene's default
 //! effects; `bare` has no screens, no viscosity, the buffer zone on and no reflection;
 //! `violent` has the screens, a lid and ten times the base motion (reflections). X0/L
-//! overrides the variant's base motion amplitude.
+//! overrides the variant's base motion amplitude, DP the particle spacing (m; dt = dp / 10 s/m).
 //!
 //! Two builds that print the same hashes for the same arguments step the same bits; a change
 //! meant to keep the numbers (a restructuring, a faster loop) must leave them unchanged, at one
@@ -68,6 +68,10 @@ fn main() {
     if let Some(a) = args.next() {
         amplitude = a.parse().expect("X0/L");
     }
+    if let Some(dp) = args.next() {
+        scene.numerics.dp = dp.parse().expect("DP");
+        scene.numerics.dt = scene.numerics.dp / 10.0;
+    }
     let (l, h, g) = (scene.tank.length, scene.tank.depth, scene.liquid.g);
     let w1 = tld_cosim::mech::natural_frequency(1, l, h, g);
     let x0 = amplitude * l;
@@ -77,7 +81,7 @@ fn main() {
         .expect("thread pool");
     pool.install(|| {
         let mut s = Solver::new(&scene).expect("scene");
-        let dt = 1.0e-3;
+        let dt = scene.numerics.dt;
         let n = (seconds / dt).round() as u64;
         for k in 0..n {
             let t = k as f64 * dt;

@@ -428,20 +428,7 @@ impl Solver {
         st.clock = self.clock;
         st.forces = self.forces;
         st.domain = self.params.domain;
-        let f = &self.fluid;
-        let (xc, zc) = self.nl.candidate_positions();
-        let srcs = [
-            &f.x,
-            &f.z,
-            &f.u,
-            &f.w,
-            &f.pressure,
-            &f.predicted_x,
-            &f.predicted_z,
-            xc,
-            zc,
-        ];
-        crate::blocks::copy_nine(st.particle_arrays_mut(), srcs);
+        st.capture_particles(&self.fluid, self.nl.candidate_positions());
         match &self.screens {
             Some(s) => {
                 st.screen_velocity_known = s.have_previous;

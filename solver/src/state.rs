@@ -60,6 +60,25 @@ const PARTICLE_ARRAYS: usize = 9;
 /// Names of the per-particle arrays in the serialised order, for messages.
 const ARRAY_NAMES: [&str; PARTICLE_ARRAYS] = ["x", "z", "u", "w", "p", "x*", "z*", "x_c", "z_c"];
 
+/// A solver's per-particle arrays in the serialised order ([`ARRAY_NAMES`]).
+fn particle_arrays<'a>(
+    f: &'a FluidState,
+    candidate_x: &'a [f64],
+    candidate_z: &'a [f64],
+) -> [&'a [f64]; PARTICLE_ARRAYS] {
+    [
+        &f.x,
+        &f.z,
+        &f.u,
+        &f.w,
+        &f.pressure,
+        &f.predicted_x,
+        &f.predicted_z,
+        candidate_x,
+        candidate_z,
+    ]
+}
+
 fn domain_array(d: &Domain) -> [f64; 4] {
     [d.x0, d.x1, d.z0, d.z1]
 }
@@ -91,18 +110,13 @@ impl SolverState {
 
     /// The per-particle arrays in the serialised order ([`ARRAY_NAMES`]).
     pub(crate) fn particle_arrays(&self) -> [&[f64]; PARTICLE_ARRAYS] {
-        let f = &self.fluid;
-        [
-            &f.x,
-            &f.z,
-            &f.u,
-            &f.w,
-            &f.pressure,
-            &f.predicted_x,
-            &f.predicted_z,
-            &self.candidate_x,
-            &self.candidate_z,
-        ]
+        particle_arrays(&self.fluid, &self.candidate_x, &self.candidate_z)
+    }
+
+    /// Copy a solver's particles into the state, reusing its buffers (no allocation once they
+    /// hold the length): the fluid and the positions at which its candidate lists were built.
+    pub(crate) fn capture_particles(&mut self, fluid: &FluidState, (xc, zc): (&[f64], &[f64])) {
+        crate::blocks::copy_nine(self.particle_arrays_mut(), particle_arrays(fluid, xc, zc));
     }
 
     /// The per-particle arrays in the serialised order, to fill.
