@@ -40,9 +40,9 @@ mod step;
 mod tank;
 
 pub use clock::GRID_TOLERANCE;
-pub use memory::OutOfMemory;
+pub use memory::{OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
 pub use scene::{bounds, Domain};
 pub use scene::{DensityOption, ForceMethod, Initial, Scene, SceneErrors, SceneProblem, Screen};
-pub use solver::{Solver, StepError, BYTES_PER_FLUID, BYTES_PER_WALL, MAX_REFINEMENTS};
+pub use solver::{Solver, StepError, MAX_REFINEMENTS};
 pub use state::SolverState;
 pub use tank::{BaseAccel, Force};

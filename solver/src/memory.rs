@@ -4,6 +4,13 @@
 
 use std::fmt;
 
+/// Solver memory per fluid particle (bytes), measured (test `memory_per_particle` of
+/// `solver/tests/resources.rs`), for the resource bounds' messages.
+pub const BYTES_PER_FLUID: usize = 2400;
+
+/// Solver memory per wall particle (bytes), measured like [`BYTES_PER_FLUID`].
+pub const BYTES_PER_WALL: usize = 400;
+
 /// An allocation the system refused.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct OutOfMemory {

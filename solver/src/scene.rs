@@ -587,7 +587,7 @@ impl Scene {
                     d.nz,
                     d.n_fluid(),
                     bounds::FLUID_PARTICLES,
-                    d.n_fluid() * crate::solver::BYTES_PER_FLUID as f64 / 1e9
+                    d.n_fluid() * crate::memory::BYTES_PER_FLUID as f64 / 1e9
                 ),
             );
         }

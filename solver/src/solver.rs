@@ -7,7 +7,7 @@ use crate::clock::StepClock;
 use crate::containment::Containment;
 use crate::fluid::{FluidState, StepScratch, WallParticles};
 use crate::lattice::Lattice;
-use crate::memory::{self, OutOfMemory};
+use crate::memory::{self, OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
 use crate::neighbours::{BuildError, Neighbours};
 use crate::params::Parameters;
 use crate::scene::{ForceMethod, Scene, SceneErrors, SceneProblem};
@@ -29,13 +29,6 @@ pub struct StepError {
     /// True when the step broke the limit dt <= cfl h / u_max (a smaller step may succeed).
     pub time_step_limit: bool,
 }
-
-/// Solver memory per fluid particle (bytes), measured (test `memory_per_particle` of
-/// `solver/tests/resources.rs`), for the resource bounds' messages.
-pub const BYTES_PER_FLUID: usize = 2400;
-
-/// Solver memory per wall particle (bytes), measured like [`BYTES_PER_FLUID`].
-pub const BYTES_PER_WALL: usize = 400;
 
 /// Velocity damping time constant of the settling run (scene `initial.settle`), s. Measured on
 /// the V1 tank: 0.1 s damps the surface row's slow creep as well and leaves it unfinished
