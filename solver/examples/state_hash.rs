@@ -8,7 +8,8 @@
 //!
 //! VARIANT `screens` (default) is the T3 tank with its screens and the scene's default
 //! effects; `bare` has no screens, no viscosity, the buffer zone on and no reflection;
-//! `violent` has the screens, a lid and ten times the base motion (reflections). X0/L
+//! `violent` has the screens, a lid and ten times the base motion (reflections); `accurate` is
+//! the screens' scene with the preset `accurate` (the converged pressure scheme). X0/L
 //! overrides the variant's base motion amplitude, DP the particle spacing (m; dt = dp / 10 s/m).
 //!
 //! Two builds that print the same hashes for the same arguments step the same bits; a change
@@ -63,7 +64,8 @@ fn main() {
             scene.tank.ceiling = true;
             amplitude = 0.05;
         }
-        v => panic!("unknown variant {v} (screens, bare, violent)"),
+        "accurate" => scene.numerics.preset = Some("accurate".into()),
+        v => panic!("unknown variant {v} (screens, bare, violent, accurate)"),
     }
     if let Some(a) = args.next() {
         amplitude = a.parse().expect("X0/L");

@@ -32,6 +32,15 @@ impl Containment {
         }
     }
 
+    /// Height of the lid (m): H with a ceiling, infinite for an open tank.
+    pub fn ceiling_height(&self) -> f64 {
+        if self.ceiling {
+            self.height
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// Whether a fluid particle at (x, z) has left the tank past its wall layers (only
     /// possible without reflection, or through an open top and down outside a wall).
     #[inline]

@@ -31,18 +31,25 @@ mod lattice;
 mod memory;
 mod neighbours;
 mod params;
+mod ppe;
 mod probes;
 pub mod scene;
 mod screens;
 mod solver;
+mod start;
 mod state;
 mod step;
 mod tank;
 
 pub use clock::GRID_TOLERANCE;
 pub use memory::{OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
+pub use ppe::PpeStats;
 pub use scene::{bounds, Domain};
-pub use scene::{DensityOption, ForceMethod, Initial, Scene, SceneErrors, SceneProblem, Screen};
+pub use scene::{
+    ConvergedOptions, DensityOption, ForceMethod, Initial, PressureScheme, Scene, SceneErrors,
+    SceneProblem, Screen,
+};
 pub use solver::{Solver, StepError, MAX_REFINEMENTS};
+pub use start::{CACHE_ENTRIES, SETTLE_DAMPING};
 pub use state::SolverState;
 pub use tank::{BaseAccel, Force};

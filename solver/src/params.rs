@@ -3,7 +3,7 @@
 
 use crate::kernel::Wendland;
 use crate::lattice::Lattice;
-use crate::scene::{DensityOption, Domain, ForceMethod, Scene};
+use crate::scene::{DensityOption, Domain, ForceMethod, PressureScheme, Scene};
 
 /// The density term of the PPE source (docs/model.md#d7-pressure-poisson-equation) acts only on
 /// particles whose kernel-summation density is at least this fraction of the full-lattice value:
@@ -78,6 +78,9 @@ pub(crate) struct Parameters {
     pub force_method: ForceMethod,
     /// Where fluid particles may be ([`Scene::domain`]): a particle outside ends the step.
     pub domain: Domain,
+    /// The pressure step: explicit (one Jacobi update, docs/model.md#d8-explicit-pressure-update)
+    /// or converged (module `ppe`); scene `numerics.pressure`.
+    pub pressure: PressureScheme,
 }
 
 impl Parameters {
@@ -110,6 +113,7 @@ impl Parameters {
             wall_velocity_reach: scene.containment.wall_velocity_q * smoothing_length,
             force_method: n.force,
             domain: scene.domain(),
+            pressure: n.pressure,
         }
     }
 

@@ -117,13 +117,6 @@ impl Screens {
         self.x.len() * self.ghosts
     }
 
-    /// Forget the last step (a fresh start): no previous ghost velocities, no forces.
-    pub fn reset(&mut self) {
-        self.have_previous = false;
-        self.ghost_velocity.fill(0.0);
-        self.force.fill(0.0);
-    }
-
     /// The screen stage of a step of size dt: ghost velocities, Morison forces
     /// ([`Screens::force`]) and their reaction on the fluid as the horizontal acceleration
     /// `accel_x` of each particle (m/s2). The screens are independent until their reactions are

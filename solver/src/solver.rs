@@ -10,13 +10,17 @@ use crate::lattice::Lattice;
 use crate::memory::{self, OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
 use crate::neighbours::{BuildError, Neighbours};
 use crate::params::Parameters;
-use crate::scene::{ForceMethod, Scene, SceneErrors, SceneProblem};
+use crate::ppe::{self, Converged, PpeStats};
+use crate::probes::StillLevel;
+use crate::scene::{ForceMethod, PressureScheme, Scene, SceneErrors, SceneProblem};
 use crate::screens::Screens;
+use crate::start::{self, Settled, SETTLE_DAMPING};
 use crate::state::SolverState;
 use crate::step::{self, BodyForce};
 use crate::tank::{BaseAccel, Force, TankForces};
 use rayon::prelude::*;
 use std::fmt;
+use std::sync::Arc;
 
 /// Why a step failed: bad input, numerical blow-up or a time-step limit violation
 /// (docs/model.md#time-step).
@@ -29,11 +33,6 @@ pub struct StepError {
     /// True when the step broke the limit dt <= cfl h / u_max (a smaller step may succeed).
     pub time_step_limit: bool,
 }
-
-/// Velocity damping time constant of the settling run (scene `initial.settle`), s. Measured on
-/// the V1 tank: 0.1 s damps the surface row's slow creep as well and leaves it unfinished
-/// (0.6–0.8 dp drift after the settle); 0.5 s lets it finish within 5 s (0.07–0.14 dp).
-pub const SETTLE_DAMPING: f64 = 0.5;
 
 /// How many times [`Solver::advance`] may halve its internal step when the time-step limit trips.
 pub const MAX_REFINEMENTS: u32 = 3;
@@ -66,6 +65,12 @@ pub struct Solver {
     buffer_zone: bool,
     /// Probe positions (m).
     probes: Vec<f64>,
+    /// The equilibrium arrangement at rest that zeroes the probes
+    /// (docs/model.md#d14-wave-height-probes).
+    still: StillLevel,
+    /// The converged pressure stage (scene `numerics.pressure = "converged"`), else None: the
+    /// explicit pressure update of [`crate::step::pressure`].
+    converged: Option<Box<Converged>>,
     /// The tank forces of the last step.
     forces: TankForces,
     /// Simulated time (s): the end of the last completed internal step.
@@ -119,14 +124,19 @@ impl Solver {
         let xc = memory::copy(&s.fluid.x, what).map_err(out_of_memory)?;
         let zc = memory::copy(&s.fluid.z, what).map_err(out_of_memory)?;
         s.rebuild_neighbours(&xc, &zc).map_err(built)?;
-        if scene.initial.settle > 0.0 {
-            s.settle(scene.initial.settle).map_err(|e| {
+        let settle = scene.initial.settle_time();
+        if settle > 0.0 {
+            let st = Solver::settled(&scene, settle).map_err(|e| {
                 SceneErrors(vec![SceneProblem {
                     field: "initial.settle".into(),
                     reason: format!("the settling run failed: {e}"),
                 }])
             })?;
+            s.start_from(&st).map_err(built)?;
         }
+        let (p, f) = (&s.params, &s.fluid);
+        let (m, rho0) = (p.particle_mass, p.rest_density);
+        s.still = StillLevel::new(&f.x, &f.z, &s.probes, &p.kernel, m, rho0);
         Ok(s)
     }
 
@@ -156,6 +166,17 @@ impl Solver {
                 .iter()
                 .map(|f| f * scene.tank.length)
                 .collect(),
+            still: StillLevel::empty(),
+            converged: match scene.numerics.pressure {
+                PressureScheme::Converged => Some(Box::new(Converged::new(
+                    &scene.numerics.converged,
+                    &params.kernel,
+                    scene.numerics.dp,
+                    fluid.len(),
+                    walls.len(),
+                )?)),
+                PressureScheme::Explicit => None,
+            },
             scratch: StepScratch::new(fluid.len())?,
             fluid,
             walls,
@@ -174,35 +195,55 @@ impl Solver {
         Ok(s)
     }
 
-    /// Scene `initial.settle`: run the start lattice at rest for `duration` seconds with the
-    /// velocities damped (time constant [`SETTLE_DAMPING`]), then reset the clock, the
-    /// velocities and the counters, keeping the settled positions and pressures. The surface row
-    /// and the near-wall columns relax by up to ~2 dp from the square lattice in the first
-    /// seconds (docs/investigations/v1-max-drift.md); a settled start begins at the discrete
-    /// equilibrium instead (docs/model.md#settled-start-initialsettle).
-    fn settle(&mut self, duration: f64) -> Result<(), StepError> {
-        let dt = self.params.time_step;
+    /// The settled liquid of `scene` (resolved and validated) after `duration` s of the
+    /// settling run (module `start`), from the process's cache or by a settling run of the
+    /// scene's liquid alone.
+    fn settled(scene: &Scene, duration: f64) -> Result<Arc<Settled>, StepError> {
+        let (key, bare) = start::key(scene, duration);
+        if let Some(hit) = start::lookup(key) {
+            return Ok(hit);
+        }
+        let mut s = Solver::new(&bare).map_err(|e| StepError {
+            time: 0.0,
+            message: e.to_string(),
+            time_step_limit: false,
+        })?;
+        let dt = s.params.time_step;
         let keep = (-dt / SETTLE_DAMPING).exp();
         for _ in 0..(duration / dt).round() as u64 {
-            self.step(dt, BaseAccel::default())?;
-            self.fluid
+            s.step(dt, BaseAccel::default())?;
+            s.fluid
                 .u
                 .iter_mut()
-                .chain(self.fluid.w.iter_mut())
+                .chain(s.fluid.w.iter_mut())
                 .for_each(|v| *v *= keep);
         }
-        self.fluid.u.fill(0.0);
-        self.fluid.w.fill(0.0);
-        self.time = 0.0;
-        self.clock = StepClock::default();
-        self.steps = 0;
-        self.refinements = 0;
-        self.reflections = 0;
-        if let Some(sc) = self.screens.as_mut() {
-            sc.reset();
-        }
-        self.forces = self.forces_at_rest();
-        Ok(())
+        let (xc, zc) = s.nl.candidate_positions();
+        let (candidate_x, candidate_z) = (xc.to_vec(), zc.to_vec());
+        let mut fluid = s.fluid;
+        fluid.u.fill(0.0);
+        fluid.w.fill(0.0);
+        Ok(start::remember(
+            key,
+            Settled {
+                fluid,
+                candidate_x,
+                candidate_z,
+            },
+        ))
+    }
+
+    /// Start from a settled liquid: its positions and pressures, at rest, t = 0.
+    fn start_from(&mut self, st: &Settled) -> Result<(), BuildError> {
+        let (f, g) = (&mut self.fluid, &st.fluid);
+        f.x.copy_from_slice(&g.x);
+        f.z.copy_from_slice(&g.z);
+        f.pressure.copy_from_slice(&g.pressure);
+        f.predicted_x.copy_from_slice(&g.predicted_x);
+        f.predicted_z.copy_from_slice(&g.predicted_z);
+        f.u.fill(0.0);
+        f.w.fill(0.0);
+        self.rebuild_neighbours(&st.candidate_x, &st.candidate_z)
     }
 
     /// Both tank-force estimates of the liquid at rest: Fx = 0, Fz = −(liquid weight)
@@ -374,28 +415,69 @@ impl Solver {
         &self.probes
     }
 
-    /// Free-surface elevation above the still level at each probe
-    /// (docs/model.md#d14-wave-height-probes), m.
+    /// Free-surface elevation at each probe (docs/model.md#d14-wave-height-probes), m,
+    /// measured from the still level of the scene at rest (as a gauge is zeroed at still
+    /// water): 0 at rest.
     pub fn probe_elevations(&self) -> Vec<f64> {
-        self.probes
-            .iter()
-            .map(|&xp| self.elevation_at(xp))
-            .collect()
+        (0..self.probes.len()).map(|k| self.probe_eta(k)).collect()
     }
 
     /// [`Solver::probe_elevations`] with the probes in parallel (the same values), for callers
     /// already inside the thread pool, such as the FMU's doStep.
     pub fn probe_elevations_par(&self) -> Vec<f64> {
-        self.probes
-            .par_iter()
-            .map(|&xp| self.elevation_at(xp))
+        (0..self.probes.len())
+            .into_par_iter()
+            .map(|k| self.probe_eta(k))
             .collect()
     }
 
-    /// Free-surface elevation at x = xp (m, docs/model.md#d14-wave-height-probes): the highest
-    /// z where sum_j m W(xp, z) >= 0.5 rho0, linearly interpolated, minus the still depth h.
+    /// Raw free-surface elevation at each probe: the surface height minus the nominal depth h,
+    /// without the still-level zero (at rest it reads the discrete still level, a fraction of
+    /// dp below 0).
+    pub fn probe_elevations_raw(&self) -> Vec<f64> {
+        self.probes
+            .iter()
+            .map(|&xp| self.raw_elevation_at(xp))
+            .collect()
+    }
+
+    /// Elevation at probe k above its still level (m).
+    fn probe_eta(&self, k: usize) -> f64 {
+        self.surface_height(self.probes[k]) - self.still.at_probe(k)
+    }
+
+    /// Free-surface height above the floor at x = xp (m; 0 for a dry column).
+    fn surface_height(&self, xp: f64) -> f64 {
+        let (p, f) = (&self.params, &self.fluid);
+        let (m, rho0) = (p.particle_mass, p.rest_density);
+        crate::probes::surface_height(&f.x, &f.z, xp, &p.kernel, m, rho0).unwrap_or(0.0)
+    }
+
+    /// Free-surface elevation at x = xp (m, docs/model.md#d14-wave-height-probes) above the
+    /// still level of the scene at rest.
     pub fn elevation_at(&self, xp: f64) -> f64 {
-        crate::probes::elevation_at(&self.fluid, &self.params, xp)
+        let p = &self.params;
+        let still = (self.still).height_at(xp, &p.kernel, p.particle_mass, p.rest_density);
+        self.surface_height(xp) - still
+    }
+
+    /// Raw free-surface elevation at x = xp: the highest z where sum_j m W(xp, z) >= 0.5 rho0,
+    /// linearly interpolated, minus the nominal depth h (−h for a dry column).
+    pub fn raw_elevation_at(&self, xp: f64) -> f64 {
+        self.surface_height(xp) - self.params.still_depth
+    }
+
+    /// Raw elevation of the still surface at x = xp (m): the level, relative to the nominal
+    /// depth h, that [`Solver::elevation_at`] is measured from.
+    pub fn still_level_at(&self, xp: f64) -> f64 {
+        let p = &self.params;
+        let still = (self.still).height_at(xp, &p.kernel, p.particle_mass, p.rest_density);
+        still - p.still_depth
+    }
+
+    /// Solver statistics of the converged pressure scheme (None for the explicit scheme).
+    pub fn ppe_stats(&self) -> Option<PpeStats> {
+        self.converged.as_ref().map(|c| c.stats)
     }
 
     /// Capture the dynamic state (infallible form of [`Solver::try_state`]; panics if the
@@ -596,12 +678,34 @@ impl Solver {
         }
         self.predict(dt, body);
         self.refresh_neighbours().map_err(|e| fail(e.to_string()))?;
-        self.pressure_and_correction(dt, body);
+        self.walls_from_prediction(dt, body);
+        if self.converged.is_some() {
+            self.converged_pressure(dt, body).map_err(fail)?;
+        } else {
+            self.explicit_pressure(dt);
+        }
+        self.correct(dt);
         self.finish(dt, a).map_err(|e| StepError {
             time: t,
             message: e.message,
             time_step_limit: e.time_step_limit,
         })?;
+        if let Some(cv) = &self.converged {
+            let f = &mut self.fluid;
+            let shift = ppe::Shift {
+                params: &self.params,
+                containment: &self.containment,
+                dt,
+                predicted: &self.scratch.predicted,
+                wx: &self.walls.x,
+                wz: &self.walls.z,
+                x: &mut f.x,
+                z: &mut f.z,
+                u: &f.u,
+                w: &f.w,
+            };
+            cv.shift(&self.nl, shift);
+        }
         self.time += dt;
         // saturating: a restored state may carry any count
         self.steps = self.steps.saturating_add(1);
@@ -624,24 +728,17 @@ impl Solver {
         pass(p, fluid, ff, accel, dt, body, out);
     }
 
-    /// Walls from the prediction and P^n, the explicit pressure update, walls from P^{n+1},
-    /// and the correction (in the variant with or without the buffer zone).
-    fn pressure_and_correction(&mut self, dt: f64, body: BodyForce) {
-        let p = &self.params;
-        let predicted = &self.scratch.predicted;
-        {
-            let [_, _, wf] = self.nl.fused();
-            let pressure = &self.fluid.pressure;
-            step::walls::velocity_and_pressure(
-                p,
-                dt,
-                body,
-                predicted,
-                pressure,
-                &mut self.walls,
-                &wf,
-            );
-        }
+    /// Wall velocities from the prediction and wall pressures from P^n.
+    fn walls_from_prediction(&mut self, dt: f64, body: BodyForce) {
+        let (p, predicted) = (&self.params, &self.scratch.predicted);
+        let [_, _, wf] = self.nl.fused();
+        let pressure = &self.fluid.pressure;
+        step::walls::velocity_and_pressure(p, dt, body, predicted, pressure, &mut self.walls, &wf);
+    }
+
+    /// The explicit pressure update, then the walls from P^{n+1}.
+    fn explicit_pressure(&mut self, dt: f64) {
+        let (p, predicted) = (&self.params, &self.scratch.predicted);
         {
             let [ff, fw, _] = self.nl.fused();
             let next = &mut self.scratch.pressure_next;
@@ -650,21 +747,47 @@ impl Solver {
         }
         std::mem::swap(&mut self.fluid.pressure, &mut self.scratch.pressure_next);
         step::walls::pressure_from_fluid(&self.fluid.pressure, &self.nl.wf, &mut self.walls);
+    }
+
+    /// The converged pressure step (module `ppe`) in place of the explicit update: u*
+    /// rebalanced in the predicted state, P^{n+1} and the wall pressures.
+    fn converged_pressure(&mut self, dt: f64, body: BodyForce) -> Result<(), String> {
+        let cv = self.converged.as_mut().expect("converged scheme");
+        let sc = &mut self.scratch;
+        let w = &mut self.walls;
+        cv.pressure_step(
+            &mut self.nl,
+            ppe::Step {
+                params: &self.params,
+                dt,
+                b: [body.x, body.z],
+                predicted: &mut sc.predicted,
+                balanced_u: &mut sc.u_next,
+                balanced_w: &mut sc.w_next,
+                walls: ppe::Walls {
+                    x: &w.x,
+                    z: &w.z,
+                    u: &w.u,
+                    w: &w.w,
+                    sum: &w.weight_sum,
+                    body: &w.body_sum,
+                },
+                p: &mut self.fluid.pressure,
+                wp: &mut w.pressure,
+            },
+        )
+    }
+
+    /// The correction, in the variant with or without the buffer zone.
+    fn correct(&mut self, dt: f64) {
         let correct = if self.buffer_zone {
             step::correct::correct::<true>
         } else {
             step::correct::correct::<false>
         };
         let (ff, fw) = (&self.nl.ff, &self.nl.fw);
-        correct(
-            p,
-            dt,
-            &self.fluid.pressure,
-            &self.walls,
-            ff,
-            fw,
-            &mut self.scratch,
-        );
+        let (p, pressure) = (&self.params, &self.fluid.pressure);
+        correct(p, dt, pressure, &self.walls, ff, fw, &mut self.scratch);
     }
 
     /// The end of the step (in the variant with or without reflection).
@@ -753,7 +876,7 @@ mod tests {
             }
             for n in 0..=96 {
                 let xp = l * n as f64 / 96.0;
-                let (fast, full) = (s.elevation_at(xp), elevation_fine_scan(&s, xp));
+                let (fast, full) = (s.raw_elevation_at(xp), elevation_fine_scan(&s, xp));
                 assert!(
                     (fast - full).abs() <= 1e-9 * (1.0 + full.abs()),
                     "t = {stop} s, x = {xp}: {fast} vs {full}"

@@ -7,6 +7,7 @@ use crate::blocks;
 use crate::fluid::{Predicted, WallParticles};
 use crate::neighbours::{at, Fused, List};
 use crate::params::Parameters;
+use crate::scene::PressureScheme;
 use rayon::prelude::*;
 
 /// Wall velocities from u* and wall pressures from P^n (`pressure`), visiting (and so filling)
@@ -31,6 +32,7 @@ pub(crate) fn velocity_and_pressure(
     let (bx, bz) = (body.x, body.z);
     let rho0 = p.rest_density;
     let rq2 = p.wall_velocity_reach.powi(2);
+    let converged = p.pressure == PressureScheme::Converged;
     let n = walls.len();
     let WallParticles {
         x: wx,
@@ -86,8 +88,13 @@ pub(crate) fn velocity_and_pressure(
                 // no fluid within the velocity support: u = 0. Measured alternatives (the
                 // body-force increment, or the full-support average) made the column compress
                 // slowly at rest (bottom pressure -3.8 % over 60 s); u = 0 holds it.
-                *wu = 0.0;
-                *ww = 0.0;
+                // The converged scheme resolves the divergence this leaves at the wall
+                // every step: it takes the uniform body-force increment, divergence-free.
+                (*wu, *ww) = if converged {
+                    (dt * bx, dt * bz)
+                } else {
+                    (0.0, 0.0)
+                };
             }
         });
 }
