@@ -48,6 +48,17 @@ impl FluidState {
     pub fn len(&self) -> usize {
         self.x.len()
     }
+
+    /// Copy every array of `other`, a state of as many particles (no allocation).
+    pub fn copy_from(&mut self, other: &FluidState) {
+        self.x.copy_from_slice(&other.x);
+        self.z.copy_from_slice(&other.z);
+        self.u.copy_from_slice(&other.u);
+        self.w.copy_from_slice(&other.w);
+        self.pressure.copy_from_slice(&other.pressure);
+        self.predicted_x.copy_from_slice(&other.predicted_x);
+        self.predicted_z.copy_from_slice(&other.predicted_z);
+    }
 }
 
 /// The wall (dummy) particles, lid included (docs/model.md#d11-walls): fixed positions and

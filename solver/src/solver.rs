@@ -235,14 +235,8 @@ impl Solver {
 
     /// Start from a settled liquid: its positions and pressures, at rest, t = 0.
     fn start_from(&mut self, st: &Settled) -> Result<(), BuildError> {
-        let (f, g) = (&mut self.fluid, &st.fluid);
-        f.x.copy_from_slice(&g.x);
-        f.z.copy_from_slice(&g.z);
-        f.pressure.copy_from_slice(&g.pressure);
-        f.predicted_x.copy_from_slice(&g.predicted_x);
-        f.predicted_z.copy_from_slice(&g.predicted_z);
-        f.u.fill(0.0);
-        f.w.fill(0.0);
+        // the settled liquid is at rest: its velocities are zero
+        self.fluid.copy_from(&st.fluid);
         self.rebuild_neighbours(&st.candidate_x, &st.candidate_z)
     }
 
@@ -527,14 +521,7 @@ impl Solver {
         self.steps = st.steps;
         self.reflections = st.reflections;
         self.forces = st.forces;
-        let (f, g) = (&mut self.fluid, &st.fluid);
-        f.x.copy_from_slice(&g.x);
-        f.z.copy_from_slice(&g.z);
-        f.u.copy_from_slice(&g.u);
-        f.w.copy_from_slice(&g.w);
-        f.pressure.copy_from_slice(&g.pressure);
-        f.predicted_x.copy_from_slice(&g.predicted_x);
-        f.predicted_z.copy_from_slice(&g.predicted_z);
+        self.fluid.copy_from(&st.fluid);
         if let Some(s) = self.screens.as_mut() {
             s.ghost_velocity.copy_from_slice(&st.screen_velocity);
             s.have_previous = st.screen_velocity_known;
