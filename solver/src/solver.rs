@@ -124,7 +124,7 @@ impl Solver {
         let xc = memory::copy(&s.fluid.x, what).map_err(out_of_memory)?;
         let zc = memory::copy(&s.fluid.z, what).map_err(out_of_memory)?;
         s.rebuild_neighbours(&xc, &zc).map_err(built)?;
-        let settle = scene.initial.settle_time();
+        let settle = scene.initial.settle_time(scene.numerics.pressure);
         if settle > 0.0 {
             let st = Solver::settled(&scene, settle).map_err(|e| {
                 SceneErrors(vec![SceneProblem {
