@@ -4,14 +4,15 @@
 //! simulated in the tank frame with the base acceleration as a body force; docs/model.md gives
 //! the formulation (D1–D15) and what the code adds to it.
 //!
-//! The crate's house: [`Solver`] (module `solver`) owns the particles (module `fluid`: the
-//! fluid's state, the wall particles, a step's scratch), the numerical parameters (`params`),
-//! the neighbour lists (`neighbours`) and the effects of its scene — screens (`screens`),
-//! containment (`containment`), probes (`probes`) — and runs the passes of a step (`step`) on
-//! the step grid of `clock`. [`SolverState`] (module `state`) is a snapshot of the dynamic
-//! state and its byte format. The step is assembled from the [`Scene`]'s effects: no screens →
-//! no screen stage, open top → no lid particles, nu = 0 → no viscous term, no buffer zone or
-//! reflection → passes compiled without them, probes evaluated only when asked.
+//! Its parts: [`Solver`] (module `solver`) owns the particles (module `fluid`: the fluid's
+//! state, the wall particles, a step's scratch), the numerical parameters (`params`), the
+//! neighbour lists (`neighbours`) and the effects of its scene — screens (`screens`),
+//! containment (`containment`), probes (`probes`) — and runs the passes of a step (`step`, or
+//! the converged pressure step of `ppe`) on the step grid of `clock`, from the equilibrium start
+//! of `start`. [`SolverState`] (module `state`) is a snapshot of the dynamic state and its byte
+//! format. The step is assembled from the [`Scene`]'s effects: no screens → no screen stage,
+//! open top → no lid particles, nu = 0 → no viscous term, no buffer zone or reflection → passes
+//! compiled without them, probes evaluated only when asked.
 //!
 //! ```no_run
 //! use tld_solver::{Scene, Solver, BaseAccel};

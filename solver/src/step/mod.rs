@@ -11,11 +11,13 @@
 //! 5. [`pressure`]: one fused fluid pass — free-surface density, divergence of u*, intermediate
 //!    density, blended PPE source and one explicit Jacobi update (docs/model.md#d6-intermediate-density
 //!    to docs/model.md#d9-free-surface);
-//! 6. [`walls`] again: wall pressure from P^{n+1};
+//! 6. [`walls`] again: wall pressure from P^{n+1} (steps 5–6 are the converged pressure step of
+//!    module `ppe` instead under scene `numerics.pressure = "converged"`);
 //! 7. [`correct`]: u^{n+1} with the symmetric pressure gradient, wall pair forces
 //!    (docs/model.md#d10-correction-and-position-update, docs/model.md#d13-tank-force);
 //! 8. [`finish`]: `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, containment
-//!    ([`crate::containment`]), tank forces, time-step limit.
+//!    ([`crate::containment`]), tank forces, time-step limit; then, with the converged scheme,
+//!    particle shifting (module `ppe`).
 //!
 //! Effects a scene does not have cost nothing: the passes that an effect changes are compiled
 //! once with it and once without (const parameters), and the step picks its variant once.
