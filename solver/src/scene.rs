@@ -57,7 +57,8 @@ impl Default for Liquid {
     }
 }
 
-/// Source of the intermediate density rho* in the PPE blend (docs/model.md#d6-intermediate-density).
+/// Source of the intermediate density rho* in the PPE blend
+/// (docs/model.md#d6-intermediate-density).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DensityOption {
@@ -404,7 +405,8 @@ impl fmt::Display for Domain {
     }
 }
 
-/// Initial condition: at rest, flat, hydrostatic (docs/model.md#start-lattice); optionally a dam-break column.
+/// Initial condition: at rest, flat, hydrostatic (docs/model.md#start-lattice); optionally a
+/// dam-break column.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct Initial {

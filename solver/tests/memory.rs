@@ -42,6 +42,9 @@ fn memory_per_particle() {
     sc.tank.height = 0.3;
     sc.numerics.dp = 0.0025;
     sc.numerics.dt = 2e-4;
+    // the solver's own memory, started from the lattice: the default equilibrium start would
+    // first run a settling solver (3 s at this dp is above the settling-work bound)
+    sc.initial.settle = Some(0.0);
     // the thread pool first, so its threads are not counted
     rayon::ThreadPoolBuilder::new().build_global().ok();
     let base = IN_USE.load(Ordering::Relaxed);
