@@ -1,9 +1,18 @@
 //! # tld-solver — explicit ISPH model of a sloshing rectangular tuned liquid damper
 //!
 //! A 2-D explicit incompressible SPH (ISPH) model of a rectangular tank with damping screens,
-//! simulated in the tank frame with the base acceleration as a body force (DESIGN §3, D1–D15).
-//! The step is assembled once from the [`Scene`]'s effects (DESIGN §4): no screens → no screen
-//! stage, open top → no lid particles, nu = 0 → no viscous pass, probes evaluated only when asked.
+//! simulated in the tank frame with the base acceleration as a body force; docs/model.md gives
+//! the formulation (D1–D15) and what the code adds to it.
+//!
+//! Its parts: [`Solver`] (module `solver`) owns the particles (module `fluid`: the fluid's
+//! state, the wall particles, a step's scratch), the numerical parameters (`params`), the
+//! neighbour lists (`neighbours`) and the effects of its scene — screens (`screens`),
+//! containment (`containment`), probes (`probes`) — and runs the passes of a step (`step`, or
+//! the converged pressure step of `ppe`) on the step grid of `clock`, from the equilibrium start
+//! of `start`. [`SolverState`] (module `state`) is a snapshot of the dynamic state and its byte
+//! format. The step is assembled from the [`Scene`]'s effects: no screens → no screen stage,
+//! open top → no lid particles, nu = 0 → no viscous term, no buffer zone or reflection → passes
+//! compiled without them, probes evaluated only when asked.
 //!
 //! ```no_run
 //! use tld_solver::{Scene, Solver, BaseAccel};
@@ -16,28 +25,33 @@
 #![warn(missing_docs)]
 mod blocks;
 pub mod clock;
-mod gauge;
+mod containment;
+mod fluid;
 pub mod kernel;
 mod lattice;
 mod memory;
 mod neighbours;
+mod params;
 mod ppe;
+mod probes;
 pub mod scene;
+mod screens;
 mod solver;
 mod start;
 mod state;
+mod step;
+mod tank;
 
 pub use blocks::ThreadPolicy;
 pub use clock::GRID_TOLERANCE;
-pub use memory::OutOfMemory;
+pub use memory::{OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
 pub use ppe::PpeStats;
 pub use scene::{bounds, Domain};
 pub use scene::{
     ConvergedOptions, DensityOption, ForceMethod, Initial, PressureScheme, Scene, SceneErrors,
     SceneProblem, Screen,
 };
-pub use solver::{
-    BaseAccel, Force, Solver, StepError, BYTES_PER_FLUID, BYTES_PER_WALL, MAX_REFINEMENTS,
-};
+pub use solver::{Solver, StepError, MAX_REFINEMENTS};
 pub use start::{CACHE_ENTRIES, SETTLE_DAMPING};
 pub use state::SolverState;
+pub use tank::{BaseAccel, Force};

@@ -14,9 +14,8 @@
 //! (the last [`CACHE_ENTRIES`] of them): further instances of the same scene (an FMU's
 //! instantiate or reset, a sweep's points) start at once, with the same bits.
 
-use crate::neighbours::BuildError;
+use crate::fluid::FluidState;
 use crate::scene::Scene;
-use crate::solver::{BaseAccel, Solver, StepError};
 use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex};
 
@@ -30,15 +29,21 @@ pub const CACHE_ENTRIES: usize = 8;
 
 /// The liquid after the settling run: what a settled solver starts from.
 pub(crate) struct Settled {
-    /// Positions and pressures (fluid particles), the intermediate positions of the last
-    /// settling step and the candidate-list build positions (so that the lists are the same).
-    pub arrays: [Vec<f64>; 7],
+    /// The fluid particles: positions, pressures and the predicted positions of the last
+    /// settling step (velocities are not kept: a settled start is at rest).
+    pub fluid: FluidState,
+    /// Positions at which the candidate lists were built, x (m): with them the lists of the
+    /// start are those of the settling run's end.
+    pub candidate_x: Vec<f64>,
+    /// As [`Settled::candidate_x`], z (m).
+    pub candidate_z: Vec<f64>,
 }
 
 static CACHE: Mutex<Vec<(u64, Arc<Settled>)>> = Mutex::new(Vec::new());
 
-/// The parts of a scene that shape its liquid at rest, with the settling time, as a key.
-fn key(scene: &Scene, duration: f64) -> (u64, Scene) {
+/// The parts of a scene that shape its liquid at rest, with the settling time, as a key, and
+/// the scene of the settling run (those parts only, no probes, no settle of its own).
+pub(crate) fn key(scene: &Scene, duration: f64) -> (u64, Scene) {
     let mut s = Scene {
         tank: scene.tank.clone(),
         liquid: scene.liquid.clone(),
@@ -56,20 +61,15 @@ fn key(scene: &Scene, duration: f64) -> (u64, Scene) {
     (h.finish(), s)
 }
 
-/// The settled liquid of `scene` (resolved and validated) after `duration` s, from the cache
-/// or by a settling run.
-pub(crate) fn settled(scene: &Scene, duration: f64) -> Result<Arc<Settled>, StepError> {
-    let (k, bare) = key(scene, duration);
-    if let Some(hit) = lookup(k) {
-        return Ok(hit);
-    }
-    let mut s = Solver::new(&bare).map_err(|e| StepError {
-        time: 0.0,
-        message: e.to_string(),
-        time_step_limit: false,
-    })?;
-    s.settle_run(duration)?;
-    let st = Arc::new(s.settled_state());
+/// The cached settled liquid of key `k`, if any.
+pub(crate) fn lookup(k: u64) -> Option<Arc<Settled>> {
+    let cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
+    cache.iter().find(|(c, _)| *c == k).map(|(_, s)| s.clone())
+}
+
+/// Keep the settled liquid of key `k` (the oldest of [`CACHE_ENTRIES`] makes room).
+pub(crate) fn remember(k: u64, st: Settled) -> Arc<Settled> {
+    let st = Arc::new(st);
     let mut cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
     if !cache.iter().any(|(c, _)| *c == k) {
         if cache.len() >= CACHE_ENTRIES {
@@ -77,55 +77,5 @@ pub(crate) fn settled(scene: &Scene, duration: f64) -> Result<Arc<Settled>, Step
         }
         cache.push((k, st.clone()));
     }
-    Ok(st)
-}
-
-fn lookup(k: u64) -> Option<Arc<Settled>> {
-    let cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
-    cache.iter().find(|(c, _)| *c == k).map(|(_, s)| s.clone())
-}
-
-impl Solver {
-    /// The settling run: `duration` s at rest with the velocities damped.
-    fn settle_run(&mut self, duration: f64) -> Result<(), StepError> {
-        let dt = self.cfg.dt_max;
-        let keep = (-dt / SETTLE_DAMPING).exp();
-        for _ in 0..(duration / dt).round() as u64 {
-            self.step(dt, BaseAccel::default())?;
-            self.u
-                .iter_mut()
-                .chain(self.w.iter_mut())
-                .for_each(|v| *v *= keep);
-        }
-        Ok(())
-    }
-
-    fn settled_state(&self) -> Settled {
-        let (xc, zc) = self.nl_candidate_positions();
-        let (xc, zc) = (xc.to_vec(), zc.to_vec());
-        Settled {
-            arrays: [
-                self.x.clone(),
-                self.z.clone(),
-                self.p.clone(),
-                self.xs.clone(),
-                self.zs.clone(),
-                xc,
-                zc,
-            ],
-        }
-    }
-
-    /// Start from a settled liquid: its positions and pressures, at rest, t = 0.
-    pub(crate) fn start_from(&mut self, st: &Settled) -> Result<(), BuildError> {
-        let [x, z, p, xs, zs, xc, zc] = &st.arrays;
-        self.x.copy_from_slice(x);
-        self.z.copy_from_slice(z);
-        self.p.copy_from_slice(p);
-        self.xs.copy_from_slice(xs);
-        self.zs.copy_from_slice(zs);
-        self.u.fill(0.0);
-        self.w.fill(0.0);
-        self.rebuild_neighbours(xc, zc)
-    }
+    st
 }

@@ -34,11 +34,12 @@ mod krylov;
 mod shifting;
 mod surface;
 
+use crate::fluid::Predicted;
 use crate::kernel::Wendland;
 use crate::memory::{self, OutOfMemory};
 use crate::neighbours::{at, List, Neighbours};
+use crate::params::Parameters;
 use crate::scene::{ConvergedOptions, DensityOption};
-use crate::solver::Config;
 use krylov::{Krylov, Operator, Outcome};
 use rayon::prelude::*;
 pub(crate) use shifting::Shift;
@@ -106,14 +107,17 @@ pub(crate) struct Walls<'a> {
 
 /// What one converged pressure step reads and writes.
 pub(crate) struct Step<'a> {
-    pub cfg: &'a Config,
+    /// The solver's parameters.
+    pub params: &'a Parameters,
     pub dt: f64,
     /// Body force per unit mass in the tank frame (D5), m/s2.
     pub b: [f64; 2],
-    /// [x*, z*, u*, w*] of the fluid particles (u* rebalanced in place) and u*, w* alone.
-    pub star: &'a mut [[f64; 4]],
-    pub us: &'a mut [f64],
-    pub ws: &'a mut [f64],
+    /// [x*, z*, u*, w*] of the fluid particles (u* rebalanced in place).
+    pub predicted: &'a mut [Predicted],
+    /// Scratch for the rebalanced u*, w* of each particle (m/s).
+    pub balanced_u: &'a mut [f64],
+    /// As `balanced_u`, vertical.
+    pub balanced_w: &'a mut [f64],
     pub walls: Walls<'a>,
     /// Pressures: P^n in (warm start), P^{n+1} out; wall pressures out.
     pub p: &'a mut [f64],
@@ -153,7 +157,7 @@ impl Converged {
         self.balance(nl, &mut st);
         self.assemble(nl, &st);
         let Step {
-            cfg: c,
+            params: c,
             walls,
             p,
             wp,
@@ -163,7 +167,7 @@ impl Converged {
             ff: &nl.ff,
             fw: &nl.fw,
             wf: &nl.wf,
-            kc: 2.0 * c.m / (c.rho0 * c.rho0),
+            kc: 2.0 * c.particle_mass / (c.rest_density * c.rest_density),
             diag: &self.diag,
             inv: &self.inv_diag,
             fixed: &self.fixed,
@@ -211,27 +215,28 @@ impl Converged {
 
     /// Step 1: the well-balanced body force (see the module doc) added to u*, and rhat.
     fn balance(&mut self, nl: &mut Neighbours, st: &mut Step<'_>) {
-        let c = st.cfg;
+        let c = st.params;
         let [ff, fw, _] = nl.fused();
-        let (star, wl) = (&*st.star, &st.walls);
-        let km = c.m / (c.rho0 * c.rho0);
-        let full = c.rho0 * c.lattice_sum;
+        let (star, wl) = (&*st.predicted, &st.walls);
+        let km = c.particle_mass / (c.rest_density * c.rest_density);
+        let full = c.rest_density * c.lattice_sum;
         let w0 = c.kernel.w(0.0);
         let [bx, bz] = st.b;
-        let scale = c.rho0 / self.table.b_full;
-        let (x0, z0) = (0.5 * c.length, c.depth);
-        let background = BACKGROUND_DP * c.rho0 * (bx * bx + bz * bz).sqrt() * self.dp;
+        let scale = c.rest_density / self.table.b_full;
+        let (x0, z0) = (0.5 * c.tank_length, c.still_depth);
+        let background = BACKGROUND_DP * c.rest_density * (bx * bx + bz * bz).sqrt() * self.dp;
         let q = |x: f64, z: f64| scale * (bx * (x - x0) + bz * (z - z0)) - background;
         let dt = st.dt;
         let n = star.len();
-        st.us
+        st.balanced_u
             .par_iter_mut()
-            .zip(st.ws.par_iter_mut())
+            .zip(st.balanced_w.par_iter_mut())
             .zip(self.rhat.par_iter_mut())
             .enumerate()
             .with_min_len(crate::blocks::min_len(n))
             .for_each(|(i, ((us, ws), rhat))| {
-                let [xi, zi, _, _] = star[i];
+                let [xi, zi, ui, wi] = star[i];
+                (*us, *ws) = (ui, wi);
                 let qi = q(xi, zi);
                 let (mut gx, mut gz, mut sw) = (0.0, 0.0, w0);
                 // SAFETY (both visits): each particle is visited once, by the thread of its block;
@@ -252,15 +257,15 @@ impl Converged {
                         sw += w;
                     });
                 }
-                *rhat = c.m * sw / full;
+                *rhat = c.particle_mass * sw / full;
                 let chi = ((*rhat - VOID_GATE) / BALANCE_RAMP + 1.0).clamp(0.0, 1.0);
                 if chi > 0.0 {
                     *us += dt * chi * (km * gx - bx);
                     *ws += dt * chi * (km * gz - bz);
                 }
             });
-        let (us, ws) = (&*st.us, &*st.ws);
-        st.star
+        let (us, ws) = (&*st.balanced_u, &*st.balanced_w);
+        st.predicted
             .par_iter_mut()
             .enumerate()
             .with_min_len(crate::blocks::min_len(n))
@@ -272,10 +277,10 @@ impl Converged {
 
     /// Steps 2–3: per-particle coefficients, source and free-surface geometry.
     fn assemble(&mut self, nl: &Neighbours, st: &Step<'_>) {
-        let c = st.cfg;
-        let (star, wl) = (&*st.star, &st.walls);
+        let c = st.params;
+        let (star, wl) = (&*st.predicted, &st.walls);
         let (ff, fw) = (&nl.ff, &nl.fw);
-        let kc = 2.0 * c.m / (c.rho0 * c.rho0);
+        let kc = 2.0 * c.particle_mass / (c.rest_density * c.rest_density);
         let dt = st.dt;
         let (inv_dt, inv_dt2) = (1.0 / dt, 1.0 / (dt * dt));
         let table = &self.table;
@@ -297,8 +302,8 @@ impl Converged {
                     // SAFETY: list indices are within the fluid arrays (`at`).
                     let [xj, zj, uj, wj] = unsafe { at(star, nb.j as usize) };
                     let (dx, dz) = (xi - xj, zi - zj);
-                    sdiv += ((ui - uj) * dx + (wi - wj) * dz) * nb.f();
-                    let a = kc * nb.c();
+                    sdiv += ((ui - uj) * dx + (wi - wj) * dz) * nb.grad_factor();
+                    let a = kc * nb.laplacian_factor();
                     sa += a;
                     mx -= a * dx;
                     mz -= a * dz;
@@ -317,8 +322,8 @@ impl Converged {
                         )
                     };
                     let (dx, dz) = (xi - xj, zi - zj);
-                    sdiv += ((ui - uj) * dx + (wi - wj) * dz) * nb.f();
-                    let a = kc * nb.c();
+                    sdiv += ((ui - uj) * dx + (wi - wj) * dz) * nb.grad_factor();
+                    let a = kc * nb.laplacian_factor();
                     sa += a;
                     mx -= a * dx;
                     mz -= a * dz;
@@ -326,8 +331,8 @@ impl Converged {
                         swall += a * body / sum;
                     }
                 }
-                let rho_num = rhat[i] * c.rho0 * c.lattice_sum;
-                let div = -c.m * sdiv / c.rho0;
+                let rho_num = rhat[i] * c.rest_density * c.lattice_sum;
+                let div = -c.particle_mass * sdiv / c.rest_density;
                 let src = source(c, blend, rho_num, div, inv_dt, inv_dt2);
                 let s = table.distance(rhat[i]);
                 *fixed = s <= 0.0 || sa <= 0.0;
@@ -376,9 +381,10 @@ impl Converged {
 /// sloshing: at α = 0.01 the surface of T3 under a held tilt stood 0.1–0.27 mm high after the
 /// ramp, at α = 0.05 within ±0.1 mm of the still level (docs/investigations).
 #[inline(always)]
-fn source(c: &Config, blend: f64, rho_num: f64, div: f64, inv_dt: f64, inv_dt2: f64) -> f64 {
-    let drho = if c.density == DensityOption::Summation && rho_num >= c.interior_rho {
-        ((c.rho0 - rho_num / c.lattice_sum) / c.rho0).clamp(-c.drift_cap, c.drift_cap)
+fn source(c: &Parameters, blend: f64, rho_num: f64, div: f64, inv_dt: f64, inv_dt2: f64) -> f64 {
+    let (rho0, cap) = (c.rest_density, c.density_error_cap);
+    let drho = if c.density == DensityOption::Summation && rho_num >= c.interior_density {
+        ((rho0 - rho_num / c.lattice_sum) / rho0).clamp(-cap, cap)
     } else {
         0.0
     };
@@ -414,7 +420,7 @@ impl Ppe<'_> {
                     let s: f64 = wf
                         .of(k)
                         .iter()
-                        .map(|nb| unsafe { at(x, nb.j as usize) } * nb.w())
+                        .map(|nb| unsafe { at(x, nb.j as usize) } * nb.kernel())
                         .sum();
                     s / wsum[k]
                 } else {
@@ -442,12 +448,12 @@ impl Operator for Ppe<'_> {
                 let sf: f64 = ff
                     .of(i)
                     .iter()
-                    .map(|nb| nb.c() * unsafe { at(x, nb.j as usize) })
+                    .map(|nb| nb.laplacian_factor() * unsafe { at(x, nb.j as usize) })
                     .sum();
                 let sw: f64 = fw
                     .of(i)
                     .iter()
-                    .map(|nb| nb.c() * unsafe { at(pw, nb.j as usize) })
+                    .map(|nb| nb.laplacian_factor() * unsafe { at(pw, nb.j as usize) })
                     .sum();
                 *y = diag[i] * x[i] - kc * (sf + sw);
             });

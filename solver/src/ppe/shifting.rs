@@ -13,8 +13,10 @@
 //! of the step's lists (at x*, within O(dt |Δu|) of the new positions).
 
 use super::Converged;
+use crate::containment::Containment;
+use crate::fluid::Predicted;
 use crate::neighbours::{at, Neighbours};
-use crate::solver::Config;
+use crate::params::Parameters;
 use rayon::prelude::*;
 
 /// Weight R of the anti-clustering term (Monaghan 2000's tensile-instability correction, as used
@@ -26,10 +28,14 @@ const MAX_SHIFT_DP: f64 = 0.1;
 
 /// What shifting reads and moves.
 pub(crate) struct Shift<'a> {
-    pub cfg: &'a Config,
+    /// The solver's parameters.
+    pub params: &'a Parameters,
+    /// The tank's containment (its walls and lid bound the shifts).
+    pub containment: &'a Containment,
+    /// Time step (s).
     pub dt: f64,
     /// [x*, z*, u*, w*]: the positions the lists were built at.
-    pub star: &'a [[f64; 4]],
+    pub predicted: &'a [Predicted],
     pub wx: &'a [f64],
     pub wz: &'a [f64],
     /// New positions (shifted in place) and velocities.
@@ -40,15 +46,15 @@ pub(crate) struct Shift<'a> {
 }
 
 pub(super) fn apply(stage: &Converged, nl: &Neighbours, s: Shift<'_>) {
-    let c = s.cfg;
+    let c = s.params;
     let (ff, fw) = (&nl.ff, &nl.fw);
-    let vol = c.m / c.rho0;
-    let coef = stage.opts.shifting * c.h * s.dt;
+    let vol = c.particle_mass / c.rest_density;
+    let coef = stage.opts.shifting * c.smoothing_length * s.dt;
     let inv_wdp = 1.0 / stage.w_dp;
     let cap = MAX_SHIFT_DP * stage.dp;
     let void = stage.voids();
-    let (star, wx, wz, u, w) = (s.star, s.wx, s.wz, s.u, s.w);
-    let (l, top) = (c.length, if c.ceiling { c.height } else { f64::INFINITY });
+    let (star, wx, wz, u, w) = (s.predicted, s.wx, s.wz, s.u, s.w);
+    let (l, top) = (c.tank_length, s.containment.ceiling_height());
     let n = s.x.len();
     s.x.par_iter_mut()
         .zip(s.z.par_iter_mut())
@@ -72,13 +78,13 @@ pub(super) fn apply(stage: &Converged, nl: &Neighbours, s: Shift<'_>) {
             for nb in ff.of(i) {
                 // SAFETY: list indices are within the fluid arrays (`at`).
                 let [xj, zj, _, _] = unsafe { at(star, nb.j as usize) };
-                add(xi - xj, zi - zj, nb.w(), nb.f());
+                add(xi - xj, zi - zj, nb.kernel(), nb.grad_factor());
             }
             for nb in fw.of(i) {
                 let j = nb.j as usize;
                 // SAFETY: list indices are within the wall arrays (`at`).
                 let (xj, zj) = unsafe { (at(wx, j), at(wz, j)) };
-                add(xi - xj, zi - zj, nb.w(), nb.f());
+                add(xi - xj, zi - zj, nb.kernel(), nb.grad_factor());
             }
             let (mut dx, mut dz) = (-dcoef * cx, -dcoef * cz);
             let v = void[i];

@@ -1,17 +1,18 @@
-//! Wave gauges (D14): the free-surface height at a position from the particle positions, and the
-//! still level that zeroes them.
+//! Wave-height probes (docs/model.md#d14-wave-height-probes): the free-surface height at a
+//! position from the particle positions, and the still level that zeroes them; evaluated only
+//! when asked for.
 //!
 //! A real wave gauge is zeroed at still water. The discrete surface of a particle model at rest is
-//! not exactly the nominal depth h: the kernel-summation surface (D14) of an equilibrium
-//! arrangement sits a fraction of a particle spacing below h, a little lower still within one
-//! kernel support of a side wall. A [`StillLevel`] holds the equilibrium arrangement of the scene
-//! (the start arrangement, at rest) and measures that level, so that `eta = z_surface(x, t) −
+//! not exactly the nominal depth h: the kernel-summation surface of an equilibrium arrangement
+//! sits a fraction of a particle spacing below h, a little lower still within one kernel support
+//! of a side wall. A [`StillLevel`] holds the equilibrium arrangement of the scene (the start
+//! arrangement, at rest) and measures that level, so that `eta = z_surface(x, t) −
 //! z_surface(x, rest)`: every probe reads 0 at rest, and a held tilt is measured from the still
 //! surface, not from h.
 
 use crate::kernel::Wendland;
 
-/// Height (m) of the free surface above the tank floor at x = xp (D14): the highest z where
+/// Height (m) of the free surface above the tank floor at x = xp: the highest z where
 /// `sum_j m W(xp, z) >= 0.5 rho0`, linearly interpolated; `None` when no particle is within one
 /// kernel support of xp (a dry column).
 ///
