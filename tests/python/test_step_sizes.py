@@ -182,6 +182,8 @@ def test_a_do_step_beyond_the_work_bound_is_refused_at_once(make_slave, vr):
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.setReal([vr["dp"], vr["dt"]], [COARSE["dp"], 1e-9])
+    # from the lattice: the default settled start at this dt is refused by its own cost bound
+    s.setString([vr["scene"]], ["[initial]\nsettle = 0.0\n"])
     s.exitInitializationMode()
     cost = [m for st, cat, m in s.log.messages if "cost scale" in m]
     assert cost and "internal steps" in cost[0] and "per simulated second" in cost[0], s.log.text()
