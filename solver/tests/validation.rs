@@ -555,7 +555,7 @@ fn density_option_drift() {
         println!("D6 {opt:?}: bottom pressure drift over 60 s = {:+.2} %, noise (std, last 5 s) = {:.2} % of rho g h", 100.0 * d, 100.0 * noise);
         drift.push((d.abs(), noise));
     }
-    // Both drift far less than 1 %; the default is chosen for its pressure noise (README, D6).
+    // Both drift far less than 1 %; the default is chosen for its pressure noise (docs/model.md#d6-intermediate-density).
     let default = Scene::default().numerics.density;
     let (d_default, d_other) = if default == DensityOption::Summation {
         (drift[0], drift[1])
