@@ -209,7 +209,7 @@ fn config_builds_from_toml_like_json() {
 #[test]
 fn quadratic_screen_tld_matches_statistical_linearisation_under_noise() {
     // Nonlinear (quadratic screen) time-domain TLD on the Table 3.1 structure at sigma_F = 165 N vs
-    // the random-linearised 2-DOF model (formulation-notes §9.3): effective damping within 5 %.
+    // the random-linearised 2-DOF model (docs/model.md#linear-equivalent-mechanical-model): effective damping within 5 %.
     let noise = BandLimitedNoise::new(0.2, 1.2, 165.0, 4096.0, 50.0, 3);
     let s0 = noise.psd_level();
     let tank = RectTank::tait_t3();

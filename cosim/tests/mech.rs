@@ -1,5 +1,6 @@
-//! Linear mechanical model vs the computed reference tables (formulation-notes §8–9;
-//! tests/data = copies of shared/reference/data/linear_*.csv).
+//! Linear mechanical model vs the computed reference tables in tests/data (linear potential-flow
+//! modal solution of the Tait tank with equivalent screen damping; each file's header states how
+//! it was computed; equations in docs/model.md#linear-equivalent-mechanical-model).
 
 use tld_cosim::excitation::SineBase;
 use tld_cosim::mech::{FreqPoint, MechanicalTld, RectTank, ScreenDamping, StructureTld};
@@ -26,7 +27,7 @@ fn tait_tank_constants() {
         "zeta_w = {}",
         t.zeta_w(1)
     );
-    // zeta_eq = 3.889 a/L with a = Gamma_1 X (formulation-notes §9.2)
+    // zeta_eq = 3.889 a/L with a = Gamma_1 X (docs/model.md#linear-equivalent-mechanical-model)
     let x = 0.01;
     let a = t.participation(1) * x;
     assert!((t.zeta_eq_sin(x) - 3.889 * a / t.l).abs() < 1e-3 * t.zeta_eq_sin(x));
