@@ -226,18 +226,6 @@ unsafe extern "C" fn logger(
     }
 }
 
-fn status_name(s: Fmi2Status) -> &'static str {
-    match s {
-        FMI2_OK => "fmi2OK",
-        FMI2_WARNING => "fmi2Warning",
-        FMI2_DISCARD => "fmi2Discard",
-        FMI2_ERROR => "fmi2Error",
-        FMI2_FATAL => "fmi2Fatal",
-        FMI2_PENDING => "fmi2Pending",
-        _ => "unknown fmi2Status",
-    }
-}
-
 /// A loaded, initialised instance of `TunedLiquidDamper.fmu` acting as a [`TldModel`]
 /// (docs/fmu.md).
 pub struct FmuTld {

@@ -50,6 +50,19 @@ pub const FMI2_FATAL: Fmi2Status = 4;
 /// `fmi2Pending` (never returned: this FMU does not run asynchronously).
 pub const FMI2_PENDING: Fmi2Status = 5;
 
+/// The C name of a status (`fmi2OK` … `fmi2Pending`), for messages of hosts and tests.
+pub fn status_name(s: Fmi2Status) -> &'static str {
+    match s {
+        FMI2_OK => "fmi2OK",
+        FMI2_WARNING => "fmi2Warning",
+        FMI2_DISCARD => "fmi2Discard",
+        FMI2_ERROR => "fmi2Error",
+        FMI2_FATAL => "fmi2Fatal",
+        FMI2_PENDING => "fmi2Pending",
+        _ => "unknown fmi2Status",
+    }
+}
+
 /// `fmi2ModelExchange`.
 pub const FMI2_MODEL_EXCHANGE: Fmi2Type = 0;
 /// `fmi2CoSimulation`.

@@ -206,17 +206,6 @@ fn assert_child_result(c: &Child, case: &str, status: &str) {
     );
 }
 
-fn status_name(s: Fmi2Status) -> &'static str {
-    match s {
-        FMI2_OK => "fmi2OK",
-        FMI2_WARNING => "fmi2Warning",
-        FMI2_DISCARD => "fmi2Discard",
-        FMI2_ERROR => "fmi2Error",
-        FMI2_FATAL => "fmi2Fatal",
-        _ => "other",
-    }
-}
-
 /// A scene file in a fresh temporary directory.
 fn scene_file(name: &str, text: &str) -> (tempfile::TempDir, String) {
     let dir = tempfile::tempdir().unwrap();
