@@ -20,6 +20,10 @@ pub struct BenchResult {
     pub one_thread_share: Option<f64>,
     /// The FMU's log lines about its thread choice during the run.
     pub thread_notes: Vec<String>,
+    /// Wall seconds of the start, before the timed steps and not in `wall_per_sim`: building the
+    /// solver (`Solver::new`, including the equilibrium start's settling, cached per process and
+    /// scene) or, through the FMU, unpacking, loading and initialising the instance.
+    pub start_s: f64,
 }
 
 /// Time `duration` simulated seconds of `scene` at resonance (X0/L = `x0_l`) after a 0.2 s warm-up.
@@ -36,7 +40,9 @@ pub fn measure_with(
     az_amp: f64,
     read_probes: bool,
 ) -> Result<BenchResult, String> {
+    let started = Instant::now();
     let mut s = Solver::new(scene).map_err(|e| e.to_string())?;
+    let start_s = started.elapsed().as_secs_f64();
     let w1 = omega1(scene);
     let ax = Harmonic::base_displacement(x0_l * scene.tank.length, w1);
     let az = Harmonic {
@@ -72,6 +78,7 @@ pub fn measure_with(
         particle_steps_per_s: steps * s.n_fluid() as f64 / wall,
         one_thread_share: Some(one_thread as f64 / steps),
         thread_notes: Vec::new(),
+        start_s,
     })
 }
 
@@ -87,7 +94,9 @@ pub fn measure_fmu(
     rebuild: bool,
 ) -> Result<(BenchResult, usize), String> {
     let fmu = ensure_fmu(rebuild)?;
+    let started = Instant::now();
     let mut tld = FmuTld::load(&fmu, "bench", &[], true)?;
+    let start_s = started.elapsed().as_secs_f64();
     let t = Scene::t3_with_screens();
     let n_fluid = Solver::new(&t).map_err(|e| e.to_string())?.n_fluid();
     let base = Harmonic::base_displacement(x0_l * t.tank.length, omega1(&t));
@@ -115,6 +124,7 @@ pub fn measure_fmu(
                 .into_iter()
                 .filter(|l| l.contains("threads:"))
                 .collect(),
+            start_s,
         },
         n_fluid,
     ))

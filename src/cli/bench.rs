@@ -28,7 +28,8 @@ pub struct BenchArgs {
     /// Thread counts of the direct benchmark (and of --peer), comma-separated.
     #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
     threads: Vec<usize>,
-    /// Print one JSON line per case (wall_per_sim, particle_steps_per_s, fluid, threads, path).
+    /// Print one JSON line per case (wall_per_sim, particle_steps_per_s, fluid, threads, path,
+    /// start_s).
     #[arg(long)]
     json: bool,
     /// Instead: the project (through the FMU and directly) beside a registry peer on the same
@@ -57,6 +58,7 @@ fn json_line(path: &str, threads: &str, fluid: usize, r: &bench::BenchResult) ->
         "wall_per_sim": r.wall_per_sim,
         "particle_steps_per_s": r.particle_steps_per_s,
         "one_thread_share": r.one_thread_share,
+        "start_s": r.start_s,
     })
     .to_string()
 }
@@ -96,17 +98,22 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
             "T3 through the FMU: {n} fluid particles, dt = 5e-4 s, one doStep per SPH step, resonant X0/L = 0.005, threads = {threads}"
         );
         println!(
-            "wall-s per simulated s {:.3}, particle-steps/s {:.3e}",
-            r.wall_per_sim, r.particle_steps_per_s
+            "wall-s per simulated s {:.3}, particle-steps/s {:.3e}; start (load, instantiate, equilibrium start) {:.2} wall-s, not timed above",
+            r.wall_per_sim, r.particle_steps_per_s, r.start_s
         );
         return Ok(());
     }
     let s = super::load_scene(&a.scene, Scene::t3_with_screens())?;
+    let started = std::time::Instant::now();
     let n = Solver::new(&s).map_err(|e| e.to_string())?.n_fluid();
+    let start_s = started.elapsed().as_secs_f64();
     if !a.json {
         println!(
             "T3 benchmark: {n} fluid particles, dt = {} s, resonant X0/L = 0.005",
             s.numerics.dt
+        );
+        println!(
+            "start (Solver::new with the scene's equilibrium start, once per process and scene; not in the figures below): {start_s:.2} wall-s"
         );
         println!(
             "{:>8} {:>22} {:>20} {:>26}",
@@ -114,7 +121,9 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
         );
     }
     for &threads in &a.threads {
-        let r = bench::with_threads(threads, || bench::measure(&s, a.duration, 0.005))?;
+        let mut r = bench::with_threads(threads, || bench::measure(&s, a.duration, 0.005))?;
+        // The settling is paid by the first Solver::new of the process (above); report that.
+        r.start_s = start_s;
         if a.json {
             println!("{}", json_line("solver", &threads.to_string(), n, &r));
         } else {
