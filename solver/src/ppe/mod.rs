@@ -51,6 +51,10 @@ const BALANCE_RAMP: f64 = 0.001;
 /// The uniform background pressure of the well-balanced force, in ρ0 |b| dp.
 const BACKGROUND_DP: f64 = 1.0;
 
+/// Time scale τ of the PPE source's density term α (ρ0 − ρ*)/(ρ0 τ²), s (see [`source`]): the
+/// `accurate` preset's step, at which the term is D7's α (ρ0 − ρ*)/(ρ0 dt²).
+const DENSITY_TIME: f64 = 2.0e-3;
+
 /// Free-surface geometry of one fluid particle, zero for an interior particle.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Void {
@@ -285,7 +289,8 @@ impl Converged {
         let (inv_dt, inv_dt2) = (1.0 / dt, 1.0 / (dt * dt));
         let table = &self.table;
         let rhat = &self.rhat;
-        let blend = self.opts.density_blend;
+        // the density term's weight per step, α (dt/τ)² (at most 1: the whole error in one step)
+        let blend = (self.opts.density_blend * (dt / DENSITY_TIME).powi(2)).min(1.0);
         let n = star.len();
         self.diag
             .par_iter_mut()
@@ -371,8 +376,15 @@ impl Converged {
 
 /// The PPE source of the converged step for a particle with kernel-summation density `rho_num`
 /// and velocity divergence `div` (D6): the whole divergence, div u*/dt, plus the
-/// density-invariance term α (ρ0 − ρ*)/(ρ0 dt²) of the summation density, in the interior and
-/// bounded by the drift cap as in D7.
+/// density-invariance term of the summation density, in the interior and bounded by the drift
+/// cap as in D7. `blend` is the term's weight per step, α (dt/τ)² with τ = [`DENSITY_TIME`], so
+/// that the term itself, α (ρ0 − ρ*)/(ρ0 τ²), does not depend on dt.
+///
+/// With D7's α (ρ0 − ρ*)/(ρ0 dt²) at a fixed α, the term restores a density error at a rate
+/// α/dt: the smaller the step the stiffer the volume constraint, and the small-wave period grew
+/// with 1/dt (h/L = 0.25, dp = 7 mm, 3 mm wave, α = 0.05: −0.79, +0.30, +0.86 % against eq. 2.24
+/// at dt = 2, 1, 0.5 ms; −1.77 / −1.53 % at 2 / 1 ms without the term). With the dt-independent
+/// term: −0.79, −1.04, −1.04 % (docs/investigations/v3-free-sloshing-frequency.md).
 ///
 /// Unlike D7's blend, the divergence keeps its full weight: (1 − α) div u*/dt leaves a share α
 /// of the divergence in every step, a compressibility that lengthened the small-wave period with
