@@ -14,6 +14,7 @@ use std::path::Path;
 use std::time::Instant;
 use tld_cosim::excitation::{BandLimitedNoise, Harmonic, Signal};
 use tld_cosim::structure::Sdof;
+use tld_solver::scene::Preset;
 use tld_solver::{BaseAccel, Scene, Solver};
 
 /// One grid point's results.
@@ -35,17 +36,28 @@ pub struct Point {
     pub cost: f64,
 }
 
-fn scene_for(dp: f64, dt: f64) -> Scene {
+/// The T3 scene of a grid point: spacing dp, step dt, and the pressure scheme, guard CFL and
+/// density option of `scheme` when given (a preset's numerics at the grid's dp and dt).
+fn scene_for(dp: f64, dt: f64, scheme: Option<Preset>) -> Scene {
     let mut s = Scene::t3_with_screens();
     s.numerics.dp = dp;
     s.numerics.dt = dt;
+    if let Some(p) = scheme {
+        s.numerics.pressure = p.pressure;
+        if let Some(cfl) = p.cfl {
+            s.numerics.cfl = cfl;
+        }
+        if let Some(density) = p.density {
+            s.numerics.density = density;
+        }
+    }
     s
 }
 
 /// (a) period of mode 1 from the periodogram peak of eta(0.05 L) - eta(0.95 L) after a 2-cycle
 /// resonant start, clean tank.
-fn case_period(dp: f64, dt: f64) -> Result<(f64, f64, f64), String> {
-    let mut sc = scene_for(dp, dt);
+fn case_period(dp: f64, dt: f64, scheme: Option<Preset>) -> Result<(f64, f64, f64), String> {
+    let mut sc = scene_for(dp, dt, scheme);
     sc.screens.clear();
     sc.probes.x = vec![0.05, 0.95];
     let w1 = omega1(&sc);
@@ -91,8 +103,12 @@ fn case_period(dp: f64, dt: f64) -> Result<(f64, f64, f64), String> {
 
 /// (b) resonant sweep point: X0/L = 0.005 at beta = 1, screens; mean per-cycle amplitude of
 /// eta(0.05 L) and Fx over the last 5 cycles of 20 s.
-fn case_sweep_point(dp: f64, dt: f64) -> Result<(f64, f64, f64, f64), String> {
-    let sc = scene_for(dp, dt);
+fn case_sweep_point(
+    dp: f64,
+    dt: f64,
+    scheme: Option<Preset>,
+) -> Result<(f64, f64, f64, f64), String> {
+    let sc = scene_for(dp, dt, scheme);
     let w = omega1(&sc);
     let base = Harmonic::base_displacement(0.005 * sc.tank.length, w);
     let mut s = Solver::new(&sc).map_err(|e| e.to_string())?;
@@ -119,8 +135,8 @@ fn case_sweep_point(dp: f64, dt: f64) -> Result<(f64, f64, f64, f64), String> {
 }
 
 /// (c) SDOF–TLD (thesis 'Random' structure) under sigma_F = 165 N, 40 s, RMS displacement after 5 s.
-fn case_sdof(dp: f64, dt: f64) -> Result<(f64, f64, f64), String> {
-    let sc = scene_for(dp, dt);
+fn case_sdof(dp: f64, dt: f64, scheme: Option<Preset>) -> Result<(f64, f64, f64), String> {
+    let sc = scene_for(dp, dt, scheme);
     let tld = SolverTld(Solver::new(&sc).map_err(|e| e.to_string())?);
     let noise = BandLimitedNoise::thesis(165.0, 1);
     let structure = Sdof::thesis_random().with_force(noise);
@@ -133,11 +149,11 @@ fn case_sdof(dp: f64, dt: f64) -> Result<(f64, f64, f64), String> {
     Ok((tld_cosim::post::rms(&x, fs, 5.0), wall, duration))
 }
 
-/// Run one grid point.
-pub fn point(dp: f64, dt: f64) -> Result<Point, String> {
-    let (period_err, wa, ta) = case_period(dp, dt)?;
-    let (eta_amp, force_amp, wb, tb) = case_sweep_point(dp, dt)?;
-    let (sdof_rms, wc, tc) = case_sdof(dp, dt)?;
+/// Run one grid point (with the numerics of preset `scheme` when given, see [`accuracy`]).
+pub fn point(dp: f64, dt: f64, scheme: Option<Preset>) -> Result<Point, String> {
+    let (period_err, wa, ta) = case_period(dp, dt, scheme)?;
+    let (eta_amp, force_amp, wb, tb) = case_sweep_point(dp, dt, scheme)?;
+    let (sdof_rms, wc, tc) = case_sdof(dp, dt, scheme)?;
     Ok(Point {
         dp,
         dt,
@@ -166,10 +182,12 @@ pub enum StudyEvent {
 
 /// The study over `dps` x `dts`, appending rows to `out/accuracy-cost.csv` as they finish (each
 /// reported to `on_event`; invalid combinations are skipped), then the table and the plot
-/// ([`report`]).
+/// ([`report`]). With `scheme`, each point takes that preset's pressure scheme, guard CFL and
+/// density option (e.g. `accurate`: the converged pressure) at the grid's dp and dt.
 pub fn accuracy(
     dps: &[f64],
     dts: &[f64],
+    scheme: Option<Preset>,
     out: &Path,
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> Result<(), String> {
@@ -186,12 +204,12 @@ pub fn accuracy(
     }
     for &dp in dps {
         for &dt in dts {
-            if let Err(e) = scene_for(dp, dt).validate() {
+            if let Err(e) = scene_for(dp, dt, scheme).validate() {
                 let reason = e.0[0].reason.clone();
                 on_event(StudyEvent::Skipped { dp, dt, reason });
                 continue;
             }
-            let p = point(dp, dt)?;
+            let p = point(dp, dt, scheme)?;
             writeln!(
                 f,
                 "{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.4}",

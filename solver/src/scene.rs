@@ -109,8 +109,9 @@ pub struct ConvergedOptions {
     /// Particle-shifting coefficient A of dr = -A h |u| dt grad C (0 = no shifting).
     pub shifting: f64,
     /// Weight α of the density-invariance term of the converged PPE source,
-    /// div u*/dt + α (ρ0 − ρ*)/(ρ0 dt²), with the summation density (D6; with the continuity
-    /// density the term is the divergence again and the source is div u*/dt).
+    /// div u*/dt + α (ρ0 − ρ*)/(ρ0 τ²) with τ = 2 ms (a weight α (dt/τ)² per step, at most 1;
+    /// the term does not depend on dt), with the summation density (D6; with the continuity
+    /// density the source is div u*/dt).
     pub density_blend: f64,
 }
 

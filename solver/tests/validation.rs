@@ -161,7 +161,7 @@ fn v2_dam_break_surge_front() {
 
 /// V2 with the converged pressure scheme (the same bounds).
 #[test]
-#[ignore = "known: the converged scheme's surge front runs 5.6-13.8 % ahead of Martin & Moyce (the explicit scheme 4.7-9.6 %); residual column within bounds"]
+#[ignore = "known: the converged scheme's surge front runs 5.6-13.8 % ahead of Martin & Moyce (the explicit scheme 4.7-9.6 %): one or two particles run ahead of the tongue's tip (docs/validation.md); residual column within bounds"]
 fn v2_dam_break_surge_front_converged() {
     v2_dam_break(PressureScheme::Converged);
 }
@@ -254,6 +254,7 @@ fn free_decay(
     accel_g: f64,
     cycles: f64,
     preset: Option<&str>,
+    dt: Option<f64>,
 ) -> FreeDecay {
     let mut sc = Scene::default();
     sc.tank.length = l;
@@ -262,6 +263,12 @@ fn free_decay(
     sc.tank.height = 3.0 * h;
     sc.numerics.dp = dp;
     sc.numerics.preset = preset.map(String::from);
+    if let Some(dt) = dt {
+        // the preset's numerics at another step
+        sc = sc.resolved().unwrap();
+        sc.numerics.preset = None;
+        sc.numerics.dt = dt;
+    }
     sc.probes.x = vec![0.05, 0.95];
     let w1 = omega1(l, h, sc.liquid.g);
     let t_lin = 2.0 * PI / w1;
@@ -331,7 +338,7 @@ enum Theory {
 fn v3_cases(cases: &[(f64, f64, f64, f64)], preset: Option<&str>, theory: Theory, tol: f64) {
     let mut errs = Vec::new();
     for &(l, h, dp, accel_g) in cases {
-        let f = free_decay(l, h, dp, accel_g, 6.0, preset);
+        let f = free_decay(l, h, dp, accel_g, 6.0, preset, None);
         let err_lin = (f.period - f.linear) / f.linear;
         let err_fa = (f.period - f.nonlinear) / f.nonlinear;
         println!(
@@ -404,17 +411,46 @@ fn v3_small_waves_converged() {
 
 /// The accuracy target of the converged scheme: small waves within 0.5 % of eq. 2.24 at
 /// dp = 7 mm. Met on T3 (+0.20 %), not on h/L = 0.25: −0.79 % from the default start (6 s
-/// settle), −0.50 % from a 3 s settle, −1.24 % at dp = 10 mm, +0.55 % at dp = 5 mm with
-/// dt = 1 ms — the small wave's period moves by 0.3 % with the start arrangement, so the
-/// bound is not met robustly (docs/investigations/v3-free-sloshing-frequency.md).
+/// settle), −0.50 % from a 3 s settle; −1.04 % at dt = 1 and 0.5 ms. At dt = 2 ms the error
+/// falls monotonically with dp, −1.23, −0.79, 0.00 % at dp = 10, 7, 5 mm: the target is met at
+/// dp = 5 mm (docs/investigations/v3-free-sloshing-frequency.md#the-time-step-not-dp-the-density-term).
 #[test]
-#[ignore = "not met on h/L = 0.25 at dp = 7 mm: -0.79 % (T3 +0.20 %)"]
+#[ignore = "not met on h/L = 0.25 at dp = 7 mm: -0.79 % (T3 +0.20 %); met at dp = 5 mm (0.00 %)"]
 fn v3_small_waves_converged_target() {
     v3_cases(
         &[(0.966, 0.119, 0.007, 0.004), (0.4, 0.1, 0.007, 0.004)],
         Some("accurate"),
         Theory::Linear,
         0.005,
+    );
+}
+
+/// The converged scheme's small-wave period converges in dt: h/L = 0.25 with a 3 mm wave at the
+/// `accurate` numerics (dp = 7 mm) and dt = 2, 1, 0.5 ms, the spread of the errors against
+/// eq. 2.24 below 0.5 %. Measured: −0.79, −1.04, −1.04 %; with the density term's weight α per
+/// step instead of α (dt / 2 ms)² (ppe::source) −0.79, +0.30, +0.86 %
+/// (docs/investigations/v3-free-sloshing-frequency.md#the-time-step-not-dp-the-density-term).
+#[test]
+fn v3_small_waves_converged_in_dt() {
+    let errs: Vec<f64> = [2.0e-3, 1.0e-3, 0.5e-3]
+        .iter()
+        .map(|&dt| {
+            let f = free_decay(0.4, 0.1, 0.007, 0.004, 6.0, Some("accurate"), Some(dt));
+            let err = (f.period - f.linear) / f.linear;
+            println!(
+                "V3 accurate numerics, h/L = 0.25, dt = {dt} s, wave {:.1} mm: period error {:+.2} % against eq. 2.24",
+                1e3 * f.amplitude,
+                100.0 * err
+            );
+            err
+        })
+        .collect();
+    let spread =
+        errs.iter().fold(f64::MIN, |a, &b| a.max(b)) - errs.iter().fold(f64::MAX, |a, &b| a.min(b));
+    assert!(
+        spread < 0.005,
+        "period error moves by {:.2} % over dt = 2 … 0.5 ms: {errs:?}",
+        100.0 * spread
     );
 }
 

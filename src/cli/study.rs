@@ -19,6 +19,10 @@ pub struct StudyArgs {
     /// Output directory.
     #[arg(long, default_value = "docs/accuracy-cost")]
     out: PathBuf,
+    /// Run the grid with this preset's pressure scheme, guard CFL and density option (e.g.
+    /// `accurate`) instead of the default numerics; dp and dt stay the grid's.
+    #[arg(long)]
+    scheme_of: Option<String>,
     /// Only rebuild the table and plot from the existing CSV.
     #[arg(long)]
     report_only: bool,
@@ -28,7 +32,14 @@ pub fn main(a: StudyArgs) -> Result<(), String> {
     if a.report_only {
         return tld::study::report(&a.out.join("accuracy-cost.csv"), &a.out);
     }
-    tld::study::accuracy(&a.dp, &a.dt, &a.out, &mut |event| {
+    let scheme = match &a.scheme_of {
+        Some(name) => Some(
+            tld_solver::scene::preset(name)
+                .ok_or_else(|| format!("--scheme-of: unknown preset '{name}'"))?,
+        ),
+        None => None,
+    };
+    tld::study::accuracy(&a.dp, &a.dt, scheme, &a.out, &mut |event| {
         match event {
         StudyEvent::Skipped { dp, dt, reason } => {
             println!("dp = {dp} m, dt = {dt} s: skipped ({reason})")
