@@ -855,7 +855,7 @@ fn probes_read_zero_at_rest_accurate() {
 
 /// The same at the standard preset (explicit pressure).
 #[test]
-#[ignore = "known: the explicit scheme's liquid creeps down after the default start (largest |eta| 0.13 dp over 10 s; 0.06 dp after a 10 s settle)"]
+#[ignore = "known: the explicit scheme's liquid creeps down after the default start (largest |eta| 0.13 dp over 10 s; 0.06 dp after a 10 s settle): volume loss, the continuity density is reset to rho0 each step, so no term restores accumulated compression (interior summation density +1.60 -> +2.17 % over 10 s)"]
 fn probes_read_zero_at_rest_standard() {
     probes_at_rest("standard");
 }
