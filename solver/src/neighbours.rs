@@ -478,7 +478,7 @@ impl Pairs {
                 // block scratch, initialised once per task (a short last block keeps stale,
                 // finite values in its unused tail)
                 let mut r2 = [0.0f64; EVAL_BLOCK];
-                let mut wfc = [[0.0f32; EVAL_BLOCK]; 3];
+                let mut tail = [PairVal::default(); EVAL_BLOCK];
                 for ((vals, a), b) in vals
                     .chunks_mut(EVAL_BLOCK)
                     .zip(a.chunks(EVAL_BLOCK))
@@ -486,7 +486,6 @@ impl Pairs {
                 {
                     // split in a gather loop and a straight-line loop over the block, so that
                     // the long sqrt/div latency chains of independent pairs overlap (and vectorise)
-                    let n = vals.len();
                     for ((r2, &i), &j) in r2.iter_mut().zip(a).zip(b) {
                         // SAFETY: pair ends are checked at the rebuild (`Neighbours::check_indices`).
                         let ([xi, zi], [xj, zj]) =
@@ -495,16 +494,14 @@ impl Pairs {
                         let dz = zi - zj;
                         *r2 = dx * dx + dz * dz;
                     }
-                    eval_block(&r2, pk, &mut wfc);
-                    let [w, f, c] = &wfc;
-                    for (k, v) in vals.iter_mut().enumerate().take(n) {
-                        *v = PairVal {
-                            w: w[k],
-                            f: f[k],
-                            c: c[k],
-                            // all three are exactly zero unless f is not (beyond the support)
-                            inside: (f[k] != 0.0) as u32,
-                        };
+                    // a whole block is written in place (the evaluation stores the pair records
+                    // directly, interleaved); the short last block goes through the scratch
+                    match <&mut [PairVal; EVAL_BLOCK]>::try_from(&mut *vals) {
+                        Ok(block) => eval_block(&r2, pk, block),
+                        Err(_) => {
+                            eval_block(&r2, pk, &mut tail);
+                            vals.copy_from_slice(&tail[..vals.len()]);
+                        }
                     }
                 }
             });
@@ -533,41 +530,46 @@ impl PairKernel {
     }
 }
 
-/// W, (1/r) dW/dr and the Laplacian factor of a block of squared distances, exactly zero beyond
-/// the support (the block is evaluated branch-free).
+/// W, (1/r) dW/dr and the Laplacian factor of a block of squared distances into its pair
+/// records, exactly zero beyond the support (the block is evaluated branch-free and stored
+/// interleaved, record by record, in one vectorised loop).
 ///
 /// In f32 (the precision the lists store; measured: −10 % of the step against the f64
 /// evaluation rounded to f32, whose values differ by a few ulp of f32).
 #[inline]
-fn eval_block(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
+fn eval_block(r2: &[f64; EVAL_BLOCK], k: PairKernel, out: &mut [PairVal; EVAL_BLOCK]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the CPU supports AVX (checked just above).
-        unsafe { eval_block_avx(r2, k, wfc) };
+        unsafe { eval_block_avx(r2, k, out) };
         return;
     }
-    eval_block_generic(r2, k, wfc);
+    eval_block_generic(r2, k, out);
 }
 
 /// [`eval_block_generic`] compiled with AVX (8 pairs a vector instruction; sqrt, division and
 /// conversion are correctly rounded either way, so the results are the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn eval_block_avx(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
-    eval_block_generic(r2, k, wfc);
+unsafe fn eval_block_avx(r2: &[f64; EVAL_BLOCK], k: PairKernel, out: &mut [PairVal; EVAL_BLOCK]) {
+    eval_block_generic(r2, k, out);
 }
 
 #[inline(always)]
-fn eval_block_generic(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
-    let [w, f, c] = wfc;
-    for m in 0..EVAL_BLOCK {
-        let r2 = r2[m] as f32;
+fn eval_block_generic(r2: &[f64; EVAL_BLOCK], k: PairKernel, out: &mut [PairVal; EVAL_BLOCK]) {
+    for (v, &r2) in out.iter_mut().zip(r2) {
+        let r2 = r2 as f32;
         let q = (r2.sqrt() * k.inv_h).min(2.0);
         let t = 1.0 - 0.5 * q;
         let t3 = t * t * t;
-        w[m] = k.alpha * t3 * t * (2.0 * q + 1.0);
-        f[m] = k.grad * t3;
-        c[m] = -r2 * f[m] / (r2 + k.eta2);
+        let f = k.grad * t3;
+        *v = PairVal {
+            w: k.alpha * t3 * t * (2.0 * q + 1.0),
+            f,
+            c: -r2 * f / (r2 + k.eta2),
+            // all three are exactly zero unless f is not (beyond the support)
+            inside: (f != 0.0) as u32,
+        };
     }
 }
 
