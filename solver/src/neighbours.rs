@@ -6,8 +6,9 @@
 //! Pair quantities are symmetric, so each distinct candidate pair is evaluated once per step
 //! (fluid–fluid pairs i < j; fluid–wall pairs serve both the fw and the wf lists), in
 //! branch-free f32 blocks that vectorise (exact zeros beyond the support). The first pass of the
-//! step that reads a list visits every candidate in candidate order and stores the neighbours
-//! for the later passes ([`Fused`]): the lists are the same bits as evaluating every directed pair.
+//! step that reads a list stores each particle's neighbours (its candidates within the support,
+//! in candidate order) before summing over them ([`Fused`]): the lists are the same bits as
+//! evaluating every directed pair.
 //! The passes load neighbour data unchecked ([`at`]); the indices are checked at every rebuild.
 //!
 //! Lists have a fixed capacity per particle (grown and rebuilt on overflow), so a build never
@@ -574,9 +575,9 @@ fn eval_block_generic(r2: &[f64; EVAL_BLOCK], k: PairKernel, out: &mut [PairVal;
 }
 
 /// A list family whose compaction (the candidates within the support, with their pair
-/// quantities) is fused into the first pass of the step that reads it: the pass visits every
-/// candidate (pairs outside the support carry exact zeros, so they add nothing to its sums) and
-/// the visit stores the neighbours for the later passes.
+/// quantities) is fused into the first pass of the step that reads it: the visit of a particle
+/// stores its neighbours (for this pass and the later ones) and then hands them to the pass
+/// (pairs outside the support carry exact zeros, so leaving them out changes no sum).
 pub(crate) struct Fused<'a> {
     cand: &'a Cand,
     src: &'a [u32],
@@ -590,8 +591,13 @@ pub(crate) struct Fused<'a> {
 unsafe impl Sync for Fused<'_> {}
 
 impl Fused<'_> {
-    /// Visit the candidates of particle i in list order as (j, W, (1/r) dW/dr, Laplacian
-    /// factor), zero beyond the support, and store i's neighbours in the list.
+    /// Store i's neighbours (its candidates within the support, in candidate order) in the
+    /// list, then visit them in list order as (j, W, (1/r) dW/dr, Laplacian factor).
+    ///
+    /// A candidate beyond the support would add exact zeros to a pass's sums (W, the gradient
+    /// and the Laplacian factor are all zero there), so a sum over the neighbours is the same
+    /// bits as the sum over every candidate; the compaction runs in its own tight loop and the
+    /// pass's arithmetic only over the neighbours.
     ///
     /// # Safety
     /// No two threads may visit the same i at the same time (each pass visits every particle
@@ -599,13 +605,14 @@ impl Fused<'_> {
     #[inline]
     pub unsafe fn visit(&self, i: usize, mut f: impl FnMut(usize, f64, f64, f64)) {
         let (a, e) = (self.cand.off[i] as usize, self.cand.off[i + 1] as usize);
+        let nb = self.nb.get();
         let mut k = a;
         for (&j, &p) in self.cand.j[a..e].iter().zip(&self.src[a..e]) {
             // SAFETY: pair indices are checked at the rebuild (`Neighbours::check_indices`).
             let v = unsafe { at(self.val, p as usize) };
             // SAFETY: slots a..e belong to particle i alone and k <= the current slot < e.
             unsafe {
-                self.nb.get().add(k).write(Nb {
+                nb.add(k).write(Nb {
                     j,
                     w: v.w,
                     f: v.f,
@@ -613,10 +620,14 @@ impl Fused<'_> {
                 })
             };
             k += v.inside as usize;
-            f(j as usize, v.w as f64, v.f as f64, v.c as f64);
         }
         // SAFETY: count[i] belongs to particle i alone.
         unsafe { self.count.get().add(i).write((k - a) as u32) };
+        // SAFETY: slots a..k belong to particle i alone and were written just above.
+        let list = unsafe { std::slice::from_raw_parts(nb.add(a), k - a) };
+        for n in list {
+            f(n.j as usize, n.w as f64, n.f as f64, n.c as f64);
+        }
     }
 }
 
