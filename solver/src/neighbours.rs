@@ -6,8 +6,9 @@
 //! Pair quantities are symmetric, so each distinct candidate pair is evaluated once per step
 //! (fluid–fluid pairs i < j; fluid–wall pairs serve both the fw and the wf lists), in
 //! branch-free f32 blocks that vectorise (exact zeros beyond the support). The first pass of the
-//! step that reads a list visits every candidate in candidate order and stores the neighbours
-//! for the later passes ([`Fused`]): the lists are the same bits as evaluating every directed pair.
+//! step that reads a list stores each particle's neighbours (its candidates within the support,
+//! in candidate order) before summing over them ([`Fused`]): the lists are the same bits as
+//! evaluating every directed pair.
 //! The passes load neighbour data unchecked ([`at`]); the indices are checked at every rebuild.
 //!
 //! Lists have a fixed capacity per particle (grown and rebuilt on overflow), so a build never
@@ -478,7 +479,7 @@ impl Pairs {
                 // block scratch, initialised once per task (a short last block keeps stale,
                 // finite values in its unused tail)
                 let mut r2 = [0.0f64; EVAL_BLOCK];
-                let mut wfc = [[0.0f32; EVAL_BLOCK]; 3];
+                let mut tail = [PairVal::default(); EVAL_BLOCK];
                 for ((vals, a), b) in vals
                     .chunks_mut(EVAL_BLOCK)
                     .zip(a.chunks(EVAL_BLOCK))
@@ -486,7 +487,6 @@ impl Pairs {
                 {
                     // split in a gather loop and a straight-line loop over the block, so that
                     // the long sqrt/div latency chains of independent pairs overlap (and vectorise)
-                    let n = vals.len();
                     for ((r2, &i), &j) in r2.iter_mut().zip(a).zip(b) {
                         // SAFETY: pair ends are checked at the rebuild (`Neighbours::check_indices`).
                         let ([xi, zi], [xj, zj]) =
@@ -495,16 +495,14 @@ impl Pairs {
                         let dz = zi - zj;
                         *r2 = dx * dx + dz * dz;
                     }
-                    eval_block(&r2, pk, &mut wfc);
-                    let [w, f, c] = &wfc;
-                    for (k, v) in vals.iter_mut().enumerate().take(n) {
-                        *v = PairVal {
-                            w: w[k],
-                            f: f[k],
-                            c: c[k],
-                            // all three are exactly zero unless f is not (beyond the support)
-                            inside: (f[k] != 0.0) as u32,
-                        };
+                    // a whole block is written in place (the evaluation stores the pair records
+                    // directly, interleaved); the short last block goes through the scratch
+                    match <&mut [PairVal; EVAL_BLOCK]>::try_from(&mut *vals) {
+                        Ok(block) => eval_block(&r2, pk, block),
+                        Err(_) => {
+                            eval_block(&r2, pk, &mut tail);
+                            vals.copy_from_slice(&tail[..vals.len()]);
+                        }
                     }
                 }
             });
@@ -533,48 +531,53 @@ impl PairKernel {
     }
 }
 
-/// W, (1/r) dW/dr and the Laplacian factor of a block of squared distances, exactly zero beyond
-/// the support (the block is evaluated branch-free).
+/// W, (1/r) dW/dr and the Laplacian factor of a block of squared distances into its pair
+/// records, exactly zero beyond the support (the block is evaluated branch-free and stored
+/// interleaved, record by record, in one vectorised loop).
 ///
 /// In f32 (the precision the lists store; measured: −10 % of the step against the f64
 /// evaluation rounded to f32, whose values differ by a few ulp of f32).
 #[inline]
-fn eval_block(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
+fn eval_block(r2: &[f64; EVAL_BLOCK], k: PairKernel, out: &mut [PairVal; EVAL_BLOCK]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the CPU supports AVX (checked just above).
-        unsafe { eval_block_avx(r2, k, wfc) };
+        unsafe { eval_block_avx(r2, k, out) };
         return;
     }
-    eval_block_generic(r2, k, wfc);
+    eval_block_generic(r2, k, out);
 }
 
 /// [`eval_block_generic`] compiled with AVX (8 pairs a vector instruction; sqrt, division and
 /// conversion are correctly rounded either way, so the results are the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn eval_block_avx(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
-    eval_block_generic(r2, k, wfc);
+unsafe fn eval_block_avx(r2: &[f64; EVAL_BLOCK], k: PairKernel, out: &mut [PairVal; EVAL_BLOCK]) {
+    eval_block_generic(r2, k, out);
 }
 
 #[inline(always)]
-fn eval_block_generic(r2: &[f64; EVAL_BLOCK], k: PairKernel, wfc: &mut [[f32; EVAL_BLOCK]; 3]) {
-    let [w, f, c] = wfc;
-    for m in 0..EVAL_BLOCK {
-        let r2 = r2[m] as f32;
+fn eval_block_generic(r2: &[f64; EVAL_BLOCK], k: PairKernel, out: &mut [PairVal; EVAL_BLOCK]) {
+    for (v, &r2) in out.iter_mut().zip(r2) {
+        let r2 = r2 as f32;
         let q = (r2.sqrt() * k.inv_h).min(2.0);
         let t = 1.0 - 0.5 * q;
         let t3 = t * t * t;
-        w[m] = k.alpha * t3 * t * (2.0 * q + 1.0);
-        f[m] = k.grad * t3;
-        c[m] = -r2 * f[m] / (r2 + k.eta2);
+        let f = k.grad * t3;
+        *v = PairVal {
+            w: k.alpha * t3 * t * (2.0 * q + 1.0),
+            f,
+            c: -r2 * f / (r2 + k.eta2),
+            // all three are exactly zero unless f is not (beyond the support)
+            inside: (f != 0.0) as u32,
+        };
     }
 }
 
 /// A list family whose compaction (the candidates within the support, with their pair
-/// quantities) is fused into the first pass of the step that reads it: the pass visits every
-/// candidate (pairs outside the support carry exact zeros, so they add nothing to its sums) and
-/// the visit stores the neighbours for the later passes.
+/// quantities) is fused into the first pass of the step that reads it: the visit of a particle
+/// stores its neighbours (for this pass and the later ones) and then hands them to the pass
+/// (pairs outside the support carry exact zeros, so leaving them out changes no sum).
 pub(crate) struct Fused<'a> {
     cand: &'a Cand,
     src: &'a [u32],
@@ -588,8 +591,13 @@ pub(crate) struct Fused<'a> {
 unsafe impl Sync for Fused<'_> {}
 
 impl Fused<'_> {
-    /// Visit the candidates of particle i in list order as (j, W, (1/r) dW/dr, Laplacian
-    /// factor), zero beyond the support, and store i's neighbours in the list.
+    /// Store i's neighbours (its candidates within the support, in candidate order) in the
+    /// list, then visit them in list order as (j, W, (1/r) dW/dr, Laplacian factor).
+    ///
+    /// A candidate beyond the support would add exact zeros to a pass's sums (W, the gradient
+    /// and the Laplacian factor are all zero there), so a sum over the neighbours is the same
+    /// bits as the sum over every candidate; the compaction runs in its own tight loop and the
+    /// pass's arithmetic only over the neighbours.
     ///
     /// # Safety
     /// No two threads may visit the same i at the same time (each pass visits every particle
@@ -597,13 +605,14 @@ impl Fused<'_> {
     #[inline]
     pub unsafe fn visit(&self, i: usize, mut f: impl FnMut(usize, f64, f64, f64)) {
         let (a, e) = (self.cand.off[i] as usize, self.cand.off[i + 1] as usize);
+        let nb = self.nb.get();
         let mut k = a;
         for (&j, &p) in self.cand.j[a..e].iter().zip(&self.src[a..e]) {
             // SAFETY: pair indices are checked at the rebuild (`Neighbours::check_indices`).
             let v = unsafe { at(self.val, p as usize) };
             // SAFETY: slots a..e belong to particle i alone and k <= the current slot < e.
             unsafe {
-                self.nb.get().add(k).write(Nb {
+                nb.add(k).write(Nb {
                     j,
                     w: v.w,
                     f: v.f,
@@ -611,10 +620,14 @@ impl Fused<'_> {
                 })
             };
             k += v.inside as usize;
-            f(j as usize, v.w as f64, v.f as f64, v.c as f64);
         }
         // SAFETY: count[i] belongs to particle i alone.
         unsafe { self.count.get().add(i).write((k - a) as u32) };
+        // SAFETY: slots a..k belong to particle i alone and were written just above.
+        let list = unsafe { std::slice::from_raw_parts(nb.add(a), k - a) };
+        for n in list {
+            f(n.j as usize, n.w as f64, n.f as f64, n.c as f64);
+        }
     }
 }
 
