@@ -522,7 +522,7 @@ impl Solver {
     pub fn set_state(&mut self, st: &SolverState) -> Result<(), String> {
         let ns = self.screens.as_ref().map_or(0, |s| s.ghost_velocity.len());
         let (n, dt) = (self.fluid.len(), self.params.time_step);
-        st.check_for(n, ns, &self.params.domain, dt)?;
+        st.check_for(n, ns, &self.params.domain, dt, self.converged.is_none())?;
         self.time = st.time;
         self.clock = st.clock;
         self.steps = st.steps;

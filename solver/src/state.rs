@@ -146,14 +146,17 @@ impl SolverState {
     }
 
     /// Whether a solver of `n` fluid particles, `ns` screen ghosts, this `domain` and internal
-    /// step `dt` (s) can take this state: its sizes and domain, [`SolverState::check`], and a
-    /// pending step shorter than dt. The first problem found is the error.
+    /// step `dt` (s) can take this state: its sizes and domain, [`SolverState::check`], a
+    /// pending step shorter than dt and, if `nonnegative_pressure` (the explicit scheme, which
+    /// clips its pressures at 0; the converged scheme's solution may be negative), pressures
+    /// >= 0. The first problem found is the error.
     pub(crate) fn check_for(
         &self,
         n: usize,
         ns: usize,
         domain: &Domain,
         dt: f64,
+        nonnegative_pressure: bool,
     ) -> Result<(), String> {
         if self.particle_arrays().iter().any(|a| a.len() != n) {
             return Err(format!(
@@ -174,6 +177,16 @@ impl SolverState {
             ));
         }
         self.check()?;
+        let pressure = &self.fluid.pressure;
+        if let Some(i) = pressure
+            .iter()
+            .position(|&p| nonnegative_pressure && p < 0.0)
+        {
+            return Err(format!(
+                "the pressure of particle {i} is {} Pa (the explicit scheme keeps it >= 0)",
+                pressure[i]
+            ));
+        }
         if self.clock.into >= dt {
             return Err(format!(
                 "state's pending step covers {} s, more than this solver's dt = {dt} s",
@@ -185,7 +198,7 @@ impl SolverState {
 
     /// The checks of a state any solver could restore: the arrays have one length, the domain
     /// is finite and ordered, time, forces, velocities, pressures and screen velocities are
-    /// finite, pressures are >= 0, the positions x, the predicted positions x* and the list
+    /// finite, the positions x, the predicted positions x* and the list
     /// build positions x_c are inside the domain, and the step grid's pending step is finite and
     /// consistent. The first problem found is the error.
     pub fn check(&self) -> Result<(), String> {
@@ -212,13 +225,6 @@ impl SolverState {
             if let Some(i) = a.iter().position(|v| !v.is_finite()) {
                 return Err(format!("{name} of particle {i} is {}", a[i]));
             }
-        }
-        let pressure = &self.fluid.pressure;
-        if let Some(i) = pressure.iter().position(|&p| p < 0.0) {
-            return Err(format!(
-                "the pressure of particle {i} is {} Pa (the scheme keeps it >= 0)",
-                pressure[i]
-            ));
         }
         let f = &self.fluid;
         let positions = [

@@ -137,7 +137,7 @@ fn a_state_with_a_particle_far_outside_the_tank_is_refused() {
     s.advance(0.01, BaseAccel { ax: 0.5, az: 0.0 }).unwrap();
     let bytes = s.state().to_bytes();
     let n = s.n_fluid();
-    for (array, value) in [(0, 1e9), (1, -1e9), (5, 1e300), (7, f64::NAN), (4, -1.0)] {
+    for (array, value) in [(0, 1e9), (1, -1e9), (5, 1e300), (7, f64::NAN)] {
         let mut bad = bytes.clone();
         set_f64(&mut bad, X0 + 8 * (array * n + 3), value);
         let e = SolverState::from_bytes(&bad).unwrap_err();
@@ -152,9 +152,34 @@ fn a_state_with_a_particle_far_outside_the_tank_is_refused() {
     let mut o = Solver::new(&other).unwrap();
     let e = o.set_state(&s.state()).unwrap_err();
     assert!(e.contains("domain"), "{e}");
+    // a negative pressure (array 4) is a state of the converged scheme, not of the explicit one
+    let mut negative = bytes.clone();
+    set_f64(&mut negative, X0 + 8 * (4 * n + 3), -1.0);
+    let st = SolverState::from_bytes(&negative).unwrap();
+    let e = s.set_state(&st).unwrap_err();
+    assert!(e.contains("particle 3") && e.contains("explicit"), "{e}");
     // the intact state restores
     let st = SolverState::from_bytes(&bytes).unwrap();
     s.set_state(&st).unwrap();
+}
+
+/// The converged scheme's pressure is the PPE's solution, not clipped: a state with a negative
+/// pressure is one of its own and restores (as the step refinement does after a splash: the
+/// `accurate` soak at sigma_F = 300 N stopped at t = 24.5 s with "restoring the start of the
+/// step: the pressure of particle 46 is -44.6 Pa" when the restore required P >= 0).
+#[test]
+fn a_converged_state_with_a_negative_pressure_restores() {
+    let mut sc = coarse();
+    sc.numerics.pressure = tld_solver::PressureScheme::Converged;
+    let mut s = Solver::new(&sc).unwrap();
+    s.advance(0.01, BaseAccel { ax: 0.5, az: 0.0 }).unwrap();
+    let n = s.n_fluid();
+    let mut bytes = s.state().to_bytes();
+    set_f64(&mut bytes, X0 + 8 * (4 * n + 3), -44.6);
+    s.set_state(&SolverState::from_bytes(&bytes).unwrap())
+        .unwrap();
+    assert_eq!(s.pressures()[3], -44.6);
+    s.advance(0.01, BaseAccel::default()).unwrap();
 }
 
 #[test]
