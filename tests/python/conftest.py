@@ -1,4 +1,4 @@
-"""Shared fixtures of the FMU tests: the packaged FMU, unzipped once per session."""
+"""Shared fixtures of the FMU tests: the packaged FMU, unzipped once per pytest run."""
 
 import os
 import pathlib

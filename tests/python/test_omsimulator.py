@@ -3,8 +3,8 @@
 OMSimulator steps `t += h` and clips the last step at the stop time (stop 5 s at h = 0.01: a last
 step of ~6e-14 s), and it builds its algebraic loops from the ModelStructure's declared direct
 feedthrough. Each run is a subprocess (the engine's library stays out of the pytest process).
-The engine is looked up in $OMSIMULATOR_HOME, else in a `shared/tools/omsimulator` folder beside
-the checkout (its Python package needs lxml); the tests are skipped where it is absent.
+The engine is the install folder named by $OMSIMULATOR_HOME (its `python/` package needs lxml),
+or the default folder of `OMS` below; the tests are skipped where it is absent.
 """
 
 import json
