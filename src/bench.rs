@@ -98,7 +98,7 @@ pub fn measure_fmu(
     let mut tld = FmuTld::load(&fmu, "bench", &[], true)?;
     let start_s = started.elapsed().as_secs_f64();
     let t = Scene::t3_with_screens();
-    let n_fluid = Solver::new(&t).map_err(|e| e.to_string())?.n_fluid();
+    let n_fluid = fluid_particles(&t)?;
     let base = Harmonic::base_displacement(x0_l * t.tank.length, omega1(&t));
     let dt = t.numerics.dt;
     let accel = |time: f64| base.value(time);
@@ -128,6 +128,14 @@ pub fn measure_fmu(
         },
         n_fluid,
     ))
+}
+
+/// Fluid particles of `scene`, counted from its lattice start (`initial.settle = 0`): the
+/// equilibrium start moves the same particles, so the count needs no settling run.
+pub fn fluid_particles(scene: &Scene) -> Result<usize, String> {
+    let mut lattice = scene.clone();
+    lattice.initial.settle = Some(0.0);
+    Ok(Solver::new(&lattice).map_err(|e| e.to_string())?.n_fluid())
 }
 
 /// Run `f` inside a rayon pool of `threads` threads.

@@ -169,7 +169,7 @@ fn side_by_side(a: &BenchArgs, p: Peer) -> Result<(), String> {
     }
     plan.python = peer::ensure_peer_python(&venv, p)?;
     tld::fmu_host::ensure_fmu(true)?;
-    let n = Solver::new(&scene).map_err(|e| e.to_string())?.n_fluid();
+    let n = bench::fluid_particles(&scene)?;
     println!(
         "T3 ({n} fluid particles, dp = {} m, dt = {} s, resonant X0/L = 0.005, {} simulated s \
          timed after 0.2 s): the project (FMU default: 2 screens) beside {} (no screens), \
