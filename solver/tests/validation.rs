@@ -2,7 +2,9 @@
 //! Release mode (`cargo test --release`); short simulated times and coarse dp where enough.
 
 use std::f64::consts::PI;
-use tld_solver::{BaseAccel, DensityOption, PressureScheme, Scene, Screen, Solver, ThreadPolicy};
+use tld_solver::{
+    BaseAccel, DensityOption, Force, PressureScheme, Scene, Screen, Solver, ThreadPolicy,
+};
 
 /// Linear first-mode angular frequency, eq. 2.24.
 fn omega1(l: f64, h: f64, g: f64) -> f64 {
@@ -680,6 +682,20 @@ fn converged_results_do_not_depend_on_the_thread_count() {
     same_bits_for_any_thread_count(PressureScheme::Converged);
 }
 
+/// Positions, pressures, force and wave heights of a run: what must not depend on the threads.
+type Outcome = (Vec<f64>, Vec<f64>, Vec<f64>, Force, Vec<f64>);
+
+fn outcome(s: &Solver) -> Outcome {
+    let (x, z) = s.positions();
+    (
+        x.to_vec(),
+        z.to_vec(),
+        s.pressures().to_vec(),
+        s.force(),
+        s.probe_elevations(),
+    )
+}
+
 fn same_bits_for_any_thread_count(pressure: PressureScheme) {
     let mut sc = Scene::t3_with_screens();
     sc.numerics.dp = 0.014;
@@ -697,14 +713,7 @@ fn same_bits_for_any_thread_count(pressure: PressureScheme) {
             .install(|| {
                 let mut s = Solver::new(&sc).unwrap();
                 run_to(&mut s, 1.0, acc, |_| {});
-                let (x, z) = s.positions();
-                (
-                    x.to_vec(),
-                    z.to_vec(),
-                    s.pressures().to_vec(),
-                    s.force(),
-                    s.probe_elevations(),
-                )
+                outcome(&s)
             })
     };
     let one = run(1);
@@ -735,17 +744,7 @@ fn same_bits_for_any_thread_count(pressure: PressureScheme) {
                     widths[s.step_threads()] = true;
                     k += 1;
                 }
-                let (x, z) = s.positions();
-                (
-                    (
-                        x.to_vec(),
-                        z.to_vec(),
-                        s.pressures().to_vec(),
-                        s.force(),
-                        s.probe_elevations(),
-                    ),
-                    widths,
-                )
+                (outcome(&s), widths)
             })
     };
     let (alternating, widths) = switching(None);
