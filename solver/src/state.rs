@@ -178,14 +178,13 @@ impl SolverState {
         }
         self.check()?;
         let pressure = &self.fluid.pressure;
-        if let Some(i) = pressure
-            .iter()
-            .position(|&p| nonnegative_pressure && p < 0.0)
-        {
-            return Err(format!(
-                "the pressure of particle {i} is {} Pa (the explicit scheme keeps it >= 0)",
-                pressure[i]
-            ));
+        if let Some(i) = pressure.iter().position(|&p| p < 0.0) {
+            if nonnegative_pressure {
+                return Err(format!(
+                    "the pressure of particle {i} is {} Pa (the explicit scheme keeps it >= 0)",
+                    pressure[i]
+                ));
+            }
         }
         if self.clock.into >= dt {
             return Err(format!(
