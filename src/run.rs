@@ -99,6 +99,9 @@ fn read_signal_table(path: &str) -> Result<Tabulated, String> {
 pub fn run(scene: &Scene, o: &RunOptions, pb: &ProgressBar) -> Result<RunSummary, String> {
     let out = &o.out;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    if let Ok((_, Some(note))) = scene.resolved_noting() {
+        pb.println(format!("note: {note}"));
+    }
     let mut solver = Solver::new(scene).map_err(|e| e.to_string())?;
     let ax = scene_signal(&scene.excitation.ax)?;
     let az = scene_signal(&scene.excitation.az)?;

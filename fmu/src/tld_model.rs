@@ -9,7 +9,7 @@ use crate::shell::scalar::{BooleanVr, Causality, RealVr, Start, StringVr, TypedV
 use crate::shell::state_format::Payload;
 use crate::shell::values::Values;
 use crate::shell::{Model, StepFailure};
-use crate::vars::{self, SceneLink, AX, AZ, ETA, FLUID_INSIDE, FX, FZ, SCENE, VARIABLES};
+use crate::vars::{self, SceneLink, AX, AZ, DT, ETA, FLUID_INSIDE, FX, FZ, SCENE, VARIABLES};
 use tld_solver::{BaseAccel, Scene, Screen, Solver, SolverState, StepError};
 
 /// Bound on the work of one fmi2DoStep, in fluid-particle internal steps (particles x steps,
@@ -343,8 +343,22 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
             SceneLink::Scene(_) | SceneLink::None => {}
         }
     }
-    let resolved = match scene.resolved() {
-        Ok(r) => r,
+    // Without a scene and without a host setting, dt is the variable table's start value: like
+    // a preset's, it is the largest step, capped at the tank's stable step.
+    let dt_is_start = !from_scene && !values.set_by_host(DT.index());
+    let resolved = match scene.resolved_noting() {
+        Ok((mut r, note)) => {
+            let note = match note {
+                None if dt_is_start && r.numerics.preset.is_none() => {
+                    r.cap_dt("the default dt (variable dt)")
+                }
+                n => n,
+            };
+            if let Some(n) = note {
+                log.warning(&n);
+            }
+            r
+        }
         Err(e) => {
             problems.extend(problem_lines(&e.0));
             scene.numerics.preset = None;
@@ -401,7 +415,7 @@ mod tests {
     use super::*;
     use crate::checksum::checksum;
     use crate::model_description::guid;
-    use crate::vars::{CEILING, DP, DT, H_DEPTH, PRESET, SCREENS};
+    use crate::vars::{CEILING, DP, H_DEPTH, H_TANK, L, PRESET, SCREENS};
     use crate::Component as Instance;
 
     /// The values of a fresh instance with the host settings `f` applied.
@@ -463,6 +477,36 @@ mod tests {
         ] {
             assert!(e.contains(needle), "{needle} missing in {e}");
         }
+    }
+
+    /// The deep tank of Faltinsen et al. (2000): at dp 7 mm the default dt (0.5 ms) exceeds
+    /// the stable step 0.1 h / sqrt(g h) = 0.403 ms, so the step is capped at 0.40 ms (logged);
+    /// a dt the host set stays its choice and is refused.
+    #[test]
+    fn the_default_dt_is_capped_in_a_deep_tank_a_host_dt_is_not() {
+        let deep = |v: &mut Values| {
+            v.host_real(L, 1.73);
+            v.host_real(H_DEPTH, 0.6);
+            v.host_real(H_TANK, 1.02);
+        };
+        let s = scene(&values(deep)).unwrap();
+        assert_eq!(s.numerics.dt, 4.0e-4);
+        let e = scene(&values(|v| {
+            deep(v);
+            v.host_real(DT, 5.0e-4);
+        }))
+        .unwrap_err();
+        assert!(
+            e.contains("dt (numerics.dt)") && e.contains("stability limit"),
+            "{e}"
+        );
+        let s = scene(&values(|v| {
+            deep(v);
+            v.host_string(PRESET, "standard");
+            v.host_real(DT, 5.0e-4);
+        }))
+        .unwrap();
+        assert_eq!(s.numerics.dt, 4.0e-4, "the preset's dt is capped too");
     }
 
     #[test]

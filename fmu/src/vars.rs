@@ -233,7 +233,7 @@ variables! {
         SceneLink::Real(|s, v| s.numerics.dp = v, |s| s.numerics.dp, "numerics.dp"));
     H_DP: RealVr = real("h_dp", "1", "Smoothing length over particle spacing h/dp (D1)",
         SceneLink::Real(|s, v| s.numerics.h_dp = v, |s| s.numerics.h_dp, "numerics.h_dp"));
-    DT: RealVr = real("dt", "s", "Internal SPH time step: the liquid advances on its own grid of steps dt, whatever the communication steps (overridden by preset)",
+    DT: RealVr = real("dt", "s", "Internal SPH time step: the liquid advances on its own grid of steps dt, whatever the communication steps (overridden by preset; left unset, capped at the tank's stable step)",
         SceneLink::Real(|s, v| s.numerics.dt = v, |s| s.numerics.dt, "numerics.dt"));
     RHO: RealVr = real("rho", "kg/m3", "Liquid density",
         SceneLink::Real(|s, v| s.liquid.rho = v, |s| s.liquid.rho, "liquid.rho"));

@@ -616,9 +616,17 @@ impl Scene {
         }
     }
 
-    /// Apply `numerics.preset` (if any) to dp, dt and the pressure scheme.
+    /// Apply `numerics.preset` (if any) to dp, dt and the pressure scheme; a preset's dt is the
+    /// largest step it takes, capped at the tank's stable step ([`Scene::cap_dt`]).
     pub fn resolved(&self) -> Result<Scene, SceneErrors> {
+        self.resolved_noting().map(|(s, _)| s)
+    }
+
+    /// [`Scene::resolved`], with the note of a preset's dt capped at the stable step (for the
+    /// log).
+    pub fn resolved_noting(&self) -> Result<(Scene, Option<String>), SceneErrors> {
         let mut s = self.clone();
+        let mut note = None;
         if let Some(name) = &self.numerics.preset {
             match preset(name) {
                 Some(p) => {
@@ -631,6 +639,7 @@ impl Scene {
                     if let Some(density) = p.density {
                         s.numerics.density = density;
                     }
+                    note = s.cap_dt(&format!("the '{name}' preset's dt"));
                 }
                 None => {
                     return Err(SceneErrors(vec![SceneProblem {
@@ -640,7 +649,46 @@ impl Scene {
                 }
             }
         }
-        Ok(s)
+        Ok((s, note))
+    }
+
+    /// The largest stable step of the scene (s): `min(cfl h / sqrt(g depth), 0.125 h^2 / nu)`
+    /// (the D-step limits with the long-wave speed as the velocity scale every sloshing case
+    /// reaches, and the viscous limit); `None` when an input is not positive.
+    pub fn stable_dt(&self) -> Option<f64> {
+        let h = self.smoothing_length();
+        let (g, depth, cfl) = (self.liquid.g, self.tank.depth, self.numerics.cfl);
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !(positive(h) && positive(g) && positive(depth) && positive(cfl)) {
+            return None;
+        }
+        let wave = cfl * h / (g * depth).sqrt();
+        let nu = self.liquid.nu;
+        let viscous = if positive(nu) {
+            0.125 * h * h / nu
+        } else {
+            f64::INFINITY
+        };
+        Some(wave.min(viscous))
+    }
+
+    /// Cap `numerics.dt` at the stable step ([`Scene::stable_dt`], rounded down to two
+    /// significant digits) when it exceeds it: for a dt the scene did not choose itself (a
+    /// preset's, the FMU's default). Returns the note for the log, naming `what` was capped;
+    /// `None` when dt already fits (or the scene is invalid, which validation reports).
+    pub fn cap_dt(&mut self, what: &str) -> Option<String> {
+        let limit = self.stable_dt()?;
+        let dt = self.numerics.dt;
+        if !(dt.is_finite() && dt > limit) {
+            return None;
+        }
+        // Two digits: m / 10^k with integers m and k, the double nearest to the decimal.
+        let scale = 10f64.powi(1 - limit.log10().floor() as i32);
+        let capped = ((limit * scale).floor() / scale).min(limit);
+        self.numerics.dt = capped;
+        Some(format!(
+            "{what} = {dt} s exceeds the stable step of this tank ({limit:.3e} s: cfl * (smoothing length) / sqrt(g * tank.depth) or 0.125 (smoothing length)^2 / nu); the step is {capped:.2e} s"
+        ))
     }
 
     /// Smoothing length h = h_dp * dp (m).
@@ -1235,6 +1283,36 @@ mod tests {
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("too coarse"), "{e}");
         assert!(e.contains("numerics.dt"), "{e}");
+    }
+
+    /// A preset's dt is its largest step: in the deep tank of Faltinsen et al. (2000)
+    /// (h = 0.6 m) the stable step at dp 7 mm is 0.1 * 9.8 mm / sqrt(9.81 * 0.6) m/s = 0.403 ms,
+    /// so `standard` steps 0.40 ms and `accurate` (CFL 0.25) 1.0 ms; in T3 neither is capped.
+    #[test]
+    fn a_preset_dt_is_capped_at_the_stable_step_of_a_deep_tank() {
+        let mut s = Scene::t3_with_screens();
+        for name in ["draft", "standard", "fine", "accurate"] {
+            s.numerics.preset = Some(name.into());
+            let (r, note) = s.resolved_noting().unwrap();
+            assert_eq!(r.numerics.dt, preset(name).unwrap().dt, "{name}");
+            assert!(note.is_none(), "{name}: {note:?}");
+        }
+        s.tank.length = 1.73;
+        s.tank.depth = 0.6;
+        s.tank.height = 1.02;
+        for (name, dt) in [
+            ("standard", 4.0e-4),
+            ("accurate", 1.0e-3),
+            ("draft", 5.7e-4),
+        ] {
+            s.numerics.preset = Some(name.into());
+            let (r, note) = s.resolved_noting().unwrap();
+            assert_eq!(r.numerics.dt, dt, "{name}");
+            let limit = r.stable_dt().unwrap();
+            assert!(dt <= limit && dt > 0.97 * limit, "{name}: {dt} vs {limit}");
+            assert!(note.unwrap().contains(name));
+            r.validate().unwrap();
+        }
     }
 
     #[test]

@@ -209,6 +209,29 @@ def test_bad_parameters_raise_at_exit_initialization(make_slave, vr, label, real
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
 
 
+def test_default_dt_is_capped_at_the_stable_step_of_a_deep_tank(make_slave, vr):
+    """dt is the largest internal step: in a deep tank its default (5e-4 s) exceeds the stable
+    step 0.1 h / sqrt(g h) (h = 1.2 m, dp = 10 mm: 0.408 ms), so the FMU steps 4.0e-4 s, says so
+    in the log and reads the effective dt back; the same dt set by the host is refused."""
+    deep = {"L": 0.2, "h": 1.2, "H": 1.5, "dp": 0.01}
+    s = make_slave(logging_on=True)
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setReal([vr[k] for k in deep], list(deep.values()))
+    s.exitInitializationMode()
+    assert s.getReal([vr["dt"]]) == [4.0e-4]
+    assert any(cat == "logStatusWarning" and "stable step" in text for _, cat, text in s.log.messages), s.log.text()
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    assert s.getReal([vr["fluid_inside"]]) == [1.0]
+    s2 = make_slave()
+    s2.setupExperiment(startTime=0.0)
+    s2.enterInitializationMode()
+    s2.setReal([vr[k] for k in deep] + [vr["dt"]], list(deep.values()) + [5.0e-4])
+    with pytest.raises(FMICallException):
+        s2.exitInitializationMode()
+    assert "dt (numerics.dt)" in s2.log.text(), s2.log.text()
+
+
 def test_every_problem_is_listed_at_once(make_slave, vr):
     s = make_slave()
     with pytest.raises(FMICallException):
