@@ -990,23 +990,17 @@ fn free_fall_leaves_the_liquid_at_rest_converged() {
     fall(Some("standard"), PressureScheme::Explicit);
 }
 
-/// (t, eta) of the first four swings of a record: trough, crest, trough, crest.
-type Swings = [(f64, f64); 4];
-
-/// The deep-tank sloshing experiment of Faltinsen, Rognebakke, Lukovsky & Timokha (2000, Fig. 7;
-/// docs/experiments.md): the scene `docs/experiments/faltinsen_2000_<tier>.toml` (L = 1.73 m,
-/// h = 0.6 m, X = 0.032 m cos(2 pi t / 1.3 s) from rest) at particle spacing `dp` and step `dt`,
-/// run to 2.9 s. Returns the first four swings of the elevation 0.05 m from the wall, (t, eta)
-/// of each: the trough in 0.2–0.8 s, crest 0.8–1.5 s, trough 1.5–2.2 s, crest 2.2–2.9 s, and the
-/// measured ones in the same windows.
-fn faltinsen_deep_tank(tier: &str, dp: f64, dt: f64) -> (Swings, Swings) {
-    let path = format!(
-        "{}/../docs/experiments/faltinsen_2000_{tier}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
+/// The record (t, eta at the first probe, every 5 ms) of the experiment scene
+/// `docs/experiments/<file>` (its `sine_displacement` sway, evaluated by the co-simulation's
+/// `Harmonic`), run to `t_end` in steps of `Solver::advance`, at its own dp and dt or at
+/// `numerics` = (dp, dt). The liquid stays in the tank.
+fn experiment_record(file: &str, numerics: Option<(f64, f64)>, t_end: f64) -> Vec<(f64, f64)> {
+    let path = format!("{}/../docs/experiments/{file}", env!("CARGO_MANIFEST_DIR"));
     let mut sc = Scene::from_file(std::path::Path::new(&path)).unwrap();
-    sc.numerics.dp = dp;
-    sc.numerics.dt = dt;
+    if let Some((dp, dt)) = numerics {
+        sc.numerics.dp = dp;
+        sc.numerics.dt = dt;
+    }
     let tld_solver::scene::Signal::SineDisplacement {
         x0,
         frequency,
@@ -1021,24 +1015,41 @@ fn faltinsen_deep_tank(tier: &str, dp: f64, dt: f64) -> (Swings, Swings) {
         phase_deg.to_radians(),
     );
     let mut s = Solver::new(&sc).unwrap();
-    assert!((s.probe_positions()[0] - 0.05).abs() < 1e-6);
+    let x_probe = sc.probes.x[0] * sc.tank.length;
+    assert!((s.probe_positions()[0] - x_probe).abs() < 1e-6);
     let mut record = Vec::new();
     let dt = s.dt();
     let mut next = 0.0;
-    run_to(
-        &mut s,
-        2.9,
-        |t| BaseAccel {
+    // as `tld run` and the FMU: a step that breaks the time-step limit (a bore at the wall) is
+    // redone in halves
+    while s.time() < t_end - 0.5 * dt {
+        let t = s.time();
+        let a = BaseAccel {
             ax: tld_cosim::Signal::value(&ax, t),
             az: 0.0,
-        },
-        |s| {
-            if s.time() >= next - 0.5 * dt {
-                next += 0.005;
-                record.push((s.time(), s.probe_elevations()[0]));
-            }
-        },
-    );
+        };
+        s.advance(dt, a)
+            .unwrap_or_else(|e| panic!("{file}: step failed: {e}"));
+        if s.time() >= next - 0.5 * dt {
+            next += 0.005;
+            record.push((s.time(), s.probe_elevations()[0]));
+        }
+    }
+    assert_eq!(s.fluid_inside(), 1.0, "{file}: liquid left the tank");
+    record
+}
+
+/// (t, eta) of the first four swings of a record: trough, crest, trough, crest.
+type Swings = [(f64, f64); 4];
+
+/// The deep-tank sloshing experiment of Faltinsen, Rognebakke, Lukovsky & Timokha (2000, Fig. 7;
+/// docs/experiments.md): the scene `docs/experiments/faltinsen_2000_<tier>.toml` (L = 1.73 m,
+/// h = 0.6 m, X = 0.032 m cos(2 pi t / 1.3 s) from rest) at particle spacing `dp` and step `dt`,
+/// run to 2.9 s. Returns the first four swings of the elevation 0.05 m from the wall, (t, eta)
+/// of each: the trough in 0.2–0.8 s, crest 0.8–1.5 s, trough 1.5–2.2 s, crest 2.2–2.9 s, and the
+/// measured ones in the same windows.
+fn faltinsen_deep_tank(tier: &str, dp: f64, dt: f64) -> (Swings, Swings) {
+    let record = experiment_record(&format!("faltinsen_2000_{tier}.toml"), Some((dp, dt)), 2.9);
     let measured = reference("faltinsen_2000_fig7_h0.6_T1.3.csv");
     let swings = |rec: &[(f64, f64)]| {
         [
@@ -1121,4 +1132,58 @@ fn faltinsen_2000_deep_tank_explicit() {
 fn faltinsen_2000_deep_tank_converged() {
     let (sim, exp) = faltinsen_deep_tank("accurate", 0.014, 1.8e-3);
     assert_faltinsen_values(&sim, &exp);
+}
+
+/// Shallow-water sloshing with travelling bores, Bouscasse, Antuono, Colagrossi & Lugni (2013,
+/// Series 5; docs/experiments.md): the scene `docs/experiments/bouscasse_2013_series5.toml`
+/// (L = 1 m, h = 0.03 m, X = 0.07 m sin(w t), w = 1.231 w1, the explicit step at dp 5 mm) run
+/// for the 11 periods of the measured record. In each measured period (t/T in 8.5–9.5,
+/// 9.5–10.5, 10.5–11) the bore's crest 0.05 m from the wall is within 15 % of the measured height
+/// (the measured crests differ by 7 % from period to period) and arrives within 0.05 T of the
+/// measured time; the liquid stays in the tank. Measured: +6.6, −3.2, +0.2 %, within 0.014 T.
+#[test]
+fn bouscasse_2013_shallow_water_bores() {
+    let period = 1.0 / 0.333412264;
+    let record: Vec<(f64, f64)> = experiment_record("bouscasse_2013_series5.toml", None, 33.0)
+        .into_iter()
+        .map(|(t, eta)| (t / period, eta))
+        .collect();
+    let measured = reference("bouscasse_2013_fig19_series5.csv");
+    let extreme = |rec: &[(f64, f64)], a: f64, b: f64, sign: f64| {
+        rec.iter()
+            .copied()
+            .filter(|p| p.0 > a && p.0 < b)
+            .max_by(|p, q| (sign * p.1).total_cmp(&(sign * q.1)))
+            .unwrap()
+    };
+    let rms = (measured
+        .iter()
+        .map(|&(t, eta)| (interp(&record, t) - eta).powi(2))
+        .sum::<f64>()
+        / measured.len() as f64)
+        .sqrt();
+    println!("Bouscasse 2013 Series 5: RMS difference at the measured points {rms:.4} m");
+    for (a, b) in [(8.5, 9.5), (9.5, 10.5), (10.5, 11.0)] {
+        let (m, e) = (extreme(&record, a, b, 1.0), extreme(&measured, a, b, 1.0));
+        println!(
+            "Bouscasse 2013 Series 5, t/T {a}-{b}: crest {:+.4} m at {:.3} T (measured {:+.4} m at {:.3} T, {:+.1} %); trough {:+.4} m (measured {:+.4} m)",
+            m.1,
+            m.0,
+            e.1,
+            e.0,
+            100.0 * (m.1 / e.1 - 1.0),
+            extreme(&record, a, b, -1.0).1,
+            extreme(&measured, a, b, -1.0).1,
+        );
+        assert!(
+            (m.1 / e.1 - 1.0).abs() <= 0.15,
+            "t/T {a}-{b}: crest {m:?} vs the measured {e:?}"
+        );
+        assert!(
+            (m.0 - e.0).abs() <= 0.05,
+            "t/T {a}-{b}: the bore at {:.3} T, measured at {:.3} T",
+            m.0,
+            e.0
+        );
+    }
 }
