@@ -336,8 +336,13 @@ enum Theory {
 }
 
 /// Run the V3 cases (L, h, dp, pulse in g; dp is the preset's when one is given) and assert the
-/// period within `tol` of `theory`.
-fn v3_cases(cases: &[(f64, f64, f64, f64)], preset: Option<&str>, theory: Theory, tol: f64) {
+/// period within `tol` of `theory`; returns the period errors (fractions), case by case.
+fn v3_cases(
+    cases: &[(f64, f64, f64, f64)],
+    preset: Option<&str>,
+    theory: Theory,
+    tol: f64,
+) -> Vec<f64> {
     let mut errs = Vec::new();
     for &(l, h, dp, accel_g) in cases {
         let f = free_decay(l, h, dp, accel_g, 6.0, preset, None);
@@ -359,7 +364,7 @@ fn v3_cases(cases: &[(f64, f64, f64, f64)], preset: Option<&str>, theory: Theory
         };
         errs.push((h / l, dp, err));
     }
-    for (hl, dp, err) in errs {
+    for &(hl, dp, err) in &errs {
         assert!(
             err.abs() < tol,
             "h/L = {hl}, dp = {dp}: period error {:.2} % against {theory:?} theory (bound {:.1} %)",
@@ -367,6 +372,7 @@ fn v3_cases(cases: &[(f64, f64, f64, f64)], preset: Option<&str>, theory: Theory
             100.0 * tol
         );
     }
+    errs.into_iter().map(|e| e.2).collect()
 }
 
 /// V3: free-sloshing period within 2 % of theory for h/L = 0.123 (T3, dp = 5 mm, wave 6.4 mm)
@@ -400,17 +406,23 @@ fn v3_free_sloshing_frequency_small_amplitude() {
 }
 
 /// V3 small waves with the `accurate` preset (converged pressure, dp = 7 mm, dt = 2 ms; T3 pulse
-/// 0.004 g: a 7.7 mm wave; h/L = 0.25: a 3.3 mm wave): the period within 2 % of eq. 2.24, where
-/// the explicit scheme at dp = 7 mm was 2.4 % and 4.9 % short before its volume hold. Measured:
-/// +0.20 % and −0.79 %.
+/// 0.004 g: a 7.7 mm wave; h/L = 0.25: a 3.3 mm wave): the period within 2 % of eq. 2.24, and
+/// its error at most half that of the explicit `standard` preset at the same dp (the claim of
+/// docs/accuracy-cost.md that the converged tier moves the front). Measured: +0.20 % and
+/// −0.79 %; `standard` −1.33 % and −4.44 % (6.1 and 1.9 mm waves).
 #[test]
 fn v3_small_waves_converged() {
-    v3_cases(
-        &[(0.966, 0.119, 0.007, 0.004), (0.4, 0.1, 0.007, 0.004)],
-        Some("accurate"),
-        Theory::Linear,
-        0.02,
-    );
+    let cases = [(0.966, 0.119, 0.007, 0.004), (0.4, 0.1, 0.007, 0.004)];
+    let converged = v3_cases(&cases, Some("accurate"), Theory::Linear, 0.02);
+    let explicit = v3_cases(&cases, Some("standard"), Theory::Linear, 0.1);
+    for (k, (c, e)) in converged.iter().zip(&explicit).enumerate() {
+        assert!(
+            c.abs() <= 0.5 * e.abs(),
+            "case {k}: converged {:.2} % against explicit {:.2} %",
+            100.0 * c,
+            100.0 * e
+        );
+    }
 }
 
 /// The accuracy target of the converged scheme: small waves within 0.5 % of eq. 2.24 at
