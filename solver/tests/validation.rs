@@ -1131,7 +1131,7 @@ fn faltinsen_2000_deep_tank_phase() {
 /// The crest and trough values with the explicit pressure step (the thesis's scheme) at
 /// dp = 14 mm, dt = 0.5 ms.
 #[test]
-#[ignore = "known: the explicit scheme's 2.57 s crest is 0.194-0.201 m (+37-41 %) at dp 20, 14, 10 and 7 mm and dt 0.5 and 0.25 ms (converged in dp and dt), its free period within 0.5 % of linear theory; the first crest +19 %, the trough +9 % (docs/experiments.md)"]
+#[ignore = "known: the explicit scheme's 2.57 s crest is 0.192-0.198 m (+35-39 %) at dp 20, 14, 10 and 7 mm and dt 0.5 and 0.25 ms (converged in dp and dt), its free period within 0.5 % of linear theory, at a tenth of the amplitude linear theory within 5 %; at dp 14 mm the first crest +19.6 %, the trough +10.6 % (docs/experiments.md)"]
 fn faltinsen_2000_deep_tank_explicit() {
     let (sim, exp) = faltinsen_deep_tank("standard", 0.014, 5e-4);
     assert_faltinsen_values(&sim, &exp);
