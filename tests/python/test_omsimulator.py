@@ -125,3 +125,35 @@ def test_a_feedback_loop_through_two_instances_is_no_algebraic_loop(fmu_path, tm
     print(out)
     assert out.count("Status.ok") >= 4, out
     assert "Alg. loop" not in out
+
+
+DEEP = """
+import json
+from OMSimulator import SSP, CRef
+model = SSP()
+model.addResource('TunedLiquidDamper.fmu', new_name='resources/TunedLiquidDamper.fmu')
+model.addComponent(CRef('default', 'TLD'), 'resources/TunedLiquidDamper.fmu')
+im = model.instantiate()
+im.setResultFile('deep.csv')
+im.setStopTime(0.05)
+im.setFixedStepSize(0.01)
+for k, v in {'L': 0.2, 'h': 1.2, 'H': 1.5, 'dp': 0.01}.items():
+    im.setValue(CRef('default', 'TLD', k), v)
+im.initialize()
+im.simulate()
+print('RESULT ' + json.dumps({n: im.getValue(CRef('default', 'TLD', n)) for n in ['dt', 'Fz', 'fluid_inside']}), flush=True)
+im.terminate()
+im.delete()
+"""
+
+
+def test_a_deep_tank_with_the_default_dt_runs_in_omsimulator(fmu_path, tmp_path):
+    """The host sets the tank (h = 1.2 m, dp = 10 mm), not dt: the default 5e-4 s is above the
+    stable step 0.1 h / sqrt(g h) = 0.408 ms, so the FMU steps 4.0e-4 s (docs/fmu.md, "Parameter
+    precedence") and OMSimulator initialises and runs it; Fz is the weight."""
+    shutil.copy(fmu_path, tmp_path / "TunedLiquidDamper.fmu")
+    out = oms(DEEP, tmp_path)
+    final = json.loads(out.split("RESULT ", 1)[1].splitlines()[0])
+    assert final["dt"] == 4.0e-4
+    assert final["fluid_inside"] == 1.0
+    assert final["Fz"] == pytest.approx(-1000 * 9.81 * 1.2 * 0.2 * 0.966, rel=0.02)
