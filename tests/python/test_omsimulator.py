@@ -47,22 +47,28 @@ im = model.instantiate()
 im.setResultFile('alone.csv')
 im.setStopTime({stop})
 im.setFixedStepSize({step})
-im.setValue(CRef('default', 'TLD', 'dp'), {dp})
-im.setValue(CRef('default', 'TLD', 'dt'), {dt})
+for k, v in {params!r}.items():
+    im.setValue(CRef('default', 'TLD', k), v)
 im.initialize()
 im.simulate()
-names = ['Fx', 'Fz', 'eta_left', 'eta_center', 'eta_right', 'fluid_inside']
-print('RESULT ' + json.dumps({{n: im.getValue(CRef('default', 'TLD', n)) for n in names}}), flush=True)
+print('RESULT ' + json.dumps({{n: im.getValue(CRef('default', 'TLD', n)) for n in {names!r}}}), flush=True)
 im.terminate()
 im.delete()
 """
+OUTPUTS = ["Fx", "Fz", "eta_left", "eta_center", "eta_right", "fluid_inside"]
+
+
+def alone(stop, step, params, names=OUTPUTS):
+    """The script that runs the FMU alone in OMSimulator to `stop` in steps `step` with the
+    parameters `params` set, printing `RESULT` and the JSON of the `names` at the stop time."""
+    return ALONE.format(stop=stop, step=step, params=params, names=names)
 
 
 def test_the_fmu_alone_ends_at_rest_in_omsimulator(fmu_path, tmp_path):
     """Stop 5 s at h = 0.01 (the clipped last step is ~6e-14 s): the values at the stop time are
     those of the liquid at rest, Fz the weight within 2 %."""
     shutil.copy(fmu_path, tmp_path / "TunedLiquidDamper.fmu")
-    out = oms(ALONE.format(stop=5.0, step=0.01, **COARSE), tmp_path)
+    out = oms(alone(5.0, 0.01, COARSE), tmp_path)
     final = json.loads(out.split("RESULT ", 1)[1].splitlines()[0])
     res = np.genfromtxt(tmp_path / "alone.csv", delimiter=",", names=True)
     assert res["time"][-1] == pytest.approx(5.0)
@@ -127,32 +133,12 @@ def test_a_feedback_loop_through_two_instances_is_no_algebraic_loop(fmu_path, tm
     assert "Alg. loop" not in out
 
 
-DEEP = """
-import json
-from OMSimulator import SSP, CRef
-model = SSP()
-model.addResource('TunedLiquidDamper.fmu', new_name='resources/TunedLiquidDamper.fmu')
-model.addComponent(CRef('default', 'TLD'), 'resources/TunedLiquidDamper.fmu')
-im = model.instantiate()
-im.setResultFile('deep.csv')
-im.setStopTime(0.05)
-im.setFixedStepSize(0.01)
-for k, v in {'L': 0.2, 'h': 1.2, 'H': 1.5, 'dp': 0.01}.items():
-    im.setValue(CRef('default', 'TLD', k), v)
-im.initialize()
-im.simulate()
-print('RESULT ' + json.dumps({n: im.getValue(CRef('default', 'TLD', n)) for n in ['dt', 'Fz', 'fluid_inside']}), flush=True)
-im.terminate()
-im.delete()
-"""
-
-
 def test_a_deep_tank_with_the_default_dt_runs_in_omsimulator(fmu_path, tmp_path):
     """The host sets the tank (h = 1.2 m, dp = 10 mm), not dt: the default 5e-4 s is above the
     stable step 0.1 h / sqrt(g h) = 0.408 ms, so the FMU steps 4.0e-4 s (docs/fmu.md, "Parameter
     precedence") and OMSimulator initialises and runs it; Fz is the weight."""
     shutil.copy(fmu_path, tmp_path / "TunedLiquidDamper.fmu")
-    out = oms(DEEP, tmp_path)
+    out = oms(alone(0.05, 0.01, {"L": 0.2, "h": 1.2, "H": 1.5, "dp": 0.01}, ["dt", "Fz", "fluid_inside"]), tmp_path)
     final = json.loads(out.split("RESULT ", 1)[1].splitlines()[0])
     assert final["dt"] == 4.0e-4
     assert final["fluid_inside"] == 1.0
