@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TunedLiquidDamper" guid="{3af25d0f-72e1-541d-a75e-a9d639b09622}" description="Tuned liquid damper: 2-D explicit ISPH sloshing tank with damping screens (base acceleration in, liquid force and wave heights out)" generationTool="tld-fmu 0.1.0" version="0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TunedLiquidDamper" guid="{d7903163-057b-e0dd-9cda-4bcfcc9a31b4}" description="Tuned liquid damper: 2-D explicit ISPH sloshing tank with damping screens (base acceleration in, liquid force and wave heights out)" generationTool="tld-fmu 0.1.0" version="0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TunedLiquidDamper" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -106,7 +106,7 @@
       <Real unit="1" start="1.4"/>
     </ScalarVariable>
     <!-- index 19 -->
-    <ScalarVariable name="dt" valueReference="18" description="Internal SPH time step: the liquid advances on its own grid of steps dt, whatever the communication steps (overridden by preset)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dt" valueReference="18" description="Internal SPH time step: the liquid advances on its own grid of steps dt, whatever the communication steps (overridden by preset; left unset, capped at the tank&apos;s stable step)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.0005"/>
     </ScalarVariable>
     <!-- index 20 -->
