@@ -566,6 +566,17 @@ fn preset_names() -> String {
     PRESETS.map(|p| p.name).join(", ")
 }
 
+/// The a-priori limits of the time step of a scene (s).
+struct StepLimits {
+    /// `cfl h / sqrt(g depth)`: the long-wave speed is the velocity scale every sloshing case
+    /// reaches.
+    wave: Option<f64>,
+    /// The long-wave speed `sqrt(g depth)` (m/s), for messages.
+    wave_speed: f64,
+    /// `0.125 h^2 / nu`.
+    viscous: Option<f64>,
+}
+
 /// Look a preset up by name.
 pub fn preset(name: &str) -> Option<Preset> {
     PRESETS.iter().copied().find(|p| p.name == name)
@@ -652,24 +663,41 @@ impl Scene {
         Ok((s, note))
     }
 
+    /// The a-priori limits of the time step (docs/model.md#time-step), each `None` where its
+    /// inputs are not positive (validation reports those).
+    fn step_limits(&self) -> StepLimits {
+        let h = self.smoothing_length();
+        let (g, depth, cfl, nu) = (
+            self.liquid.g,
+            self.tank.depth,
+            self.numerics.cfl,
+            self.liquid.nu,
+        );
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let wave_speed = (g * depth).sqrt();
+        StepLimits {
+            wave: (positive(h) && positive(g) && positive(depth) && positive(cfl))
+                .then(|| cfl * h / wave_speed),
+            wave_speed,
+            viscous: (positive(h) && positive(nu)).then(|| 0.125 * h * h / nu),
+        }
+    }
+
     /// The largest stable step of the scene (s): `min(cfl h / sqrt(g depth), 0.125 h^2 / nu)`
     /// (the D-step limits with the long-wave speed as the velocity scale every sloshing case
-    /// reaches, and the viscous limit); `None` when an input is not positive.
+    /// reaches, and the viscous limit); `None` when the wave limit's inputs are not positive.
     pub fn stable_dt(&self) -> Option<f64> {
-        let h = self.smoothing_length();
-        let (g, depth, cfl) = (self.liquid.g, self.tank.depth, self.numerics.cfl);
-        let positive = |x: f64| x.is_finite() && x > 0.0;
-        if !(positive(h) && positive(g) && positive(depth) && positive(cfl)) {
-            return None;
-        }
-        let wave = cfl * h / (g * depth).sqrt();
-        let nu = self.liquid.nu;
-        let viscous = if positive(nu) {
-            0.125 * h * h / nu
-        } else {
-            f64::INFINITY
-        };
-        Some(wave.min(viscous))
+        self.binding_step_limit().map(|(limit, _)| limit)
+    }
+
+    /// [`Scene::stable_dt`] and the rule that sets it, for messages.
+    fn binding_step_limit(&self) -> Option<(f64, &'static str)> {
+        let l = self.step_limits();
+        let wave = l.wave?;
+        Some(match l.viscous {
+            Some(v) if v < wave => (v, "0.125 (smoothing length)^2 / nu"),
+            _ => (wave, "cfl * (smoothing length) / sqrt(g * tank.depth)"),
+        })
     }
 
     /// Cap `numerics.dt` at the stable step ([`Scene::stable_dt`], rounded down to two
@@ -677,7 +705,7 @@ impl Scene {
     /// preset's, the FMU's default). Returns the note for the log, naming `what` was capped;
     /// `None` when dt already fits (or the scene is invalid, which validation reports).
     pub fn cap_dt(&mut self, what: &str) -> Option<String> {
-        let limit = self.stable_dt()?;
+        let (limit, rule) = self.binding_step_limit()?;
         let dt = self.numerics.dt;
         if !(dt.is_finite() && dt > limit) {
             return None;
@@ -687,7 +715,7 @@ impl Scene {
         let capped = ((limit * scale).floor() / scale).min(limit);
         self.numerics.dt = capped;
         Some(format!(
-            "{what} = {dt} s exceeds the stable step of this tank ({limit:.3e} s: cfl * (smoothing length) / sqrt(g * tank.depth) or 0.125 (smoothing length)^2 / nu); the step is {capped:.2e} s"
+            "{what} = {dt} s exceeds the stable step of this tank ({rule} = {limit:.3e} s); the step is {capped:.2e} s"
         ))
     }
 
@@ -990,33 +1018,26 @@ impl Scene {
                 format!("must be in [0, 1], got {}", cv.density_blend),
             );
         }
-        let h = self.smoothing_length();
-        if positive(n.dt)
-            && positive(h)
-            && self.liquid.nu > 0.0
-            && n.dt > 0.125 * h * h / self.liquid.nu
-        {
-            bad(
+        let (h, limits) = (self.smoothing_length(), self.step_limits());
+        match limits.viscous {
+            Some(limit) if positive(n.dt) && n.dt > limit => bad(
                 "numerics.dt",
                 format!(
                     "dt = {} s exceeds the viscous limit 0.125 (smoothing length)^2 / nu = 0.125 * ({:.4} m)^2 / {} m2/s = {:.3e} s",
-                    n.dt,
-                    h,
-                    self.liquid.nu,
-                    0.125 * h * h / self.liquid.nu
+                    n.dt, h, self.liquid.nu, limit
                 ),
-            );
+            ),
+            _ => {}
         }
-        if positive(n.dt) && positive(h) && positive(t.depth) && positive(n.cfl) {
-            // Long-wave speed sqrt(g h) is the velocity scale every sloshing case reaches.
-            let u_ref = (self.liquid.g * t.depth).sqrt();
-            let limit = n.cfl * h / u_ref;
-            if n.dt > limit {
-                bad("numerics.dt", format!(
+        match limits.wave {
+            Some(limit) if positive(n.dt) && n.dt > limit => bad(
+                "numerics.dt",
+                format!(
                     "dt = {} s exceeds the stability limit cfl * (smoothing length) / sqrt(g * tank.depth) = {} * {:.4} m / {:.3} m/s = {:.3e} s",
-                    n.dt, n.cfl, h, u_ref, limit
-                ));
-            }
+                    n.dt, n.cfl, h, limits.wave_speed, limit
+                ),
+            ),
+            _ => {}
         }
         let q = self.containment.wall_velocity_q;
         if !(q.is_finite() && q > 0.0 && q <= 2.0) {
