@@ -256,7 +256,7 @@ fn a_state_saved_inside_an_internal_step_replays_bit_for_bit() {
 fn a_do_step_beyond_the_step_bound_is_refused_at_once() {
     let mut i = Instance::new("tiny-dt", None, None, false);
     i.set_real(&[DP.vr(), DT.vr()], &[0.014, 1e-9]).unwrap();
-    // from the lattice: the default settled start at this dt is refused by its own cost bound
+    // from the lattice, to keep the test short (the default start would settle at the stable step)
     i.set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])
         .unwrap();
     i.enter_initialization().unwrap();
@@ -280,6 +280,29 @@ fn a_do_step_beyond_the_step_bound_is_refused_at_once() {
     i.do_step(1e-7, 1e-7).unwrap();
     let fz = outputs(&mut i)[1];
     assert!((fz + weight()).abs() < 0.02 * weight(), "Fz = {fz} N");
+}
+
+/// A host's tiny dt with the default equilibrium start: settling 3 s at dt = 5e-6 s would be
+/// 6e5 steps of 2 346 particles, 1.4e9 particle steps, beyond the start's cost bound, so the
+/// liquid at rest settles at the tank's stable step instead; the run then steps at 5e-6 s from
+/// that arrangement and stays at rest: every probe within 0.05 dp of 0 (the gauge
+/// criterion), Fz within 1 % of the weight, over 10 ms (2 000 internal steps).
+#[test]
+fn a_tiny_dt_starts_from_the_settled_liquid_at_rest() {
+    let mut i = Instance::new("tiny-dt-settled", None, None, false);
+    i.set_real(&[DT.vr()], &[5e-6]).unwrap();
+    i.enter_initialization().unwrap();
+    i.exit_initialization().unwrap();
+    let dp = 0.007;
+    let mut worst: f64 = 0.0;
+    for k in 0..10 {
+        i.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+        let [_, fz, etas @ ..] = outputs(&mut i);
+        assert!((fz + weight()).abs() < 0.01 * weight(), "Fz = {fz} N at step {k}");
+        worst = etas.iter().fold(worst, |w, e| w.max(e.abs()));
+    }
+    println!("largest |eta| at rest: {worst:.2e} m ({:.4} dp)", worst / dp);
+    assert!(worst < 0.05 * dp, "a probe read {worst} m at rest");
 }
 
 /// A host stepping on multiples of dt, or cutting an internal step into pieces with one input

@@ -719,6 +719,31 @@ impl Scene {
         ))
     }
 
+    /// The step of the settling run of the equilibrium start (s): `numerics.dt`, except for the
+    /// default settle (`initial.settle` not given) when its `settle / dt` steps would exceed the
+    /// work bound [`bounds::SETTLE_PARTICLE_STEPS`] while the stable step ([`Scene::stable_dt`],
+    /// rounded down to two digits) is longer: then the liquid at rest settles at the stable
+    /// step (a host's tiny `dt` does not make the start refuse; the run itself steps at dt).
+    pub fn settle_dt(&self) -> f64 {
+        let n = &self.numerics;
+        let settle = self.initial.settle_time(n.pressure);
+        if self.initial.settle.is_some() || !(settle > 0.0 && n.dt > 0.0) {
+            return n.dt;
+        }
+        let work = |dt: f64| (settle / dt).round() * crate::lattice::Dims::of(self).n_fluid();
+        if work(n.dt) <= bounds::SETTLE_PARTICLE_STEPS {
+            return n.dt;
+        }
+        let mut stable = self.clone();
+        stable.numerics.dt = f64::MAX;
+        stable.cap_dt("");
+        if stable.numerics.dt.is_finite() && stable.numerics.dt > n.dt {
+            stable.numerics.dt
+        } else {
+            n.dt
+        }
+    }
+
     /// Smoothing length h = h_dp * dp (m).
     pub fn smoothing_length(&self) -> f64 {
         self.numerics.h_dp * self.numerics.dp
@@ -829,16 +854,16 @@ impl Scene {
         }
         let settle = self.initial.settle_time(n.pressure);
         if settle.is_finite() && settle > 0.0 {
-            let work = (settle / n.dt).round() * d.n_fluid();
+            let dt = self.settle_dt();
+            let work = (settle / dt).round() * d.n_fluid();
             if work > bounds::SETTLE_PARTICLE_STEPS {
                 bad(
                     "initial.settle",
                     format!(
-                        "settling {settle} s at dt = {} s is {:.0} steps of {} fluid particles = \
+                        "settling {settle} s at dt = {dt} s is {:.0} steps of {} fluid particles = \
                          {work:.3e} particle steps, more than the bound of {:.0e} (minutes of \
                          initialisation){}: settle for less time or at a coarser dp",
-                        n.dt,
-                        (settle / n.dt).round(),
+                        (settle / dt).round(),
                         d.n_fluid(),
                         bounds::SETTLE_PARTICLE_STEPS,
                         if self.initial.settle.is_none() {
@@ -1334,6 +1359,27 @@ mod tests {
             assert!(note.unwrap().contains(name));
             r.validate().unwrap();
         }
+    }
+
+    #[test]
+    fn a_tiny_dt_settles_at_the_stable_step_unless_the_settle_is_given() {
+        let mut s = Scene::t3_with_screens();
+        assert_eq!(s.settle_dt(), s.numerics.dt, "the default dt settles at dt");
+        // 3 s at 5e-6 s is 6e5 steps of 2 346 particles = 1.4e9 particle steps: beyond the bound
+        s.numerics.dt = 5.0e-6;
+        let stable = s.stable_dt().unwrap();
+        let dt = s.settle_dt();
+        assert!(dt <= stable && dt > 0.9 * stable, "{dt} vs {stable}");
+        s.validate().unwrap();
+        // a settle the scene asks for steps at its dt, and its cost is still bounded
+        s.initial.settle = Some(3.0);
+        assert_eq!(s.settle_dt(), 5.0e-6);
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("initial.settle") && e.contains("particle steps"), "{e}");
+        // within the bound a small dt settles at dt
+        s.initial.settle = None;
+        s.numerics.dt = 1.0e-5;
+        assert_eq!(s.settle_dt(), 1.0e-5);
     }
 
     #[test]

@@ -42,7 +42,8 @@ pub(crate) struct Settled {
 static CACHE: Mutex<Vec<(u64, Arc<Settled>)>> = Mutex::new(Vec::new());
 
 /// The parts of a scene that shape its liquid at rest, with the settling time, as a key, and
-/// the scene of the settling run (those parts only, no probes, no settle of its own).
+/// the scene of the settling run (those parts only, no probes, no settle of its own, stepping
+/// at [`Scene::settle_dt`]).
 pub(crate) fn key(scene: &Scene, duration: f64) -> (u64, Scene) {
     let mut s = Scene {
         tank: scene.tank.clone(),
@@ -54,6 +55,7 @@ pub(crate) fn key(scene: &Scene, duration: f64) -> (u64, Scene) {
         ..Scene::default()
     };
     s.probes.x.clear();
+    s.numerics.dt = scene.settle_dt();
     s.initial.settle = Some(0.0);
     let mut h = std::collections::hash_map::DefaultHasher::new();
     s.to_toml().hash(&mut h);

@@ -182,7 +182,7 @@ def test_a_do_step_beyond_the_work_bound_is_refused_at_once(make_slave, vr):
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.setReal([vr["dp"], vr["dt"]], [COARSE["dp"], 1e-9])
-    # from the lattice: the default settled start at this dt is refused by its own cost bound
+    # from the lattice, to keep the test short (the default start would settle at the stable step)
     s.setString([vr["scene"]], ["[initial]\nsettle = 0.0\n"])
     s.exitInitializationMode()
     cost = [m for st, cat, m in s.log.messages if "cost scale" in m]
