@@ -27,28 +27,34 @@ scenes = {
     "love2013_hL0200": "Love & Tait (2013): h/L = 0.200",
     "love2013_hL0250": "Love & Tait (2013): h/L = 0.250",
 }
-out = ["# Frequency-response atlas (thesis Table 2.1; validation V6)", "",
-"SPH frequency sweeps (`tld sweep`) beside the linear equivalent mechanical model (`tld mech`; Tait 2008,",
-"eq. 6.29, ζ = ζ_w + ζ_eq(X) with the amplitude iteration). Base motion X0 sin(β ω1 t), ω1 from eq. 2.24;",
-"wave height at 0.05 L over h; forces over m_w ω² X0 (eq. 2.27); sloshing force F_s = Fx + m_w ax",
-"(water force minus the rigid-liquid inertia −m_w ax). Per-cycle max/min averaged over the last half of",
-"each run, 5 Hz zero-phase low-pass (thesis §2.4). E = eq. 2.28 (square-root form) SPH vs mechanical model",
-"at the SPH frequencies — **a model-vs-model difference, not a validation against experiment** (the",
-"thesis's measured curves are not in this repository).", "",
-"Resolution: `draft` spacing dp = 0.01 m with dt = 1e-3 s, except h/L = 0.250 and the 1.524 m tank",
-"(dt = 5e-4 s: 1 ms exceeds the gravity-wave limit 0.1 h/sqrt(g depth) at those depths, which the scene",
-"validation rejects); thesis: dp = 0.007 m, dt = 5e-4 s, 120 s per frequency. Durations are short",
-"(25–30 s, ~14–16 cycles at T3) to keep the sweeps affordable: the screen-damped transient (τ = 1/(ζ ω1) ≈ 5–10 s)",
-"is mostly, not fully, gone in the averaged half.", "",
-"Wall times: the T3, h/L = 0.050, 0.100 and 0.150 sweeps ran on the shared 2-core machine under a load",
-"average of 7–12 (other jobs), so their wall times are upper bounds; h/L = 0.200, 0.250 and the 1.524 m",
-"tank ran on the idle machine (2 threads, 2026-12-14).", "",
-"Reproduce: `cargo build --release && bash docs/atlas/run_atlas.sh [NAME...]` (names as in",
-"`docs/atlas/runs.txt`; T3 and the last three with the defaults 7 × 30 s, the others",
-"`BETA=0.9:1.1:5 DUR=25`), `bash docs/atlas/run_mech.sh`, then `python3 docs/atlas/make_atlas_md.py`.",
-"The first four sweeps ran with a binary built from the working tree at commit 7a8d5ca (before solver",
-"commit 934ab9a), the last three with the solver of commit 330e81c; rerun to refresh.", "",
-"## SPH sweeps", "",
+HEADER = """# Frequency-response atlas (thesis Table 2.1)
+
+SPH frequency sweeps (`tld sweep`) beside the linear equivalent mechanical model (`tld mech`; Tait 2008,
+eq. 6.29, ζ = ζ_w + ζ_eq(X) with the amplitude iteration; [model.md](model.md#linear-equivalent-mechanical-model)):
+validation V6. Base motion X0 sin(β ω1 t), ω1 from eq. 2.24; wave height at 0.05 L over h; forces over
+m_w ω² X0 (eq. 2.27); sloshing force F_s = Fx + m_w ax (water force minus the rigid-liquid inertia
+−m_w ax). Per-cycle max/min averaged over the last half of each run, 5 Hz zero-phase low-pass (thesis
+§2.4). E = eq. 2.28 (square-root form) SPH against the mechanical model at the SPH frequencies — **a
+model-against-model difference, not a validation against experiment** (the thesis's measured curves
+are not in this repository).
+
+Resolution: `draft` spacing dp = 0.01 m with dt = 1e-3 s, except h/L = 0.250 and the 1.524 m tank
+(dt = 5e-4 s: 1 ms exceeds the long-wave limit 0.1 h/√(g h) at those depths, which the scene
+validation rejects); the thesis used dp = 0.007 m, dt = 5e-4 s, 120 s per frequency. The runs here
+are short (25–30 s, ~14–16 cycles at T3): the screen-damped transient (τ = 1/(ζ ω1) ≈ 5–10 s) is
+mostly, not fully, gone in the averaged half.
+
+Reproduce: `cargo build --release && bash docs/atlas/run_atlas.sh [NAME...]` (names as in
+`docs/atlas/runs.txt`; T3 and the last three with the defaults 7 × 30 s, the others
+`BETA=0.9:1.1:5 DUR=25`), `bash docs/atlas/run_mech.sh`, then `python3 docs/atlas/make_atlas_md.py`.
+The sweeps ran with the solver of commit 7bb2f07 (the explicit scheme with its volume hold, the
+equilibrium start and zeroed gauges).
+
+Wall times: 2 threads on the 2-core AMD EPYC VM while it was shared with other jobs (load average
+6–9), one sweep after the other in the order h/L = 0.050, 0.200, 0.250, the 1.524 m tank, 0.100,
+0.150, T3; upper bounds, not the cost on a quiet machine (see [performance.md](performance.md)).
+"""
+out = HEADER.split("\n") + ["## SPH sweeps", "",
 "| case | X0/L | β points | s per β | wall [s] | peak Fs/(m_w ω² X0) at β | E η_max | E η_min | E F_w,max | E F_s,max | fluid inside (min) | plot |",
 "|---|---|---|---|---|---|---|---|---|---|---|---|"]
 def png(name):
@@ -59,7 +65,7 @@ for name, x0l, beta, dur, wall, err, bb, fs, inside in rows:
     out.append(f"| {scenes.get(scene, scene)} | {x0l} | {beta} | {dur} | {wall} | {fs:.2f} at {bb:.3f} | {e('eta_max/h')} | {e('eta_min/h')} | {e('Fw_max/(mw w^2 X0)')} | {e('Fs_max/(mw w^2 X0)')} | {inside:.4f} | [svg](atlas/{name}/sweep.svg){png(name)} · [csv](atlas/{name}/sweep.csv) |")
 done = {r[0].rsplit('_X', 1)[0] for r in rows}
 missing = [s for s in scenes if s not in done]
-out += ["", "Not run yet: " + (", ".join(f"`{s}`" for s in missing) if missing else "none") + ".", "",
+out += [""] + (["Not run yet: " + ", ".join(f"`{s}`" for s in missing) + "."] if missing else []) + ["",
 "## Mechanical model, every Table 2.1 configuration and amplitude", "",
 "`tld mech` with 3 odd modes, β = 0.8–1.2 (`docs/atlas/mech/<case>_X<X0/L>/mech.{csv,svg,png}`):", ""]
 for d in sorted(os.listdir("docs/atlas/mech")):
