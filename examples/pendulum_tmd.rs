@@ -45,6 +45,11 @@ fn main() -> Result<(), String> {
     let m_w = RectTank::clean(l, b, h).water_mass();
     let m = 1251.0 - m_w;
     let fmu = ensure_fmu(true)?;
+    // the FMU's path as the log shows it: relative to the working directory where it lies below it
+    let shown = std::env::current_dir()
+        .ok()
+        .and_then(|d| fmu.strip_prefix(d).ok().map(|p| p.to_path_buf()))
+        .unwrap_or_else(|| fmu.clone());
     let params = vec![
         ("preset", Param::Str(preset.clone())),
         ("L", Param::Real(l)),
@@ -61,7 +66,7 @@ fn main() -> Result<(), String> {
         "beta [1],f [Hz],X_full [m],eta_full [m],X_small [m],eta_small [m]"
     )
     .map_err(|e| e.to_string())?;
-    println!("Table 6.1 System 2 through {}: m = {m:.1} kg + water {m_w:.1} kg, f_TMD {f_tmd} Hz, X0 = {x0} m, Cl = {cl}, preset {preset}, step {dt} s, {per_point} s per point", fmu.display());
+    println!("Table 6.1 System 2 through {}: m = {m:.1} kg + water {m_w:.1} kg, f_TMD {f_tmd} Hz, X0 = {x0} m, Cl = {cl}, preset {preset}, step {dt} s, {per_point} s per point", shown.display());
     println!(
         "{:>6} {:>12} {:>12} {:>12} {:>12} {:>10} {:>9}",
         "beta", "X full [m]", "eta full [m]", "X small [m]", "eta small", "small/full", "wall [s]"
