@@ -298,10 +298,16 @@ fn a_tiny_dt_starts_from_the_settled_liquid_at_rest() {
     for k in 0..10 {
         i.do_step(k as f64 * 1e-3, 1e-3).unwrap();
         let [_, fz, etas @ ..] = outputs(&mut i);
-        assert!((fz + weight()).abs() < 0.01 * weight(), "Fz = {fz} N at step {k}");
+        assert!(
+            (fz + weight()).abs() < 0.01 * weight(),
+            "Fz = {fz} N at step {k}"
+        );
         worst = etas.iter().fold(worst, |w, e| w.max(e.abs()));
     }
-    println!("largest |eta| at rest: {worst:.2e} m ({:.4} dp)", worst / dp);
+    println!(
+        "largest |eta| at rest: {worst:.2e} m ({:.4} dp)",
+        worst / dp
+    );
     assert!(worst < 0.05 * dp, "a probe read {worst} m at rest");
 }
 

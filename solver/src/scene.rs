@@ -1375,7 +1375,10 @@ mod tests {
         s.initial.settle = Some(3.0);
         assert_eq!(s.settle_dt(), 5.0e-6);
         let e = s.validate().unwrap_err().to_string();
-        assert!(e.contains("initial.settle") && e.contains("particle steps"), "{e}");
+        assert!(
+            e.contains("initial.settle") && e.contains("particle steps"),
+            "{e}"
+        );
         // within the bound a small dt settles at dt
         s.initial.settle = None;
         s.numerics.dt = 1.0e-5;
