@@ -577,6 +577,13 @@ struct StepLimits {
     viscous: Option<f64>,
 }
 
+/// `x` rounded down to two significant digits: m / 10^k with integers m and k, the double
+/// nearest to the decimal, never above `x` (the capped steps of [`Scene::cap_dt`]).
+fn two_digits_below(x: f64) -> f64 {
+    let scale = 10f64.powi(1 - x.log10().floor() as i32);
+    ((x * scale).floor() / scale).min(x)
+}
+
 /// Look a preset up by name.
 pub fn preset(name: &str) -> Option<Preset> {
     PRESETS.iter().copied().find(|p| p.name == name)
@@ -710,9 +717,7 @@ impl Scene {
         if !(dt.is_finite() && dt > limit) {
             return None;
         }
-        // Two digits: m / 10^k with integers m and k, the double nearest to the decimal.
-        let scale = 10f64.powi(1 - limit.log10().floor() as i32);
-        let capped = ((limit * scale).floor() / scale).min(limit);
+        let capped = two_digits_below(limit);
         self.numerics.dt = capped;
         Some(format!(
             "{what} = {dt} s exceeds the stable step of this tank ({rule} = {limit:.3e} s); the step is {capped:.2e} s"
@@ -730,17 +735,10 @@ impl Scene {
         if self.initial.settle.is_some() || !(settle > 0.0 && n.dt > 0.0) {
             return n.dt;
         }
-        let work = |dt: f64| (settle / dt).round() * crate::lattice::Dims::of(self).n_fluid();
-        if work(n.dt) <= bounds::SETTLE_PARTICLE_STEPS {
-            return n.dt;
-        }
-        let mut stable = self.clone();
-        stable.numerics.dt = f64::MAX;
-        stable.cap_dt("");
-        if stable.numerics.dt.is_finite() && stable.numerics.dt > n.dt {
-            stable.numerics.dt
-        } else {
-            n.dt
+        let work = (settle / n.dt).round() * crate::lattice::Dims::of(self).n_fluid();
+        match self.stable_dt().map(two_digits_below) {
+            Some(stable) if work > bounds::SETTLE_PARTICLE_STEPS && stable > n.dt => stable,
+            _ => n.dt,
         }
     }
 
