@@ -70,7 +70,10 @@ fn v1_hydrostatic_tank_lattice_start_h12() {
 /// at h/dp = 1.2 and 1.4. Measured (explicit, with the volume hold): max over the run 0.13 /
 /// 0.38 dp, pressures 1.46 / 1.11 % (without the hold 0.14 / 0.37 dp, 1.05 / 1.08 %). (From the square lattice itself the surface row and the near-wall columns
 /// relax by up to 2.5 dp, and at h/dp = 1.2 the lattice is unstable:
-/// docs/investigations/v1-max-drift.md.)
+/// docs/investigations/v1-max-drift.md.) At h/dp = 1.2 the bound holds only on some roundings:
+/// over eight draws of g ± a few ulps the max is 0.06–1.44 dp, above 0.5 dp in 3 of 8 (at 1.4:
+/// 0.31–0.40 dp in all), so a change that only reorders sums can fail it
+/// (docs/investigations/rest-noise.md, example `rest_noise`).
 #[test]
 fn v1_hydrostatic_tank_default_start_holds() {
     for h_dp in [1.2, 1.4] {
@@ -868,7 +871,10 @@ fn probes_read_zero_at_rest_accurate() {
 
 /// The same at the standard preset (explicit pressure, with the volume hold of
 /// docs/model.md#volume-hold-of-the-explicit-scheme). Measured: 0.046 dp (0.13 dp without the
-/// hold: the liquid crept down).
+/// hold: the liquid crept down). The explicit scheme's surface never stops moving, and this
+/// figure is an extreme of that motion: over seven draws of g ± a few ulps it is 0.041–0.077 dp
+/// (median 0.059 dp, 2 of 7 within the bound), so a change that only reorders sums can fail it
+/// (docs/investigations/rest-noise.md, example `rest_noise`).
 #[test]
 fn probes_read_zero_at_rest_standard() {
     probes_at_rest("standard");
