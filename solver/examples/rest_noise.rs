@@ -136,14 +136,7 @@ fn t3_draw(sc: &Scene, k: i64) {
 /// One `v1` draw: the largest displacement over 10 s at rest (dp), sampled every 200 steps and
 /// at the end.
 fn v1_draw(h_dp: f64, k: i64, settle: Option<f64>) -> f64 {
-    let mut sc = Scene::default();
-    sc.tank.length = 0.2;
-    sc.tank.breadth = 1.0;
-    sc.tank.depth = 0.2;
-    sc.tank.height = 0.4;
-    sc.numerics.dp = 0.01;
-    sc.numerics.h_dp = h_dp;
-    sc.numerics.dt = 2.5e-4;
+    let mut sc = Scene::hydrostatic_tank(h_dp);
     sc.liquid.g = nudged(sc.liquid.g, k);
     sc.initial.settle = settle;
     let mut s = Solver::new(&sc).expect("solver");

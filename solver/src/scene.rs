@@ -617,6 +617,20 @@ impl Scene {
         toml::to_string_pretty(self).expect("scene serialises")
     }
 
+    /// The hydrostatic tank of validation V1 (thesis §2.3.1): L = 0.2 m, h = 0.2 m, H = 0.4 m,
+    /// breadth 1 m, dp = 10 mm, dt = 0.25 ms, at the given h/dp; the liquid at rest.
+    pub fn hydrostatic_tank(h_dp: f64) -> Scene {
+        let mut s = Scene::default();
+        s.tank.length = 0.2;
+        s.tank.breadth = 1.0;
+        s.tank.depth = 0.2;
+        s.tank.height = 0.4;
+        s.numerics.dp = 0.01;
+        s.numerics.h_dp = h_dp;
+        s.numerics.dt = 2.5e-4;
+        s
+    }
+
     /// The T3 tank of the thesis with screens at 0.4 L and 0.6 L (Cl = 2.16): the FMU default.
     pub fn t3_with_screens() -> Scene {
         Scene {

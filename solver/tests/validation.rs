@@ -35,19 +35,6 @@ fn set_scheme(sc: &mut Scene, pressure: PressureScheme) {
     sc.numerics.pressure = pressure;
 }
 
-/// The hydrostatic tank of thesis 2.3.1.
-fn hydrostatic_scene(h_dp: f64) -> Scene {
-    let mut s = Scene::default();
-    s.tank.length = 0.2;
-    s.tank.breadth = 1.0;
-    s.tank.depth = 0.2;
-    s.tank.height = 0.4;
-    s.numerics.dp = 0.01;
-    s.numerics.h_dp = h_dp;
-    s.numerics.dt = 2.5e-4;
-    s
-}
-
 /// V1 from the square start lattice (scene `initial.settle = 0`, the thesis's set-up): particle
 /// pressures hydrostatic within 3 % (mean abs error / rho g h), the liquid stays put (mean
 /// particle displacement below 0.5 dp; the maximum is printed: surface and near-wall particles
@@ -93,7 +80,7 @@ fn v1_hydrostatic_tank_converged() {
 /// The V1 run from the start `settle` (None: the default) with `pressure`; asserts pressures,
 /// mean displacement and containment, returns the largest displacement over the run (m).
 fn v1_hydrostatic_tank(h_dp: f64, settle: Option<f64>, pressure: PressureScheme) -> f64 {
-    let mut sc = hydrostatic_scene(h_dp);
+    let mut sc = Scene::hydrostatic_tank(h_dp);
     sc.initial.settle = settle;
     set_scheme(&mut sc, pressure);
     let mut s = Solver::new(&sc).unwrap();
@@ -579,7 +566,7 @@ fn lid_resonant_containment() {
 fn density_option_drift() {
     let mut drift = Vec::new();
     for opt in [DensityOption::Summation, DensityOption::Continuity] {
-        let mut sc = hydrostatic_scene(1.4);
+        let mut sc = Scene::hydrostatic_tank(1.4);
         sc.numerics.density = opt;
         sc.numerics.dt = 5.0e-4;
         let mut s = Solver::new(&sc).unwrap();
