@@ -8,14 +8,15 @@
 //! ```
 //!
 //! `t3`: T3 with screens and 11 probes from 0.02 L to 0.98 L at PRESET (`standard` by default,
-//! or `accurate`), 10 s at rest from the default start, as `probes_read_zero_at_rest_*`: per draw
-//! the largest |eta| sampled every 0.05 s (dp), the RMS particle speed (mean over the samples
+//! or `accurate`), 10 s at rest from the default start, as the `probes_*_at_rest_*` tests: per draw
+//! the largest |eta| sampled every 0.05 s (dp), the largest time-mean |eta| over the probes
+//! (the gauges' zero, dp), the RMS particle speed (mean over the samples
 //! after 1 s) and the fastest particle (mm/s), and at 10 s the RMS speed by depth row (mm/s,
 //! row k = k..k+1 dp below the still depth). `dt`, `nu` and `free_surface` replace the scene's
 //! step (the preset's dp kept), viscosity and free-surface threshold.
 //!
 //! `v1`: the hydrostatic tank of V1 at H/DP (1.2 by default) from the default start, 10 s at rest,
-//! as `v1_hydrostatic_tank_default_start_holds`: per draw the largest particle displacement over
+//! as the `v1_hydrostatic_tank_default_start_*` tests: per draw the largest particle displacement over
 //! the run (dp).
 //!
 //! ULPS is a comma-separated list of offsets of g in ulps (default `0,1,-1,2,-2,3,-3`).
@@ -36,7 +37,7 @@ fn main() {
         "t3" => {
             let preset = plain.get(1).copied().unwrap_or("standard");
             println!("T3 with screens at rest, preset {preset} {options:?}");
-            println!("ulps  largest |eta| (dp)  RMS speed (mm/s)  fastest (mm/s)  RMS speed by depth row at 10 s (mm/s)");
+            println!("ulps  largest |eta| (dp)  largest mean eta (dp)  RMS speed (mm/s)  fastest (mm/s)  RMS speed by depth row at 10 s (mm/s)");
             for k in ulps {
                 let sc = t3(preset, &options, k);
                 t3_draw(&sc, k);
@@ -94,14 +95,15 @@ fn t3_draw(sc: &Scene, k: i64) {
     let dt = s.dt();
     let (mut next, mut worst, mut fastest) = (0.0, 0.0_f64, 0.0_f64);
     let (mut rms_sum, mut rms_count) = (0.0, 0.0);
+    let (mut eta_sum, mut samples) = (vec![0.0; sc.probes.x.len()], 0.0);
     while s.time() < 10.0 - 0.5 * dt {
         s.step(dt, BaseAccel::default()).expect("step");
         if s.time() >= next - 0.5 * dt {
             next += 0.05;
-            worst = s
-                .probe_elevations()
-                .iter()
-                .fold(worst, |w, e| w.max(e.abs()));
+            let eta = s.probe_elevations();
+            worst = eta.iter().fold(worst, |w, e| w.max(e.abs()));
+            eta_sum.iter_mut().zip(&eta).for_each(|(s, e)| *s += e);
+            samples += 1.0;
             if s.time() > 1.0 {
                 let (u, w) = s.velocities();
                 let sq: f64 = u.iter().chain(w).map(|v| v * v).sum();
@@ -124,9 +126,13 @@ fn t3_draw(sc: &Scene, k: i64) {
         .iter()
         .map(|(sq, n)| format!("{:.1}", 1e3 * (sq / n).sqrt()))
         .collect();
+    let mean = eta_sum
+        .iter()
+        .fold(0.0_f64, |m, s| m.max((s / samples).abs()));
     println!(
-        "{k:>4}  {:.4}  {:.2}  {:.1}  {}",
+        "{k:>4}  {:.4}  {:.4}  {:.2}  {:.1}  {}",
         worst / dp,
+        mean / dp,
         1e3 * rms_sum / rms_count,
         1e3 * fastest,
         rows.join(" ")
