@@ -22,6 +22,9 @@ use rayon::prelude::*;
 use std::fmt;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+mod half;
+pub(crate) use half::{HalfSums, PairTerm};
+
 /// Why the neighbour lists could not be built.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum BuildError {
@@ -297,6 +300,8 @@ pub(crate) struct Neighbours {
     /// Distinct fluid–fluid candidate pairs (i < j) and, per ff candidate slot, its pair.
     ff_pairs: Pairs,
     ff_src: Vec<u32>,
+    /// The fluid–fluid pairs as the half-pair passes visit them, with their sums.
+    half: half::Half,
     /// Fluid–wall candidate pairs, one per fw candidate slot (fw_src is the identity), and per
     /// wf candidate slot the same pair seen from the fluid side.
     fw_pairs: Pairs,
@@ -754,6 +759,7 @@ impl Neighbours {
             cand_wf: Cand::new(nw, 32)?,
             ff_pairs: Pairs::default(),
             ff_src: Vec::new(),
+            half: half::Half::default(),
             fw_pairs: Pairs::default(),
             fw_src: Vec::new(),
             wf_src: Vec::new(),
@@ -792,6 +798,7 @@ impl Neighbours {
         self.fluid_grid.build(xc, zc, rc, &self.domain)?;
         gather_all(&mut self.cand_ff, 48, (xc, zc), &self.fluid_grid, rc, true)?;
         self.pair_ff()?;
+        self.half.layout(&self.ff_pairs, xc.len())?;
         size_list(&mut self.ff, &self.cand_ff)?;
         if !wx.is_empty() {
             gather_all(&mut self.cand_fw, 32, (xc, zc), &self.wall_grid, rc, false)?;
@@ -820,6 +827,7 @@ impl Neighbours {
             && within(&self.wf_src, fw.val.len())
             && within(&ff.a, nf)
             && within(&ff.b, nf)
+            && self.half.consistent(ff.val.len())
             && within(&fw.a, nf)
             && within(&fw.b, nw)
             && self.pf.len() == nf
@@ -931,11 +939,15 @@ impl Neighbours {
         Ok(())
     }
 
-    /// The fluid–fluid list of the last build (read by the prediction), where the pass that
-    /// computes the fluid positions of the next build packs them (one [x, z] per particle),
-    /// and the check of whether a particle has moved far enough to need new candidates
-    /// ([`Moves::record`]; then [`Neighbours::build`] with the result).
-    pub fn for_prediction(&mut self, kernel: &Wendland) -> (&List, (&mut [[f64; 2]], Moves<'_>)) {
+    /// The sums of the last pass over the fluid–fluid pairs of the last build (the prediction's
+    /// viscous sum, [`Neighbours::scatter_ff`]), where the pass that computes the fluid
+    /// positions of the next build packs them (one [x, z] per particle), and the check of
+    /// whether a particle has moved far enough to need new candidates ([`Moves::record`]; then
+    /// [`Neighbours::build`] with the result).
+    pub fn for_prediction(
+        &mut self,
+        kernel: &Wendland,
+    ) -> (HalfSums<'_, 2>, (&mut [[f64; 2]], Moves<'_>)) {
         let half_skin = 0.5 * SKIN_H * kernel.h;
         let moves = Moves {
             xc: &self.xc,
@@ -943,7 +955,7 @@ impl Neighbours {
             lim2: half_skin * half_skin,
             stale: self.stale,
         };
-        (&self.ff, (&mut self.pf, moves))
+        (half::sums(&self.half), (&mut self.pf, moves))
     }
 
     /// Lists at fluid positions (x, z); walls (wx, wz) are fixed. Candidates are rebuilt only when
@@ -1001,6 +1013,15 @@ impl Neighbours {
                 // SAFETY: each particle is visited once.
                 .for_each(|i| unsafe { list.visit(i, |_, _, _, _| {}) });
         }
+    }
+
+    /// The fluid–wall list, to be filled by the first pass that reads it, beside the sums of the
+    /// last pass over the fluid–fluid pairs ([`Neighbours::scatter_ff`]).
+    pub fn fw_with_sums<const K: usize>(&mut self) -> (Fused<'_>, HalfSums<'_, K>) {
+        (
+            fused(&mut self.fw, &self.cand_fw, &self.fw_src, &self.fw_pairs),
+            half::sums(&self.half),
+        )
     }
 
     /// The step's fluid–fluid, fluid–wall and wall–fluid lists, to be filled by the first pass

@@ -779,6 +779,10 @@ impl Solver {
     /// The prediction pass in the variant of the scene's effects (viscosity, screens), with
     /// the positions packed for the neighbour lists: true when they need new candidates.
     fn predict(&mut self, dt: f64, body: BodyForce) -> bool {
+        if self.params.viscosity > 0.0 {
+            let (u, w) = (&self.fluid.u, &self.fluid.w);
+            self.nl.scatter_ff(&step::predict::Viscous { u, w });
+        }
         let (ff, moves) = self.nl.for_prediction(&self.params.kernel);
         let (p, fluid) = (&self.params, &mut self.fluid);
         let (accel, out) = (
@@ -806,13 +810,15 @@ impl Solver {
     fn explicit_pressure(&mut self, dt: f64) {
         let (p, predicted) = (&self.params, &self.scratch.predicted);
         {
-            let [ff, fw, _] = self.nl.fused();
+            let pressure = &self.fluid.pressure;
+            let pairs = step::pressure::PressurePairs::new(p, predicted, pressure);
+            self.nl.scatter_ff(&pairs);
+            let (fw, ff) = self.nl.fw_with_sums();
             let next = &mut self.scratch.pressure_next;
-            let (pressure, walls) = (&self.fluid.pressure, &self.walls);
+            let walls = &self.walls;
             let sums = &mut self.scratch.interior_sums;
-            self.interior = step::pressure::explicit_update(
-                p, dt, predicted, pressure, walls, &ff, &fw, next, sums,
-            );
+            self.interior =
+                step::pressure::explicit_update(p, dt, predicted, walls, ff, &fw, next, sums);
         }
         std::mem::swap(&mut self.fluid.pressure, &mut self.scratch.pressure_next);
         step::walls::pressure_from_fluid(&self.fluid.pressure, &self.nl.wf, &mut self.walls);
@@ -879,13 +885,18 @@ impl Solver {
             chunk_sums,
             ..
         } = &mut self.scratch;
+        let gradient = step::correct::GradientPairs {
+            predicted,
+            pressure,
+        };
+        self.nl.scatter_ff(&gradient);
         let correction = step::correct::Correction {
             p: &self.params,
             dt,
             pressure,
             predicted,
             walls: &self.walls,
-            ff: &self.nl.ff,
+            ff: self.nl.ff_sums(),
             fw: &self.nl.fw,
         };
         let out = step::correct::Corrected {

@@ -8,12 +8,12 @@
 //! ([`super::finish`]): one parallel loop for both.
 
 use crate::fluid::{Predicted, WallParticles};
-use crate::neighbours::{at, List};
+use crate::neighbours::{at, HalfSums, List, PairTerm};
 use crate::params::Parameters;
 use std::ops::Range;
 
 /// What the correction reads: the step size, P^{n+1}, the predicted state, the walls of the
-/// step and the fluid–fluid and fluid–wall lists.
+/// step, the fluid–fluid pressure-gradient sums ([`GradientPairs`]) and the fluid–wall list.
 #[derive(Clone, Copy)]
 pub(crate) struct Correction<'a> {
     /// Parameters of the run.
@@ -26,8 +26,8 @@ pub(crate) struct Correction<'a> {
     pub predicted: &'a [Predicted],
     /// The walls with their pressures from P^{n+1}.
     pub walls: &'a WallParticles,
-    /// Fluid–fluid list of the step.
-    pub ff: &'a List,
+    /// Fluid–fluid sums of the last pass of [`GradientPairs`].
+    pub ff: HalfSums<'a, 2>,
     /// Fluid–wall list of the step.
     pub fw: &'a List,
 }
@@ -74,15 +74,7 @@ impl Correction<'_> {
             .zip(wall_force_x.iter_mut().zip(wall_force_z.iter_mut()));
         for (i, ((un, wn), (fx, fz))) in range.zip(outs) {
             let ([xi, zi, us, ws], pi) = (predicted[i], pressure[i]);
-            let (mut gx, mut gz) = (0.0, 0.0);
-            for nb in ff.of(i) {
-                let j = nb.j as usize;
-                // SAFETY: list indices are within the fluid arrays (`at`).
-                let ([xj, zj, _, _], pj) = unsafe { (at(predicted, j), at(pressure, j)) };
-                let s = (pi + pj) * nb.grad_factor();
-                gx += s * (xi - xj);
-                gz += s * (zi - zj);
-            }
+            let [gx, gz] = ff.of(i);
             let (mut hx, mut hz) = (0.0, 0.0);
             for nb in fw.of(i) {
                 let j = nb.j as usize;
@@ -103,5 +95,38 @@ impl Correction<'_> {
             *fx = m * km * hx;
             *fz = m * km * hz;
         }
+    }
+}
+
+/// The fluid–fluid sums of the symmetric pressure gradient: sum_j (P_i + P_j) x_ij (1/r) dW/dr
+/// (docs/model.md#d3-pressure-gradient), antisymmetric in i, j.
+pub(crate) struct GradientPairs<'a> {
+    /// Predicted state [x*, z*, u*, w*] of the fluid.
+    pub predicted: &'a [Predicted],
+    /// P^{n+1} of the fluid (Pa).
+    pub pressure: &'a [f64],
+}
+
+impl PairTerm<2> for GradientPairs<'_> {
+    type Own = [f64; 3];
+    #[inline(always)]
+    fn own(&self, i: usize) -> [f64; 3] {
+        let [x, z, _, _] = self.predicted[i];
+        [x, z, self.pressure[i]]
+    }
+    #[inline(always)]
+    fn pair(
+        &self,
+        &[xi, zi, pi]: &[f64; 3],
+        j: usize,
+        _: f64,
+        f: f64,
+        _: f64,
+    ) -> ([f64; 2], [f64; 2]) {
+        // SAFETY: pair indices are within the fluid arrays (`at`).
+        let ([xj, zj, _, _], pj) = unsafe { (at(self.predicted, j), at(self.pressure, j)) };
+        let s = (pi + pj) * f;
+        let (gx, gz) = (s * (xi - xj), s * (zi - zj));
+        ([gx, gz], [-gx, -gz])
     }
 }

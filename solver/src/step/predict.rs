@@ -1,13 +1,14 @@
 //! Prediction (docs/model.md#d5-prediction): `u* = u + dt (nu lap u + g - a + f_screen/m)`,
 //! `x* = x + dt u*`.
 //!
-//! The viscous sum reuses the previous step's neighbour list (built at x*_{n-1}, which differs
-//! from x^n by O(dt² |du/dt|)); free-slip walls take no viscous pairs (Adami 2012).
+//! The viscous sum reuses the previous step's pairs (evaluated at x*_{n-1}, which differs
+//! from x^n by O(dt² |du/dt|)), each pair once ([`Viscous`]); free-slip walls take no viscous
+//! pairs (Adami 2012).
 
 use super::BodyForce;
 use crate::blocks;
 use crate::fluid::{FluidState, Predicted};
-use crate::neighbours::{at, List, Moves};
+use crate::neighbours::{at, HalfSums, Moves, PairTerm};
 use crate::params::Parameters;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -16,13 +17,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// [`FluidState::predicted_x`], [`FluidState::predicted_z`], with the positions packed into
 /// `packed` for the neighbour lists; true when the lists need new candidates
 /// ([`Moves::record`]). `VISCOUS`: with the viscous term (nu > 0,
-/// docs/model.md#d4-laplacian-and-viscosity); `SCREENS`: with the screens' reaction
-/// `screen_accel_x`.
+/// docs/model.md#d4-laplacian-and-viscosity), whose pair sums `viscous` the last pass of
+/// [`Viscous`] left; `SCREENS`: with the screens' reaction `screen_accel_x`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn predict<const VISCOUS: bool, const SCREENS: bool>(
     p: &Parameters,
     fluid: &mut FluidState,
-    ff: &List,
+    viscous: HalfSums<'_, 2>,
     (packed, moves): (&mut [[f64; 2]], Moves<'_>),
     screen_accel_x: &[f64],
     dt: f64,
@@ -52,15 +53,9 @@ pub(crate) fn predict<const VISCOUS: bool, const SCREENS: bool>(
         .for_each(|(i, ((xs, zs), (star, packed)))| {
             let (mut lu, mut lw) = (0.0, 0.0);
             if VISCOUS {
-                for nb in ff.of(i) {
-                    let j = nb.j as usize;
-                    // SAFETY: list indices are within the fluid arrays (`at`).
-                    let (uj, wj) = unsafe { (at(u, j), at(w, j)) };
-                    lu -= nb.laplacian_factor() * (u[i] - uj);
-                    lw -= nb.laplacian_factor() * (w[i] - wj);
-                }
-                lu *= kv;
-                lw *= kv;
+                let [su, sw] = viscous.of(i);
+                lu = kv * su;
+                lw = kv * sw;
             }
             let extra = if SCREENS { screen_accel_x[i] } else { 0.0 };
             let us = u[i] + dt * (lu + body.x + extra);
@@ -73,4 +68,28 @@ pub(crate) fn predict<const VISCOUS: bool, const SCREENS: bool>(
             }
         });
     moved.into_inner()
+}
+
+/// The viscous pair sums of the prediction: `-sum_j c_ij (u_i - u_j)` and the same for w, with
+/// the Laplacian factors c_ij of the last evaluated pairs, before the factor 2 m nu / rho0.
+pub(crate) struct Viscous<'a> {
+    /// Horizontal velocity u^n (m/s).
+    pub u: &'a [f64],
+    /// Vertical velocity w^n (m/s).
+    pub w: &'a [f64],
+}
+
+impl PairTerm<2> for Viscous<'_> {
+    type Own = [f64; 2];
+    #[inline(always)]
+    fn own(&self, i: usize) -> [f64; 2] {
+        [self.u[i], self.w[i]]
+    }
+    #[inline(always)]
+    fn pair(&self, &[ui, wi]: &[f64; 2], j: usize, _: f64, _: f64, c: f64) -> ([f64; 2], [f64; 2]) {
+        // SAFETY: pair indices are within the fluid arrays (`at`).
+        let (uj, wj) = unsafe { (at(self.u, j), at(self.w, j)) };
+        let (du, dw) = (c * (ui - uj), c * (wi - wj));
+        ([-du, -dw], [du, dw])
+    }
 }

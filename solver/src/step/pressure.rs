@@ -8,13 +8,13 @@
 
 use crate::blocks;
 use crate::fluid::{Predicted, WallParticles};
-use crate::neighbours::{at, Fused, List};
+use crate::neighbours::{at, Fused, HalfSums, List, PairTerm};
 use crate::params::Parameters;
 use rayon::prelude::*;
 
-/// P^{n+1} of every fluid particle into `pressure_next` from P^n (`pressure`), the predicted
-/// state and the walls of the step, visiting (and so filling) the fluid–fluid list `ff` and
-/// the fluid–wall list `fw`. Returns the interior of the liquid at x* for the volume hold (None
+/// P^{n+1} of every fluid particle into `pressure_next` from the predicted state and the walls
+/// of the step and the fluid–fluid sums `ff` of the last pass of [`PressurePairs`] (P^n),
+/// visiting (and so filling) the fluid–wall list `fw`. Returns the interior of the liquid at x* for the volume hold (None
 /// when no particle is interior), its chunk sums collected in `parts` (a buffer reused from step
 /// to step).
 #[allow(clippy::too_many_arguments)]
@@ -22,9 +22,8 @@ pub(crate) fn explicit_update(
     p: &Parameters,
     dt: f64,
     predicted: &[Predicted],
-    pressure: &[f64],
     walls: &WallParticles,
-    ff: &Fused<'_>,
+    ff: HalfSums<'_, 4>,
     fw: &Fused<'_>,
     pressure_next: &mut [f64],
     parts: &mut Vec<InteriorSums>,
@@ -32,7 +31,7 @@ pub(crate) fn explicit_update(
     let (wx, wz, wu, ww, wp) = (&walls.x, &walls.z, &walls.u, &walls.w, &walls.pressure);
     let (m, rho0) = (p.particle_mass, p.rest_density);
     let w0 = p.kernel.w(0.0);
-    let kc = 2.0 * m / (rho0 * rho0); // 8 m / (rho_i + rho_j)^2 with rho = rho0
+    let kc = pair_weight(p);
     let inv_dt = 1.0 / dt;
     let inv_dt2 = inv_dt * inv_dt;
     let nchunks = pressure_next.len().div_ceil(blocks::CHUNK);
@@ -44,20 +43,11 @@ pub(crate) fn explicit_update(
             let (mut interior_sum, mut interior, mut lowest) = (0.0, 0, f64::INFINITY);
             for (i, pn) in (k * blocks::CHUNK..).zip(chunk.iter_mut()) {
                 let [xi, zi, ui, wi] = predicted[i];
-                let (mut sw, mut sdiv, mut sc, mut scp) = (w0, 0.0, 0.0, 0.0);
-                // SAFETY (both visits): each particle is visited once, by the thread of its block;
-                // list indices are within the fluid and wall arrays (`at`).
+                let [sw, mut sdiv, mut sc, mut scp] = ff.of(i);
+                let mut sw = w0 + sw;
+                // SAFETY: each particle is visited once, by the thread of its block; list indices
+                // are within the wall arrays (`at`).
                 unsafe {
-                    ff.visit(i, |j, w, grad, lap| {
-                        let ([xj, zj, uj, wj], pj) = (at(predicted, j), at(pressure, j));
-                        let dx = xi - xj;
-                        let dz = zi - zj;
-                        sw += w;
-                        sdiv += ((ui - uj) * dx + (wi - wj) * dz) * grad;
-                        let cij = kc * lap;
-                        sc += cij;
-                        scp += cij * pj;
-                    });
                     fw.visit(i, |j, w, grad, lap| {
                         let dx = xi - at(wx, j);
                         let dz = zi - at(wz, j);
@@ -96,6 +86,57 @@ pub(crate) fn explicit_update(
         density: sum / count as f64,
         lowest,
     })
+}
+
+/// The PPE's pair weight over the Laplacian factor: 8 m / (rho_i + rho_j)^2 with rho = rho0.
+fn pair_weight(p: &Parameters) -> f64 {
+    2.0 * p.particle_mass / (p.rest_density * p.rest_density)
+}
+
+/// The fluid–fluid sums of the pressure pass, per particle i: the kernel sum of W, of
+/// (u_i - u_j) . grad_i W_ij, of the PPE pair weights kc c_ij and of kc c_ij P_j.
+pub(crate) struct PressurePairs<'a> {
+    /// Predicted state [x*, z*, u*, w*] of the fluid.
+    pub predicted: &'a [Predicted],
+    /// P^n of the fluid (Pa).
+    pub pressure: &'a [f64],
+    /// The PPE's pair weight over the Laplacian factor, 8 m / (2 rho0)^2 (m3/kg).
+    pub kc: f64,
+}
+
+impl<'a> PressurePairs<'a> {
+    /// The sums of the pass at the state `predicted`, P^n `pressure`.
+    pub fn new(p: &Parameters, predicted: &'a [Predicted], pressure: &'a [f64]) -> Self {
+        PressurePairs {
+            predicted,
+            pressure,
+            kc: pair_weight(p),
+        }
+    }
+}
+
+impl PairTerm<4> for PressurePairs<'_> {
+    type Own = (Predicted, f64);
+    #[inline(always)]
+    fn own(&self, i: usize) -> (Predicted, f64) {
+        (self.predicted[i], self.pressure[i])
+    }
+    #[inline(always)]
+    fn pair(
+        &self,
+        &([xi, zi, ui, wi], pi): &(Predicted, f64),
+        j: usize,
+        w: f64,
+        grad: f64,
+        lap: f64,
+    ) -> ([f64; 4], [f64; 4]) {
+        // SAFETY: pair indices are within the fluid arrays (`at`).
+        let ([xj, zj, uj, wj], pj) = unsafe { (at(self.predicted, j), at(self.pressure, j)) };
+        // symmetric: x_ij and u_ij both change sign for the partner
+        let div = ((ui - uj) * (xi - xj) + (wi - wj) * (zi - zj)) * grad;
+        let cij = self.kc * lap;
+        ([w, div, cij, cij * pj], [w, div, cij, cij * pi])
+    }
 }
 
 /// The interior particles of one chunk of the pressure pass: summed in chunk order.

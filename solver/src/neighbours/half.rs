@@ -1,0 +1,351 @@
+//! Passes over the half fluid–fluid pair list: each candidate pair (i < j) visited once, its
+//! terms added to both particles' sums, in an order that does not depend on the thread count.
+//!
+//! The particles are cut into the fixed chunks of [`CHUNK`] particles of the step's other
+//! chunked loops. A chunk visits the pairs whose first particle it holds, in pair order, and
+//! adds both terms of a pair into its own *window*: one slot per particle of the chunk and of
+//! the next one (2 [`CHUNK`] slots), which no other chunk writes. A partner beyond the window
+//! (rare: the lattice orders particles column by column, so partners are a few columns, ~100
+//! indices, apart) gets its term in a *far* slot of the chunk instead, numbered in pair order.
+//! A particle's sum is then its slot of its own chunk's window, plus its slot of the previous
+//! chunk's window, plus its far slots in slot order: a fixed order, so the same bits for any
+//! split of the chunks between threads.
+//!
+//! Pairs beyond the support carry exact zeros (W, the gradient and the Laplacian factor), so
+//! visiting every candidate pair, branch-free, gives the sums over the neighbours.
+
+use super::{at, Neighbours, Pairs, SharedMut};
+use crate::blocks::{self, CHUNK};
+use crate::memory::{self, OutOfMemory};
+use rayon::prelude::*;
+
+/// Slots of a chunk's window: its own particles and those of the next chunk.
+const WINDOW: usize = 2 * CHUNK;
+
+/// Most sums a pass accumulates per particle.
+const MAX_SUMS: usize = 4;
+
+/// The terms one pass adds per fluid–fluid pair, `K` sums per particle.
+pub(crate) trait PairTerm<const K: usize>: Sync {
+    /// What the pass reads of the first particle of a pair, loaded once for all its pairs.
+    type Own: Copy;
+    /// [`PairTerm::Own`] of particle i.
+    fn own(&self, i: usize) -> Self::Own;
+    /// The terms of the pair (i, j) for i's sums and for j's sums, from the pair's W,
+    /// (1/r) dW/dr and Laplacian factor (exact zeros beyond the support).
+    fn pair(&self, i: &Self::Own, j: usize, w: f64, f: f64, c: f64) -> ([f64; K], [f64; K]);
+}
+
+/// The half-pair layout of the fluid–fluid pairs (from the candidate rebuild) and the sums of
+/// the last pass over them.
+#[derive(Default)]
+pub(crate) struct Half {
+    /// Pairs of particle i: `off[i]..off[i + 1]` (pairs are in order of their first particle).
+    off: Vec<u32>,
+    /// Far slots of chunk k: `far_off[k]..far_off[k + 1]`.
+    far_off: Vec<u32>,
+    /// Far slots of particle j: `far_in[far_in_off[j]..far_in_off[j + 1]]`, in slot order.
+    far_in_off: Vec<u32>,
+    far_in: Vec<u32>,
+    /// The chunks' windows, [`WINDOW`] slots of `K` sums each, and the far slots.
+    window: Vec<f64>,
+    far: Vec<f64>,
+}
+
+/// Offset of particle j in the window of the chunk starting at `base`, or None beyond it.
+#[inline(always)]
+fn slot(j: usize, base: usize) -> Option<usize> {
+    let r = j.wrapping_sub(base);
+    (r < WINDOW).then_some(r)
+}
+
+impl Half {
+    /// The layout of `pairs` (i < j, in order of i) of `n` fluid particles, with the memory of
+    /// every later pass (after a candidate rebuild).
+    pub(super) fn layout(&mut self, pairs: &Pairs, n: usize) -> Result<(), OutOfMemory> {
+        let what = "the neighbour pairs";
+        let nchunks = n.div_ceil(CHUNK);
+        self.off.clear();
+        memory::reserve(&mut self.off, n + 1, what)?;
+        self.far_off.clear();
+        memory::reserve(&mut self.far_off, nchunks + 1, what)?;
+        memory::resize(&mut self.far_in_off, n + 1, 0, what)?;
+        self.far_in_off.fill(0);
+        let mut p = 0;
+        let mut nfar = 0u32;
+        for i in 0..n {
+            if i % CHUNK == 0 {
+                self.far_off.push(nfar);
+            }
+            self.off.push(p as u32);
+            let base = i - i % CHUNK;
+            while p < pairs.a.len() && pairs.a[p] as usize == i {
+                let j = pairs.b[p] as usize;
+                if slot(j, base).is_none() {
+                    nfar += 1;
+                    self.far_in_off[j + 1] += 1;
+                }
+                p += 1;
+            }
+        }
+        self.off.push(p as u32);
+        self.far_off.push(nfar);
+        for j in 0..n {
+            self.far_in_off[j + 1] += self.far_in_off[j];
+        }
+        // far slots in slot order (pair order) per partner: a stable counting sort
+        memory::resize(&mut self.far_in, nfar as usize, 0, what)?;
+        let mut next = nfar;
+        for i in (0..n).rev() {
+            let base = i - i % CHUNK;
+            for p in (self.off[i]..self.off[i + 1]).rev() {
+                let j = pairs.b[p as usize] as usize;
+                if slot(j, base).is_none() {
+                    next -= 1;
+                    self.far_in_off[j + 1] -= 1;
+                    self.far_in[self.far_in_off[j + 1] as usize] = next;
+                }
+            }
+        }
+        // the loop above moved each particle's end back to its start: shift the starts down
+        for j in 0..n {
+            self.far_in_off[j] = self.far_in_off[j + 1];
+        }
+        self.far_in_off[n] = nfar;
+        memory::resize(&mut self.window, nchunks * WINDOW * MAX_SUMS, 0.0, what)?;
+        memory::resize(&mut self.far, nfar as usize * MAX_SUMS, 0.0, what)
+    }
+
+    /// Whether the layout is consistent with `npairs` pairs (checked at the rebuild: the
+    /// passes index with it unchecked).
+    pub(super) fn consistent(&self, npairs: usize) -> bool {
+        self.off.windows(2).all(|w| w[0] <= w[1])
+            && self.off.last().is_some_and(|&e| e as usize == npairs)
+            && self
+                .far_in
+                .iter()
+                .all(|&s| (s as usize) < self.far.len() / MAX_SUMS)
+            && self.far_in_off.windows(2).all(|w| w[0] <= w[1])
+            && self
+                .far_in_off
+                .last()
+                .is_some_and(|&e| e as usize == self.far_in.len())
+    }
+
+    /// The far sums and windows of `K` sums, as slots.
+    fn slots<const K: usize>(&self) -> (&[[f64; K]], &[[f64; K]]) {
+        const { assert!(K <= MAX_SUMS) };
+        let cast = |v: &[f64]| {
+            // SAFETY: [f64; K] has the alignment of f64 and K times its size; the length is
+            // rounded down to whole slots.
+            unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<[f64; K]>(), v.len() / K) }
+        };
+        (cast(&self.window), cast(&self.far))
+    }
+}
+
+/// The per-particle sums of the last pass over the half pair list ([`Neighbours::scatter_ff`]).
+#[derive(Clone, Copy)]
+pub(crate) struct HalfSums<'a, const K: usize> {
+    window: &'a [[f64; K]],
+    far: &'a [[f64; K]],
+    far_in_off: &'a [u32],
+    far_in: &'a [u32],
+}
+
+impl<const K: usize> HalfSums<'_, K> {
+    /// The sums of particle i: its slot of its chunk's window, of the previous chunk's window,
+    /// then its far slots in slot order.
+    #[inline]
+    pub fn of(&self, i: usize) -> [f64; K] {
+        let (k, r) = (i / CHUNK, i % CHUNK);
+        let mut s = self.window[k * WINDOW + r];
+        if k > 0 {
+            add(&mut s, &self.window[(k - 1) * WINDOW + CHUNK + r]);
+        }
+        let (a, e) = (self.far_in_off[i] as usize, self.far_in_off[i + 1] as usize);
+        for &t in &self.far_in[a..e] {
+            add(&mut s, &self.far[t as usize]);
+        }
+        s
+    }
+}
+
+#[inline(always)]
+fn add<const K: usize>(s: &mut [f64; K], t: &[f64; K]) {
+    for (s, t) in s.iter_mut().zip(t) {
+        *s += t;
+    }
+}
+
+impl Neighbours {
+    /// One pass of `term` over the fluid–fluid pairs of the last build, each pair once, both
+    /// particles' sums updated (read them with [`Neighbours::ff_sums`]); one parallel loop over
+    /// the chunks, split into the step's thread blocks.
+    pub fn scatter_ff<const K: usize, T: PairTerm<K>>(&mut self, term: &T) {
+        const { assert!(K <= MAX_SUMS) };
+        let pairs = &self.ff_pairs;
+        let half = &mut self.half;
+        let n = half.off.len().saturating_sub(1);
+        let nchunks = n.div_ceil(CHUNK);
+        let (off, far_off) = (&half.off, &half.far_off);
+        let nfar = half.far.len() / MAX_SUMS;
+        let far = SharedMut(half.far.as_mut_ptr().cast::<[f64; K]>());
+        let window = &mut half.window[..nchunks * WINDOW * K];
+        // SAFETY: as `Half::slots`, mutable.
+        let window = unsafe {
+            std::slice::from_raw_parts_mut(window.as_mut_ptr().cast::<[f64; K]>(), window.len() / K)
+        };
+        window
+            .par_chunks_mut(WINDOW)
+            .enumerate()
+            .with_min_len(blocks::min_len(nchunks))
+            .for_each(|(k, win)| {
+                win.fill([0.0; K]);
+                let base = k * CHUNK;
+                let (mut next, end) = (far_off[k] as usize, (far_off[k + 1] as usize).min(nfar));
+                for i in base..(base + CHUNK).min(n) {
+                    let own = term.own(i);
+                    let mut acc = [0.0; K];
+                    for p in off[i] as usize..off[i + 1] as usize {
+                        // SAFETY: pair indices are checked at the rebuild
+                        // (`Neighbours::check_indices`, `Half::consistent`).
+                        let (j, v) = unsafe { (at(&pairs.b, p) as usize, at(&pairs.val, p)) };
+                        let (ti, tj) = term.pair(&own, j, v.w as f64, v.f as f64, v.c as f64);
+                        add(&mut acc, &ti);
+                        match slot(j, base).and_then(|r| win.get_mut(r)) {
+                            Some(s) => add(s, &tj),
+                            None if next < end => {
+                                // SAFETY: far slots far_off[k]..far_off[k + 1] belong to this
+                                // chunk alone and are within the far sums (`next < end`).
+                                unsafe { far.get().add(next).write(tj) };
+                                next += 1;
+                            }
+                            None => {}
+                        }
+                    }
+                    add(&mut win[i - base], &acc);
+                }
+            });
+    }
+
+    /// The sums of the last [`Neighbours::scatter_ff`] with `K` sums.
+    pub fn ff_sums<const K: usize>(&self) -> HalfSums<'_, K> {
+        sums(&self.half)
+    }
+}
+
+/// The sums of the last pass over `half`.
+pub(super) fn sums<const K: usize>(half: &Half) -> HalfSums<'_, K> {
+    let (window, far) = half.slots::<K>();
+    HalfSums {
+        window,
+        far,
+        far_in_off: &half.far_in_off,
+        far_in: &half.far_in,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::Wendland;
+    use crate::scene::Domain;
+
+    /// A pass with a symmetric, an antisymmetric and a one-sided term.
+    struct Probe<'a>(&'a [f64]);
+
+    impl PairTerm<3> for Probe<'_> {
+        type Own = f64;
+        fn own(&self, i: usize) -> f64 {
+            self.0[i]
+        }
+        fn pair(&self, &vi: &f64, j: usize, w: f64, f: f64, c: f64) -> ([f64; 3], [f64; 3]) {
+            let vj = self.0[j];
+            ([w, f * (vi - vj), c * vj], [w, f * (vj - vi), c * vi])
+        }
+    }
+
+    /// The sums over the half pair list equal the sums over every particle's neighbours in the
+    /// directed list, at one thread and at three, with particles ordered at random (so that
+    /// partners are far apart in index and the far slots are used).
+    #[test]
+    fn half_pair_sums_match_the_directed_sums_for_any_order_and_thread_count() {
+        let (dp, h) = (0.01, 0.013);
+        let (nx, nz) = (60, 23); // more than 2 chunks, a partial last chunk
+        let n = nx * nz;
+        // a jittered lattice in a shuffled order (xorshift; deterministic)
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut order: Vec<usize> = (0..n).collect();
+        for k in (1..n).rev() {
+            order.swap(k, (rnd() * (k + 1) as f64) as usize % (k + 1));
+        }
+        let (mut x, mut z) = (vec![0.0; n], vec![0.0; n]);
+        for (k, &slot) in order.iter().enumerate() {
+            x[slot] = (k % nx) as f64 * dp + 0.2 * dp * (rnd() - 0.5);
+            z[slot] = (k / nx) as f64 * dp + 0.2 * dp * (rnd() - 0.5);
+        }
+        let v: Vec<f64> = (0..n).map(|_| rnd() - 0.5).collect();
+        let kernel = Wendland::new(h);
+        let domain = Domain {
+            x0: -1.0,
+            x1: 2.0,
+            z0: -1.0,
+            z1: 2.0,
+        };
+        let mut nl = Neighbours::new(n, (&[], &[]), &kernel, &domain).expect("lists");
+        nl.build(None, &x, &z, &[], &[], &kernel, 0.01 * h * h)
+            .expect("build");
+        nl.compact_all();
+        assert!(nl.half.far_in.len() > 100, "far slots used");
+        let mut runs = Vec::new();
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            pool.install(|| nl.scatter_ff(&Probe(&v)));
+            let sums = nl.ff_sums::<3>();
+            runs.push((0..n).map(|i| sums.of(i)).collect::<Vec<_>>());
+        }
+        assert!(
+            runs[0]
+                .iter()
+                .flatten()
+                .zip(runs[1].iter().flatten())
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "the same bits at 1 and 3 threads"
+        );
+        let mut neighbours = 0;
+        for i in 0..n {
+            let mut want = [0.0; 3];
+            for nb in nl.ff.of(i) {
+                let j = nb.j as usize;
+                let (w, f, c) = (nb.kernel(), nb.grad_factor(), nb.laplacian_factor());
+                want[0] += w;
+                want[1] += f * (v[i] - v[j]);
+                want[2] += c * v[j];
+                neighbours += 1;
+            }
+            let scale = nl
+                .ff
+                .of(i)
+                .iter()
+                .map(|nb| nb.kernel() + nb.grad_factor().abs() + nb.laplacian_factor())
+                .sum::<f64>();
+            for (k, (g, w)) in runs[0][i].iter().zip(want).enumerate() {
+                assert!(
+                    (g - w).abs() <= 1e-13 * scale,
+                    "particle {i}, sum {k}: {g} against {w} over the directed list"
+                );
+            }
+        }
+        assert!(neighbours > 15 * n, "{neighbours} neighbours");
+    }
+}
