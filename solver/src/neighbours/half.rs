@@ -14,7 +14,7 @@
 //! Pairs beyond the support carry exact zeros (W, the gradient and the Laplacian factor), so
 //! visiting every candidate pair, branch-free, gives the sums over the neighbours.
 
-use super::{at, Neighbours, Pairs, SharedMut};
+use super::{at, Neighbours, PairVal, Pairs, SharedMut};
 use crate::blocks::{self, CHUNK};
 use crate::memory::{self, OutOfMemory};
 use rayon::prelude::*;
@@ -156,7 +156,7 @@ pub(crate) struct HalfSums<'a, const K: usize> {
 impl<const K: usize> HalfSums<'_, K> {
     /// The sums of particle i: its slot of its chunk's window, of the previous chunk's window,
     /// then its far slots in slot order.
-    #[inline]
+    #[inline(always)]
     pub fn of(&self, i: usize) -> [f64; K] {
         let (k, r) = (i / CHUNK, i % CHUNK);
         let mut s = self.window[k * WINDOW + r];
@@ -184,13 +184,20 @@ impl Neighbours {
     /// the chunks, split into the step's thread blocks.
     pub fn scatter_ff<const K: usize, T: PairTerm<K>>(&mut self, term: &T) {
         const { assert!(K <= MAX_SUMS) };
-        let pairs = &self.ff_pairs;
         let half = &mut self.half;
         let n = half.off.len().saturating_sub(1);
         let nchunks = n.div_ceil(CHUNK);
-        let (off, far_off) = (&half.off, &half.far_off);
         let nfar = half.far.len() / MAX_SUMS;
-        let far = SharedMut(half.far.as_mut_ptr().cast::<[f64; K]>());
+        let job = Chunks {
+            term,
+            n,
+            off: &half.off,
+            far_off: &half.far_off,
+            b: &self.ff_pairs.b,
+            val: &self.ff_pairs.val,
+            far: SharedMut(half.far.as_mut_ptr().cast::<[f64; K]>()),
+            nfar,
+        };
         let window = &mut half.window[..nchunks * WINDOW * K];
         // SAFETY: as `Half::slots`, mutable.
         let window = unsafe {
@@ -201,37 +208,86 @@ impl Neighbours {
             .enumerate()
             .with_min_len(blocks::min_len(nchunks))
             .for_each(|(k, win)| {
-                win.fill([0.0; K]);
-                let base = k * CHUNK;
-                let (mut next, end) = (far_off[k] as usize, (far_off[k + 1] as usize).min(nfar));
-                for i in base..(base + CHUNK).min(n) {
-                    let own = term.own(i);
-                    let mut acc = [0.0; K];
-                    for p in off[i] as usize..off[i + 1] as usize {
-                        // SAFETY: pair indices are checked at the rebuild
-                        // (`Neighbours::check_indices`, `Half::consistent`).
-                        let (j, v) = unsafe { (at(&pairs.b, p) as usize, at(&pairs.val, p)) };
-                        let (ti, tj) = term.pair(&own, j, v.w as f64, v.f as f64, v.c as f64);
-                        add(&mut acc, &ti);
-                        match slot(j, base).and_then(|r| win.get_mut(r)) {
-                            Some(s) => add(s, &tj),
-                            None if next < end => {
-                                // SAFETY: far slots far_off[k]..far_off[k + 1] belong to this
-                                // chunk alone and are within the far sums (`next < end`).
-                                unsafe { far.get().add(next).write(tj) };
-                                next += 1;
-                            }
-                            None => {}
-                        }
-                    }
-                    add(&mut win[i - base], &acc);
+                if let Ok(win) = <&mut [[f64; K]; WINDOW]>::try_from(win) {
+                    job.run(k, win);
                 }
             });
     }
-
     /// The sums of the last [`Neighbours::scatter_ff`] with `K` sums.
     pub fn ff_sums<const K: usize>(&self) -> HalfSums<'_, K> {
         sums(&self.half)
+    }
+}
+
+/// One pass over the pairs, chunk by chunk.
+struct Chunks<'a, const K: usize, T> {
+    term: &'a T,
+    /// Fluid particles.
+    n: usize,
+    off: &'a [u32],
+    far_off: &'a [u32],
+    b: &'a [u32],
+    val: &'a [PairVal],
+    far: SharedMut<[f64; K]>,
+    nfar: usize,
+}
+
+impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
+    /// The pairs of chunk k into its window `win` and its far slots (compiled for AVX when the
+    /// CPU has it: the same operations, so the same bits, in wider registers).
+    fn run(&self, k: usize, win: &mut [[f64; K]; WINDOW]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (checked just above).
+            unsafe { self.run_avx(k, win) };
+            return;
+        }
+        self.run_generic(k, win);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn run_avx(&self, k: usize, win: &mut [[f64; K]; WINDOW]) {
+        self.run_generic(k, win);
+    }
+
+    #[inline(always)]
+    fn run_generic(&self, k: usize, win: &mut [[f64; K]; WINDOW]) {
+        let &Chunks {
+            term,
+            n,
+            off,
+            far_off,
+            b,
+            val,
+            far,
+            nfar,
+        } = self;
+        win.fill([0.0; K]);
+        let base = k * CHUNK;
+        let (mut next, end) = (far_off[k] as usize, (far_off[k + 1] as usize).min(nfar));
+        for i in base..(base + CHUNK).min(n) {
+            let own = term.own(i);
+            let mut acc = [0.0; K];
+            for p in off[i] as usize..off[i + 1] as usize {
+                // SAFETY: pair indices are checked at the rebuild (`Neighbours::check_indices`,
+                // `Half::consistent`).
+                let (j, v) = unsafe { (at(b, p) as usize, at(val, p)) };
+                let (ti, tj) = term.pair(&own, j, v.w as f64, v.f as f64, v.c as f64);
+                add(&mut acc, &ti);
+                match slot(j, base) {
+                    Some(r) => add(&mut win[r], &tj),
+                    None if next < end => {
+                        // SAFETY: far slots far_off[k]..far_off[k + 1] belong to this chunk
+                        // alone and are within the far sums (`next < end`).
+                        unsafe { far.get().add(next).write(tj) };
+                        next += 1;
+                    }
+                    None => {}
+                }
+            }
+            add(&mut win[i - base], &acc);
+        }
     }
 }
 
