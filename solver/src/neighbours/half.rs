@@ -4,9 +4,10 @@
 //! The particles are cut into the fixed chunks of [`CHUNK`] particles of the step's other
 //! chunked loops. A chunk visits the pairs whose first particle it holds, in pair order, and
 //! adds both terms of a pair into its own *window*: one slot per particle of the chunk and of
-//! the next one (2 [`CHUNK`] slots), which no other chunk writes. A partner beyond the window
-//! (rare: the lattice orders particles column by column, so partners are a few columns, ~100
-//! indices, apart) gets its term in a *far* slot of the chunk instead, numbered in pair order.
+//! the particles after it up to the farthest partner of any pair (at most the next chunk),
+//! which no other chunk writes. A partner beyond the window (rare: the lattice orders particles
+//! column by column, so partners are a few columns, tens of indices, apart) gets its term in a
+//! *far* slot of the chunk instead, numbered in pair order.
 //! A particle's sum is then its slot of its own chunk's window, plus its slot of the previous
 //! chunk's window, plus its far slots in slot order: a fixed order, so the same bits for any
 //! split of the chunks between threads.
@@ -19,7 +20,7 @@ use crate::blocks::{self, CHUNK};
 use crate::memory::{self, OutOfMemory};
 use rayon::prelude::*;
 
-/// Slots of a chunk's window: its own particles and those of the next chunk.
+/// Most slots of a chunk's window: its own particles and those of the next chunk.
 const WINDOW: usize = 2 * CHUNK;
 
 /// Most sums a pass accumulates per particle.
@@ -47,16 +48,13 @@ pub(crate) struct Half {
     /// Far slots of particle j: `far_in[far_in_off[j]..far_in_off[j + 1]]`, in slot order.
     far_in_off: Vec<u32>,
     far_in: Vec<u32>,
-    /// The chunks' windows, [`WINDOW`] slots of `K` sums each, and the far slots.
+    /// Slots of a chunk's window: its own [`CHUNK`] particles and the next particles up to
+    /// the farthest partner of any pair, at most [`WINDOW`].
+    span: usize,
+    /// [`CHUNK`] slots of zeros (before the first chunk's window), then the chunks' windows,
+    /// `span` slots of `K` sums each; and the far slots.
     window: Vec<f64>,
     far: Vec<f64>,
-}
-
-/// Offset of particle j in the window of the chunk starting at `base`, or None beyond it.
-#[inline(always)]
-fn slot(j: usize, base: usize) -> Option<usize> {
-    let r = j.wrapping_sub(base);
-    (r < WINDOW).then_some(r)
 }
 
 impl Half {
@@ -71,6 +69,13 @@ impl Half {
         memory::reserve(&mut self.far_off, nchunks + 1, what)?;
         memory::resize(&mut self.far_in_off, n + 1, 0, what)?;
         self.far_in_off.fill(0);
+        // the window reaches the farthest partner, within WINDOW
+        let reach = (pairs.a.iter().zip(&pairs.b))
+            .map(|(&i, &j)| j as usize - (i as usize - i as usize % CHUNK) + 1)
+            .max()
+            .unwrap_or(0);
+        self.span = reach.clamp(CHUNK, WINDOW);
+        let far = |i: usize, j: usize| j - (i - i % CHUNK) >= self.span;
         let mut p = 0;
         let mut nfar = 0u32;
         for i in 0..n {
@@ -78,10 +83,9 @@ impl Half {
                 self.far_off.push(nfar);
             }
             self.off.push(p as u32);
-            let base = i - i % CHUNK;
             while p < pairs.a.len() && pairs.a[p] as usize == i {
                 let j = pairs.b[p] as usize;
-                if slot(j, base).is_none() {
+                if far(i, j) {
                     nfar += 1;
                     self.far_in_off[j + 1] += 1;
                 }
@@ -97,10 +101,9 @@ impl Half {
         memory::resize(&mut self.far_in, nfar as usize, 0, what)?;
         let mut next = nfar;
         for i in (0..n).rev() {
-            let base = i - i % CHUNK;
             for p in (self.off[i]..self.off[i + 1]).rev() {
                 let j = pairs.b[p as usize] as usize;
-                if slot(j, base).is_none() {
+                if far(i, j) {
                     next -= 1;
                     self.far_in_off[j + 1] -= 1;
                     self.far_in[self.far_in_off[j + 1] as usize] = next;
@@ -112,14 +115,16 @@ impl Half {
             self.far_in_off[j] = self.far_in_off[j + 1];
         }
         self.far_in_off[n] = nfar;
-        memory::resize(&mut self.window, nchunks * WINDOW * MAX_SUMS, 0.0, what)?;
+        let slots = CHUNK + nchunks * self.span;
+        memory::resize(&mut self.window, slots * MAX_SUMS, 0.0, what)?;
         memory::resize(&mut self.far, nfar as usize * MAX_SUMS, 0.0, what)
     }
 
     /// Whether the layout is consistent with `npairs` pairs (checked at the rebuild: the
     /// passes index with it unchecked).
     pub(super) fn consistent(&self, npairs: usize) -> bool {
-        self.off.windows(2).all(|w| w[0] <= w[1])
+        (CHUNK..=WINDOW).contains(&self.span)
+            && self.off.windows(2).all(|w| w[0] <= w[1])
             && self.off.last().is_some_and(|&e| e as usize == npairs)
             && self
                 .far_in
@@ -147,6 +152,7 @@ impl Half {
 /// The per-particle sums of the last pass over the half pair list ([`Neighbours::scatter_ff`]).
 #[derive(Clone, Copy)]
 pub(crate) struct HalfSums<'a, const K: usize> {
+    span: usize,
     window: &'a [[f64; K]],
     far: &'a [[f64; K]],
     far_in_off: &'a [u32],
@@ -154,18 +160,22 @@ pub(crate) struct HalfSums<'a, const K: usize> {
 }
 
 impl<const K: usize> HalfSums<'_, K> {
-    /// The sums of particle i: its slot of its chunk's window, of the previous chunk's window,
-    /// then its far slots in slot order.
+    /// The sums of particle i: its slot of its chunk's window, of the previous chunk's window
+    /// (zeros before the first chunk), then its far slots in slot order.
     #[inline(always)]
     pub fn of(&self, i: usize) -> [f64; K] {
         let (k, r) = (i / CHUNK, i % CHUNK);
-        let mut s = self.window[k * WINDOW + r];
-        if k > 0 {
-            add(&mut s, &self.window[(k - 1) * WINDOW + CHUNK + r]);
+        let own = CHUNK + k * self.span + r;
+        let mut s = self.window[own];
+        if CHUNK + r < self.span {
+            // chunk k - 1's slot of i (the zeros before the first window for k = 0)
+            add(&mut s, &self.window[own + CHUNK - self.span]);
         }
-        let (a, e) = (self.far_in_off[i] as usize, self.far_in_off[i + 1] as usize);
-        for &t in &self.far_in[a..e] {
-            add(&mut s, &self.far[t as usize]);
+        if !self.far.is_empty() {
+            let (a, e) = (self.far_in_off[i] as usize, self.far_in_off[i + 1] as usize);
+            for &t in &self.far_in[a..e] {
+                add(&mut s, &self.far[t as usize]);
+            }
         }
         s
     }
@@ -198,20 +208,19 @@ impl Neighbours {
             far: SharedMut(half.far.as_mut_ptr().cast::<[f64; K]>()),
             nfar,
         };
-        let window = &mut half.window[..nchunks * WINDOW * K];
+        let span = half.span;
+        let window = &mut half.window[..(CHUNK + nchunks * span) * K];
         // SAFETY: as `Half::slots`, mutable.
         let window = unsafe {
             std::slice::from_raw_parts_mut(window.as_mut_ptr().cast::<[f64; K]>(), window.len() / K)
         };
+        let (before, window) = window.split_at_mut(CHUNK);
+        before.fill([0.0; K]);
         window
-            .par_chunks_mut(WINDOW)
+            .par_chunks_mut(span)
             .enumerate()
             .with_min_len(blocks::min_len(nchunks))
-            .for_each(|(k, win)| {
-                if let Ok(win) = <&mut [[f64; K]; WINDOW]>::try_from(win) {
-                    job.run(k, win);
-                }
-            });
+            .for_each(|(k, win)| job.run(k, win));
     }
     /// The sums of the last [`Neighbours::scatter_ff`] with `K` sums.
     pub fn ff_sums<const K: usize>(&self) -> HalfSums<'_, K> {
@@ -235,7 +244,7 @@ struct Chunks<'a, const K: usize, T> {
 impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
     /// The pairs of chunk k into its window `win` and its far slots (compiled for AVX when the
     /// CPU has it: the same operations, so the same bits, in wider registers).
-    fn run(&self, k: usize, win: &mut [[f64; K]; WINDOW]) {
+    fn run(&self, k: usize, win: &mut [[f64; K]]) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU supports AVX (checked just above).
@@ -247,12 +256,12 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    unsafe fn run_avx(&self, k: usize, win: &mut [[f64; K]; WINDOW]) {
+    unsafe fn run_avx(&self, k: usize, win: &mut [[f64; K]]) {
         self.run_generic(k, win);
     }
 
     #[inline(always)]
-    fn run_generic(&self, k: usize, win: &mut [[f64; K]; WINDOW]) {
+    fn run_generic(&self, k: usize, win: &mut [[f64; K]]) {
         let &Chunks {
             term,
             n,
@@ -275,8 +284,9 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
                 let (j, v) = unsafe { (at(b, p) as usize, at(val, p)) };
                 let (ti, tj) = term.pair(&own, j, v.w as f64, v.f as f64, v.c as f64);
                 add(&mut acc, &ti);
-                match slot(j, base) {
-                    Some(r) => add(&mut win[r], &tj),
+                // the partner's slot in the window (None beyond it: a far slot)
+                match win.get_mut(j.wrapping_sub(base)) {
+                    Some(s) => add(s, &tj),
                     None if next < end => {
                         // SAFETY: far slots far_off[k]..far_off[k + 1] belong to this chunk
                         // alone and are within the far sums (`next < end`).
@@ -295,6 +305,7 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
 pub(super) fn sums<const K: usize>(half: &Half) -> HalfSums<'_, K> {
     let (window, far) = half.slots::<K>();
     HalfSums {
+        span: half.span,
         window,
         far,
         far_in_off: &half.far_in_off,
@@ -323,10 +334,16 @@ mod tests {
     }
 
     /// The sums over the half pair list equal the sums over every particle's neighbours in the
-    /// directed list, at one thread and at three, with particles ordered at random (so that
-    /// partners are far apart in index and the far slots are used).
+    /// directed list, at one thread and at three, with particles in lattice order (a window
+    /// shorter than two chunks, no far slots) and ordered at random (partners far apart in
+    /// index: the far slots are used).
     #[test]
     fn half_pair_sums_match_the_directed_sums_for_any_order_and_thread_count() {
+        check_half_pair_sums(false);
+        check_half_pair_sums(true);
+    }
+
+    fn check_half_pair_sums(shuffled: bool) {
         let (dp, h) = (0.01, 0.013);
         let (nx, nz) = (60, 23); // more than 2 chunks, a partial last chunk
         let n = nx * nz;
@@ -339,7 +356,7 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut order: Vec<usize> = (0..n).collect();
-        for k in (1..n).rev() {
+        for k in (1..n).rev().filter(|_| shuffled) {
             order.swap(k, (rnd() * (k + 1) as f64) as usize % (k + 1));
         }
         let (mut x, mut z) = (vec![0.0; n], vec![0.0; n]);
@@ -359,7 +376,14 @@ mod tests {
         nl.build(None, &x, &z, &[], &[], &kernel, 0.01 * h * h)
             .expect("build");
         nl.compact_all();
-        assert!(nl.half.far_in.len() > 100, "far slots used");
+        if shuffled {
+            assert!(nl.half.far_in.len() > 100, "far slots used");
+        } else {
+            assert!(
+                nl.half.far_in.is_empty() && nl.half.span < WINDOW,
+                "a short window"
+            );
+        }
         let mut runs = Vec::new();
         for threads in [1, 3] {
             let pool = rayon::ThreadPoolBuilder::new()
