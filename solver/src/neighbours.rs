@@ -8,7 +8,9 @@
 //! branch-free f32 blocks that vectorise (exact zeros beyond the support). The first pass of the
 //! step that reads a list stores each particle's neighbours (its candidates within the support,
 //! in candidate order) before summing over them ([`Fused`]): the lists are the same bits as
-//! evaluating every directed pair.
+//! evaluating every directed pair. The explicit step's fluid–fluid sums visit the half pair list
+//! instead, each pair once with both particles updated (module `half`, [`Neighbours::scatter_ff`]);
+//! the fluid–fluid list is compacted only for the converged pressure step.
 //! The passes load neighbour data unchecked ([`at`]); the indices are checked at every rebuild.
 //!
 //! Lists have a fixed capacity per particle (grown and rebuilt on overflow), so a build never

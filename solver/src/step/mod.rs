@@ -5,7 +5,8 @@
 //!    their reaction on the fluid;
 //! 2. [`predict`]: `u* = u + dt (nu lap u + g - a + f_screen/m)`, `x* = x + dt u*`
 //!    (docs/model.md#d5-prediction);
-//! 3. neighbour lists at x* (module `neighbours`: W and grad W computed once per pair);
+//! 3. neighbour lists at x* (module `neighbours`: W and grad W computed once per pair; the
+//!    fluid–fluid sums of steps 2, 5 and 7 visit each pair once, `Neighbours::scatter_ff`);
 //! 4. [`walls`]: free-slip wall velocity from u* and wall pressure from P^n
 //!    (docs/model.md#d11-walls);
 //! 5. [`pressure`]: one fused fluid pass — free-surface density, divergence of u*, intermediate
