@@ -343,28 +343,41 @@ mod tests {
         check_half_pair_sums(true);
     }
 
-    fn check_half_pair_sums(shuffled: bool) {
+    /// A deterministic generator of uniform numbers in [0, 1) (xorshift).
+    pub(super) struct Rnd(u64);
+
+    impl Rnd {
+        pub(super) fn new() -> Rnd {
+            Rnd(0x9e37_79b9_7f4a_7c15)
+        }
+        pub(super) fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Lists (built and compacted) of a jittered lattice of 60 x 23 particles at dp = 0.01 m,
+    /// h = 0.013 m (more than 2 chunks, a partial last chunk), in lattice order (a window
+    /// shorter than two chunks, no far slots: asserted) or shuffled (far slots used), with the
+    /// positions.
+    pub(super) fn jittered_lists(
+        shuffled: bool,
+        rnd: &mut Rnd,
+    ) -> (Neighbours, Vec<f64>, Vec<f64>) {
         let (dp, h) = (0.01, 0.013);
-        let (nx, nz) = (60, 23); // more than 2 chunks, a partial last chunk
+        let (nx, nz) = (60, 23);
         let n = nx * nz;
-        // a jittered lattice in a shuffled order (xorshift; deterministic)
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
         let mut order: Vec<usize> = (0..n).collect();
         for k in (1..n).rev().filter(|_| shuffled) {
-            order.swap(k, (rnd() * (k + 1) as f64) as usize % (k + 1));
+            order.swap(k, (rnd.next() * (k + 1) as f64) as usize % (k + 1));
         }
         let (mut x, mut z) = (vec![0.0; n], vec![0.0; n]);
         for (k, &slot) in order.iter().enumerate() {
-            x[slot] = (k % nx) as f64 * dp + 0.2 * dp * (rnd() - 0.5);
-            z[slot] = (k / nx) as f64 * dp + 0.2 * dp * (rnd() - 0.5);
+            x[slot] = (k % nx) as f64 * dp + 0.2 * dp * (rnd.next() - 0.5);
+            z[slot] = (k / nx) as f64 * dp + 0.2 * dp * (rnd.next() - 0.5);
         }
-        let v: Vec<f64> = (0..n).map(|_| rnd() - 0.5).collect();
         let kernel = Wendland::new(h);
         let domain = Domain {
             x0: -1.0,
@@ -384,6 +397,14 @@ mod tests {
                 "a short window"
             );
         }
+        (nl, x, z)
+    }
+
+    fn check_half_pair_sums(shuffled: bool) {
+        let mut rnd = Rnd::new();
+        let (mut nl, x, _) = jittered_lists(shuffled, &mut rnd);
+        let n = x.len();
+        let v: Vec<f64> = (0..n).map(|_| rnd.next() - 0.5).collect();
         let mut runs = Vec::new();
         for threads in [1, 3] {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -427,5 +448,94 @@ mod tests {
             }
         }
         assert!(neighbours > 15 * n, "{neighbours} neighbours");
+    }
+}
+
+#[cfg(test)]
+mod pass_terms {
+    use super::tests::{jittered_lists, Rnd};
+    use crate::neighbours::{HalfSums, List};
+    use crate::step::{correct::GradientPairs, predict::Viscous, pressure::PressurePairs};
+
+    /// Largest |half-pair sum - directed sum| over every particle and sum of a pass, relative
+    /// to the particle's sum of |terms| (the scale of the rounding of either order).
+    fn worst<const K: usize>(
+        half: HalfSums<'_, K>,
+        ff: &List,
+        term: impl Fn(usize, usize, f64, f64, f64) -> [f64; K],
+    ) -> f64 {
+        let mut worst: f64 = 0.0;
+        for i in 0..ff.off.len() - 1 {
+            let (mut sum, mut size) = ([0.0; K], [0.0; K]);
+            for nb in ff.of(i) {
+                let j = nb.j as usize;
+                let t = term(i, j, nb.kernel(), nb.grad_factor(), nb.laplacian_factor());
+                for k in 0..K {
+                    sum[k] += t[k];
+                    size[k] += t[k].abs();
+                }
+            }
+            let got = half.of(i);
+            for k in (0..K).filter(|&k| size[k] > 0.0) {
+                worst = worst.max((got[k] - sum[k]).abs() / size[k]);
+            }
+        }
+        worst
+    }
+
+    /// The three passes of the explicit step over the half pair list (the pressure pass's four
+    /// sums, the correction's pressure gradient, the prediction's viscous sum) give each
+    /// particle the sums of the directed form over its neighbours — the partner's term the
+    /// exact counterpart of the particle's — to rounding: within 1e-14 of the sum of |terms|
+    /// (n eps for up to 90 terms; measured: 3.6e-16 to 6.2e-16), in lattice order and shuffled
+    /// (far slots). A wrong sign or particle in a partner's term gives O(1).
+    #[test]
+    fn each_pass_over_the_half_pairs_sums_the_directed_terms() {
+        for shuffled in [false, true] {
+            let mut rnd = Rnd::new();
+            let (mut nl, x, z) = jittered_lists(shuffled, &mut rnd);
+            let n = x.len();
+            let mut v = || 0.1 * (rnd.next() - 0.5);
+            let predicted: Vec<[f64; 4]> = (0..n).map(|i| [x[i], z[i], v(), v()]).collect();
+            let (u, w): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (v(), v())).unzip();
+            let pressure: Vec<f64> = (0..n).map(|_| 2e4 * (v() + 0.05)).collect();
+            let kc = 2e-3 / 1e6;
+            let tol = 1e-14;
+
+            nl.scatter_ff(&PressurePairs {
+                predicted: &predicted,
+                pressure: &pressure,
+                kc,
+            });
+            let e = worst::<4>(nl.ff_sums(), &nl.ff, |i, j, w, f, c| {
+                let ([xi, zi, ui, wi], [xj, zj, uj, wj]) = (predicted[i], predicted[j]);
+                let div = ((ui - uj) * (xi - xj) + (wi - wj) * (zi - zj)) * f;
+                [w, div, kc * c, kc * c * pressure[j]]
+            });
+            assert!(e < tol, "pressure pass (shuffled {shuffled}): {e:e}");
+            let e_p = e;
+
+            nl.scatter_ff(&GradientPairs {
+                predicted: &predicted,
+                pressure: &pressure,
+            });
+            let e = worst::<2>(nl.ff_sums(), &nl.ff, |i, j, _, f, _| {
+                let s = (pressure[i] + pressure[j]) * f;
+                let (pi, pj) = (predicted[i], predicted[j]);
+                [s * (pi[0] - pj[0]), s * (pi[1] - pj[1])]
+            });
+            assert!(e < tol, "pressure gradient (shuffled {shuffled}): {e:e}");
+            let e_g = e;
+
+            nl.scatter_ff(&Viscous { u: &u, w: &w });
+            let e = worst::<2>(nl.ff_sums(), &nl.ff, |i, j, _, _, c| {
+                [-c * (u[i] - u[j]), -c * (w[i] - w[j])]
+            });
+            assert!(e < tol, "viscous sum (shuffled {shuffled}): {e:e}");
+            println!(
+                "shuffled {shuffled}: pressure {:.1e}, gradient {:.1e}, viscous {:.1e}",
+                e_p, e_g, e
+            );
+        }
     }
 }
