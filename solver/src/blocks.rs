@@ -12,7 +12,7 @@
 //!
 //! # The step's width
 //!
-//! A step forks and joins nine or ten times (ten with screens), so when another process holds
+//! A step has six or seven parallel regions (seven with screens or viscosity), so when another process holds
 //! the second core each join waits for a descheduled thread, and two threads can be slower than
 //! one. The *width* of a step is how many of the pool's threads its loops are split for
 //! ([`with_width`]); at width 1 no loop splits, so the step runs on the calling thread alone
@@ -59,6 +59,23 @@ pub(crate) fn with_width<R>(threads: usize, f: impl FnOnce() -> R) -> R {
 /// Particles per chunk of the loops that sum over the fluid (fixed, so that the chunk sums,
 /// combined in chunk order, are the same for any thread count).
 pub(crate) const CHUNK: usize = 256;
+
+/// `a` and `b` together: in one parallel region (`rayon::join`, each free to split its own
+/// loops, a thread done with one taking work of the other) when the step is split, one after
+/// the other on this thread when it runs on one thread.
+pub(crate) fn join<A, B, RA, RB>(a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA + Send,
+    B: FnOnce() -> RB + Send,
+    RA: Send,
+    RB: Send,
+{
+    if width() == 1 {
+        (a(), b())
+    } else {
+        rayon::join(a, b)
+    }
+}
 
 /// Minimum items per rayon task (`with_min_len`) so that a loop over `n` items splits into
 /// exactly one contiguous block per thread of the step's width (rounded up to a power of two);

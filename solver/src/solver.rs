@@ -727,19 +727,21 @@ impl Solver {
             x: -a.ax,
             z: -self.params.gravity - a.az,
         };
-        if let Some(s) = self.screens.as_mut() {
-            let accel = &mut self.scratch.screen_accel_x;
-            s.stage(&self.fluid, &self.params, dt, accel)
-                .map_err(|e| fail(e.into()))?;
-        }
+        self.stage_screens_and_viscous(dt)
+            .map_err(|e| fail(e.into()))?;
         let moved = self.predict(dt, body);
         self.refresh_neighbours(Some(moved))
             .map_err(|e| fail(e.to_string()))?;
-        self.walls_from_prediction(dt, body);
         if self.converged.is_some() {
+            self.walls_from_prediction(dt, body);
             self.converged_pressure(dt, body).map_err(fail)?;
+            let (predicted, pressure) = (&self.scratch.predicted, &self.fluid.pressure);
+            self.nl.scatter_ff(&step::correct::GradientPairs {
+                predicted,
+                pressure,
+            });
         } else {
-            self.explicit_pressure(dt);
+            self.explicit_pressure(dt, body);
         }
         // both are set with the explicit scheme only
         let stretch = match (self.interior, self.interior_reference) {
@@ -776,13 +778,30 @@ impl Solver {
         Ok(())
     }
 
+    /// The screens' stage (ghost velocities, Morison forces and their reaction on the fluid) and
+    /// the viscous pair sums of the prediction, side by side: neither reads the other.
+    fn stage_screens_and_viscous(&mut self, dt: f64) -> Result<(), OutOfMemory> {
+        let (fluid, p) = (&self.fluid, &self.params);
+        let accel = &mut self.scratch.screen_accel_x;
+        let mut stage = |s: &mut Screens| s.stage(fluid, p, dt, accel);
+        let viscous = step::predict::Viscous {
+            u: &fluid.u,
+            w: &fluid.w,
+        };
+        match (self.screens.as_mut(), p.viscosity > 0.0) {
+            (Some(s), true) => self.nl.scatter_ff_beside(&viscous, |_| stage(s)),
+            (Some(s), false) => stage(s),
+            (None, true) => {
+                self.nl.scatter_ff(&viscous);
+                Ok(())
+            }
+            (None, false) => Ok(()),
+        }
+    }
+
     /// The prediction pass in the variant of the scene's effects (viscosity, screens), with
     /// the positions packed for the neighbour lists: true when they need new candidates.
     fn predict(&mut self, dt: f64, body: BodyForce) -> bool {
-        if self.params.viscosity > 0.0 {
-            let (u, w) = (&self.fluid.u, &self.fluid.w);
-            self.nl.scatter_ff(&step::predict::Viscous { u, w });
-        }
         let (ff, moves) = self.nl.for_prediction(&self.params.kernel);
         let (p, fluid) = (&self.params, &mut self.fluid);
         let (accel, out) = (
@@ -806,13 +825,20 @@ impl Solver {
         step::walls::velocity_and_pressure(p, dt, body, predicted, pressure, &mut self.walls, &wf);
     }
 
-    /// The explicit pressure update, then the walls from P^{n+1}.
-    fn explicit_pressure(&mut self, dt: f64) {
+    /// The walls from the prediction, the explicit pressure update, then the walls from P^{n+1};
+    /// each pass over the fluid–fluid pairs beside the walls' pass that it does not read (the
+    /// pressure pass's pairs beside the walls from the prediction, the correction's pairs beside
+    /// the walls from P^{n+1}).
+    fn explicit_pressure(&mut self, dt: f64, body: BodyForce) {
         let (p, predicted) = (&self.params, &self.scratch.predicted);
         {
             let pressure = &self.fluid.pressure;
             let pairs = step::pressure::PressurePairs::new(p, predicted, pressure);
-            self.nl.scatter_ff(&pairs);
+            let walls = &mut self.walls;
+            self.nl.scatter_ff_beside(&pairs, |wf| {
+                let wf = wf.fused();
+                step::walls::velocity_and_pressure(p, dt, body, predicted, pressure, walls, &wf);
+            });
             let (fw, ff) = self.nl.fw_with_sums();
             let next = &mut self.scratch.pressure_next;
             let walls = &self.walls;
@@ -821,7 +847,15 @@ impl Solver {
                 step::pressure::explicit_update(p, dt, predicted, walls, ff, &fw, next, sums);
         }
         std::mem::swap(&mut self.fluid.pressure, &mut self.scratch.pressure_next);
-        step::walls::pressure_from_fluid(&self.fluid.pressure, &self.nl.wf, &mut self.walls);
+        let (predicted, pressure) = (&self.scratch.predicted, &self.fluid.pressure);
+        let walls = &mut self.walls;
+        let gradient = step::correct::GradientPairs {
+            predicted,
+            pressure,
+        };
+        self.nl.scatter_ff_beside(&gradient, |wf| {
+            step::walls::pressure_from_fluid(pressure, wf.list(), walls);
+        });
     }
 
     /// The converged pressure step (module `ppe`) in place of the explicit update: u*
@@ -853,7 +887,8 @@ impl Solver {
         )
     }
 
-    /// The correction and the end of the step, in one parallel loop (in the variant with or
+    /// The correction (over the sums of the pass over the pairs that the pressure step made,
+    /// `step::correct::GradientPairs`) and the end of the step, in one parallel loop (in the variant with or
     /// without reflection and the buffer zone), with the vertical stretch of the volume hold.
     fn finish(
         &mut self,
@@ -885,11 +920,6 @@ impl Solver {
             chunk_sums,
             ..
         } = &mut self.scratch;
-        let gradient = step::correct::GradientPairs {
-            predicted,
-            pressure,
-        };
-        self.nl.scatter_ff(&gradient);
         let correction = step::correct::Correction {
             p: &self.params,
             dt,

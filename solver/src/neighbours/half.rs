@@ -15,7 +15,7 @@
 //! Pairs beyond the support carry exact zeros (W, the gradient and the Laplacian factor), so
 //! visiting every candidate pair, branch-free, gives the sums over the neighbours.
 
-use super::{at, Neighbours, PairVal, Pairs, SharedMut};
+use super::{at, fused, Cand, Fused, List, Neighbours, PairVal, Pairs, SharedMut};
 use crate::blocks::{self, CHUNK};
 use crate::memory::{self, OutOfMemory};
 use rayon::prelude::*;
@@ -193,39 +193,83 @@ impl Neighbours {
     /// particles' sums updated (read them with [`Neighbours::ff_sums`]); one parallel loop over
     /// the chunks, split into the step's thread blocks.
     pub fn scatter_ff<const K: usize, T: PairTerm<K>>(&mut self, term: &T) {
-        const { assert!(K <= MAX_SUMS) };
-        let half = &mut self.half;
-        let n = half.off.len().saturating_sub(1);
-        let nchunks = n.div_ceil(CHUNK);
-        let nfar = half.far.len() / MAX_SUMS;
-        let job = Chunks {
-            term,
-            n,
-            off: &half.off,
-            far_off: &half.far_off,
-            b: &self.ff_pairs.b,
-            val: &self.ff_pairs.val,
-            far: SharedMut(half.far.as_mut_ptr().cast::<[f64; K]>()),
-            nfar,
-        };
-        let span = half.span;
-        let window = &mut half.window[..(CHUNK + nchunks * span) * K];
-        // SAFETY: as `Half::slots`, mutable.
-        let window = unsafe {
-            std::slice::from_raw_parts_mut(window.as_mut_ptr().cast::<[f64; K]>(), window.len() / K)
-        };
-        let (before, window) = window.split_at_mut(CHUNK);
-        before.fill([0.0; K]);
-        window
-            .par_chunks_mut(span)
-            .enumerate()
-            .with_min_len(blocks::min_len(nchunks))
-            .for_each(|(k, win)| job.run(k, win));
+        scatter(&mut self.half, &self.ff_pairs, term);
     }
+
+    /// [`Neighbours::scatter_ff`] and `beside`, which reads none of its sums, in one parallel
+    /// region ([`blocks::join`]): a thread that is done with its share of one takes work of the
+    /// other instead of waiting at a join. `beside` gets the step's wall–fluid list.
+    pub fn scatter_ff_beside<const K: usize, T: PairTerm<K>, R: Send>(
+        &mut self,
+        term: &T,
+        beside: impl FnOnce(WallFluid<'_>) -> R + Send,
+    ) -> R {
+        let wf = WallFluid {
+            list: &mut self.wf,
+            cand: &self.cand_wf,
+            src: &self.wf_src,
+            pairs: &self.fw_pairs,
+        };
+        let (half, pairs) = (&mut self.half, &self.ff_pairs);
+        blocks::join(|| scatter(half, pairs, term), || beside(wf)).1
+    }
+
     /// The sums of the last [`Neighbours::scatter_ff`] with `K` sums.
     pub fn ff_sums<const K: usize>(&self) -> HalfSums<'_, K> {
         sums(&self.half)
     }
+}
+
+/// The step's wall–fluid list, lent to the work beside a pass over the fluid–fluid pairs
+/// ([`Neighbours::scatter_ff_beside`]).
+pub(crate) struct WallFluid<'a> {
+    list: &'a mut List,
+    cand: &'a Cand,
+    src: &'a [u32],
+    pairs: &'a Pairs,
+}
+
+impl<'a> WallFluid<'a> {
+    /// The list to be filled by the first pass that reads it ([`Neighbours::fused`]).
+    pub fn fused(self) -> Fused<'a> {
+        fused(self.list, self.cand, self.src, self.pairs)
+    }
+
+    /// The list as filled earlier in the step.
+    pub fn list(self) -> &'a List {
+        self.list
+    }
+}
+
+/// One pass of `term` over the half pairs `pairs` of the layout `half` ([`Neighbours::scatter_ff`]).
+fn scatter<const K: usize, T: PairTerm<K>>(half: &mut Half, pairs: &Pairs, term: &T) {
+    const { assert!(K <= MAX_SUMS) };
+    let n = half.off.len().saturating_sub(1);
+    let nchunks = n.div_ceil(CHUNK);
+    let nfar = half.far.len() / MAX_SUMS;
+    let job = Chunks {
+        term,
+        n,
+        off: &half.off,
+        far_off: &half.far_off,
+        b: &pairs.b,
+        val: &pairs.val,
+        far: SharedMut(half.far.as_mut_ptr().cast::<[f64; K]>()),
+        nfar,
+    };
+    let span = half.span;
+    let window = &mut half.window[..(CHUNK + nchunks * span) * K];
+    // SAFETY: as `Half::slots`, mutable.
+    let window = unsafe {
+        std::slice::from_raw_parts_mut(window.as_mut_ptr().cast::<[f64; K]>(), window.len() / K)
+    };
+    let (before, window) = window.split_at_mut(CHUNK);
+    before.fill([0.0; K]);
+    window
+        .par_chunks_mut(span)
+        .enumerate()
+        .with_min_len(blocks::min_len(nchunks))
+        .for_each(|(k, win)| job.run(k, win));
 }
 
 /// One pass over the pairs, chunk by chunk.

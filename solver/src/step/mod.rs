@@ -2,18 +2,19 @@
 //! particles in parallel, in this order for a step of size dt with base acceleration a:
 //!
 //! 1. screens ([`crate::screens`], only with screens): ghost velocities and Morison forces,
-//!    their reaction on the fluid;
+//!    their reaction on the fluid; beside them the viscous sums of step 2 over the pairs;
 //! 2. [`predict`]: `u* = u + dt (nu lap u + g - a + f_screen/m)`, `x* = x + dt u*`
 //!    (docs/model.md#d5-prediction);
 //! 3. neighbour lists at x* (module `neighbours`: W and grad W computed once per pair; the
 //!    fluid–fluid sums of steps 2, 5 and 7 visit each pair once, `Neighbours::scatter_ff`);
 //! 4. [`walls`]: free-slip wall velocity from u* and wall pressure from P^n
-//!    (docs/model.md#d11-walls);
+//!    (docs/model.md#d11-walls); beside it the pair sums of step 5;
 //! 5. [`pressure`]: one fused fluid pass — free-surface density, divergence of u*, intermediate
 //!    density, blended PPE source and one explicit Jacobi update (docs/model.md#d6-intermediate-density
 //!    to docs/model.md#d9-free-surface);
-//! 6. [`walls`] again: wall pressure from P^{n+1} (steps 5–6 are the converged pressure step of
-//!    module `ppe` instead under scene `numerics.pressure = "converged"`);
+//! 6. [`walls`] again: wall pressure from P^{n+1}, beside it the pair sums of step 7 (steps 5–6
+//!    are the converged pressure step of module `ppe` instead under scene
+//!    `numerics.pressure = "converged"`, and step 4 and the pair sums of step 7 run alone);
 //! 7. [`correct`]: u^{n+1} with the symmetric pressure gradient, wall pair forces
 //!    (docs/model.md#d10-correction-and-position-update, docs/model.md#d13-tank-force);
 //! 8. [`finish`]: `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, containment
