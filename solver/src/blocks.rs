@@ -12,9 +12,9 @@
 //!
 //! # The step's width
 //!
-//! A step has six or seven parallel regions (seven with screens or viscosity), so when another process holds
-//! the second core each join waits for a descheduled thread, and two threads can be slower than
-//! one. The *width* of a step is how many of the pool's threads its loops are split for
+//! A step has six or seven parallel regions (seven with screens or viscosity), so when another
+//! process holds the second core each join waits for a descheduled thread, and two threads can be
+//! slower than one. The *width* of a step is how many of the pool's threads its loops are split for
 //! ([`with_width`]); at width 1 no loop splits, so the step runs on the calling thread alone
 //! with no synchronisation, and the pool's other threads sleep. Since no item depends on the split, the width never changes a
 //! number, and it may change between any two steps.

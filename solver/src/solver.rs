@@ -888,8 +888,9 @@ impl Solver {
     }
 
     /// The correction (over the sums of the pass over the pairs that the pressure step made,
-    /// `step::correct::GradientPairs`) and the end of the step, in one parallel loop (in the variant with or
-    /// without reflection and the buffer zone), with the vertical stretch of the volume hold.
+    /// `step::correct::GradientPairs`) and the end of the step, in one parallel loop (in the
+    /// variant with or without reflection and the buffer zone), with the vertical stretch of the
+    /// volume hold.
     fn finish(
         &mut self,
         dt: f64,

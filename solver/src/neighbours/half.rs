@@ -241,7 +241,8 @@ impl<'a> WallFluid<'a> {
     }
 }
 
-/// One pass of `term` over the half pairs `pairs` of the layout `half` ([`Neighbours::scatter_ff`]).
+/// One pass of `term` over the half pairs `pairs` of the layout `half`
+/// ([`Neighbours::scatter_ff`]).
 fn scatter<const K: usize, T: PairTerm<K>>(half: &mut Half, pairs: &Pairs, term: &T) {
     const { assert!(K <= MAX_SUMS) };
     let n = half.off.len().saturating_sub(1);
