@@ -65,7 +65,7 @@ fn nudged(g: f64, k: i64) -> f64 {
 /// V1 from the default start (the equilibrium start: the lattice settled at rest for
 /// `DEFAULT_SETTLE` s with damped velocities, then the clock reset) at h/dp = 1.4, in every
 /// draw: no particle moves more than 0.5 dp over 10 s, pressures within 3 %. Measured (explicit,
-/// with the volume hold) over eight draws: 0.31–0.40 dp. (From the square lattice itself the
+/// with the volume hold) over eight draws: 0.32–0.38 dp. (From the square lattice itself the
 /// surface row and the near-wall columns relax by up to 2.5 dp: docs/investigations/v1-max-drift.md.)
 #[test]
 fn v1_hydrostatic_tank_default_start_holds() {
@@ -76,7 +76,7 @@ fn v1_hydrostatic_tank_default_start_holds() {
 }
 
 /// V1 from the default start at h/dp = 1.2 (the thesis's base case), in every draw: pressures
-/// within 3 % and the mean displacement below 0.5 dp (measured 1.46 % and 0.02 dp at k = 0).
+/// within 3 % and the mean displacement below 0.5 dp (measured 1.62 % and 0.07 dp at k = 0).
 #[test]
 fn v1_hydrostatic_tank_default_start_h12() {
     for k in DRAWS {
@@ -86,7 +86,7 @@ fn v1_hydrostatic_tank_default_start_h12() {
 
 /// The target for h/dp = 1.2: no particle moves more than 0.5 dp over 10 s in any draw.
 #[test]
-#[ignore = "not met: at h/dp = 1.2 the settled arrangement sometimes rearranges during the 10 s; over eight draws the largest displacement is 0.06-1.44 dp, above 0.5 dp in 3 (docs/investigations/rest-noise.md)"]
+#[ignore = "not met: at h/dp = 1.2 the settled arrangement sometimes rearranges during the 10 s; over eight draws the largest displacement is 0.13-0.88 dp, above 0.5 dp in 5 (docs/investigations/rest-noise.md)"]
 fn v1_hydrostatic_tank_default_start_h12_holds() {
     for k in DRAWS {
         let max = v1_hydrostatic_tank_drawn(1.2, None, PressureScheme::Explicit, k);
@@ -402,9 +402,8 @@ fn v3_cases(
 }
 
 /// V3: free-sloshing period within 2 % of theory for h/L = 0.123 (T3, dp = 5 mm, wave 6.4 mm)
-/// and h/L = 0.25 (L = 0.4 m, dp = 10 mm, wave 14 mm). Measured: -0.27 % and +0.18 % against
-/// the finite-amplitude theory (-0.55 % and -0.15 % against eq. 2.24 itself; without the volume
-/// hold of docs/model.md#volume-hold-of-the-explicit-scheme: -0.77 % and -0.55 %).
+/// and h/L = 0.25 (L = 0.4 m, dp = 10 mm, wave 14 mm). Measured: -0.19 % and +0.30 % against
+/// the finite-amplitude theory (-0.45 % and -0.05 % against eq. 2.24 itself).
 /// The known small-amplitude / coarse-dp bias is the ignored test below
 /// (docs/investigations/v3-free-sloshing-frequency.md).
 #[test]
@@ -434,8 +433,8 @@ fn v3_free_sloshing_frequency_small_amplitude() {
 /// V3 small waves with the `accurate` preset (converged pressure, dp = 7 mm, dt = 2 ms; T3 pulse
 /// 0.004 g: a 7.7 mm wave; h/L = 0.25: a 3.3 mm wave): the period within 2 % of eq. 2.24, and
 /// its error at most half that of the explicit `standard` preset at the same dp (the claim of
-/// docs/accuracy-cost.md that the converged tier moves the front). Measured: +0.20 % and
-/// −0.79 %; `standard` −1.33 % and −4.44 % (6.1 and 1.9 mm waves).
+/// docs/accuracy-cost.md that the converged tier moves the front). Measured: +0.25 % and
+/// −0.79 %; `standard` −1.38 % and −3.71 % (6.1 and 1.9 mm waves).
 #[test]
 fn v3_small_waves_converged() {
     let cases = [(0.966, 0.119, 0.007, 0.004), (0.4, 0.1, 0.007, 0.004)];
@@ -469,7 +468,7 @@ fn v3_small_waves_converged_target() {
 
 /// The converged scheme's small-wave period converges in dt: h/L = 0.25 with a 3 mm wave at the
 /// `accurate` numerics (dp = 7 mm) and dt = 2, 1, 0.5 ms, the spread of the errors against
-/// eq. 2.24 below 0.5 %. Measured: −0.79, −1.04, −1.04 %; with the density term's weight α per
+/// eq. 2.24 below 0.5 %. Measured: −0.79, −0.74, −1.04 %; with the density term's weight α per
 /// step instead of α (dt / 2 ms)² (ppe::source) −0.79, +0.30, +0.86 %
 /// (docs/investigations/v3-free-sloshing-frequency.md#the-time-step-not-dp-the-density-term).
 #[test]
@@ -886,7 +885,7 @@ fn gauge_positions() -> Vec<f64> {
 
 /// D14 gauges are zeroed at the still level: at rest (the FMU's default scene, T3 with screens,
 /// from the default start) every probe reads 0 within 0.05 dp over 10 s — with the `accurate`
-/// preset (converged pressure). Measured: 0.007 dp (0.007–0.012 dp over three draws).
+/// preset (converged pressure). Measured: 0.009 dp (0.005–0.012 dp over three draws).
 #[test]
 fn probes_read_zero_at_rest_accurate() {
     let (largest, _) = probes_at_rest("accurate", 0);
@@ -895,7 +894,7 @@ fn probes_read_zero_at_rest_accurate() {
 
 /// The gauges' zero at the standard preset (explicit pressure, with the volume hold of
 /// docs/model.md#volume-hold-of-the-explicit-scheme), in every draw: each probe's mean reading
-/// over 10 s at rest is within 0.05 dp of 0. Measured: 0.009 dp at k = 0.
+/// over 10 s at rest is within 0.05 dp of 0. Measured: 0.008–0.019 dp over seven draws.
 #[test]
 fn probes_zeroed_at_rest_standard() {
     for k in DRAWS {
@@ -911,7 +910,7 @@ fn probes_zeroed_at_rest_standard() {
 /// scheme's surface never stops moving (RMS particle speed 2.5–3.5 mm/s), and the largest
 /// reading is an extreme of that motion.
 #[test]
-#[ignore = "not met: the largest reading over 10 s is 0.041-0.077 dp over seven draws (median 0.059 dp) at the standard preset (docs/investigations/rest-noise.md)"]
+#[ignore = "not met: the largest reading over 10 s is 0.043-0.073 dp over seven draws (median 0.052 dp) at the standard preset (docs/investigations/rest-noise.md)"]
 fn probes_read_zero_at_rest_standard() {
     for k in DRAWS {
         let (largest, _) = probes_at_rest("standard", k);
@@ -958,7 +957,7 @@ fn probes_at_rest(preset: &str, k: i64) -> (f64, f64) {
 /// Held horizontal acceleration (T3 with screens, default start): ax ramped to 0.2 m/s2 over
 /// 8 s (half cosine), held; the mean surface over 12–16 s is the tilted plane (ax/g)(L/2 − x) at
 /// every probe within 3 % of the wall-probe tilt (ax/g) 0.45 L — with the `accurate` preset.
-/// Measured: −0.3 … +0.6 % (mean +0.2 %). (With the D7 blend (1 − α) div u*/dt + α Δρ/dt² at
+/// Measured: −0.1 … +1.0 % (mean +0.4 %). (With the D7 blend (1 − α) div u*/dt + α Δρ/dt² at
 /// α = 0.01 instead of the converged source, the liquid expanded while sloshing and the surface
 /// stood +0.9 … +3.1 % high.)
 #[test]
@@ -967,7 +966,7 @@ fn held_acceleration_tilts_the_surface_to_the_plane_accurate() {
 }
 
 /// The same at the standard preset (explicit pressure, with the volume hold of
-/// docs/model.md#volume-hold-of-the-explicit-scheme). Measured: −1.4 … +1.5 % (without the hold
+/// docs/model.md#volume-hold-of-the-explicit-scheme). Measured: −1.5 … +1.1 % (without the hold
 /// the liquid crept down and the surface lay below the plane at every probe, −1.6 … −4.9 %).
 #[test]
 fn held_acceleration_tilts_the_surface_to_the_plane_standard() {
@@ -1206,7 +1205,7 @@ fn faltinsen_2000_deep_tank_converged() {
 /// for the 11 periods of the measured record. In each measured period (t/T in 8.5–9.5,
 /// 9.5–10.5, 10.5–11) the bore's crest 0.05 m from the wall is within 15 % of the measured height
 /// (the measured crests differ by 7 % from period to period) and arrives within 0.05 T of the
-/// measured time; the liquid stays in the tank. Measured: +6.6, −3.2, +0.2 %, within 0.014 T.
+/// measured time; the liquid stays in the tank. Measured: −0.9, +1.9, +1.2 %, within 0.019 T.
 #[test]
 fn bouscasse_2013_shallow_water_bores() {
     let period = 1.0 / 0.333412264;
