@@ -907,7 +907,7 @@ fn probes_zeroed_at_rest_standard() {
 }
 
 /// The target at the standard preset: every reading within 0.05 dp, in every draw. The explicit
-/// scheme's surface never stops moving (RMS particle speed 2.5–3.5 mm/s), and the largest
+/// scheme's surface never stops moving (RMS particle speed 2.5–3.2 mm/s), and the largest
 /// reading is an extreme of that motion.
 #[test]
 #[ignore = "not met: the largest reading over 10 s is 0.043-0.073 dp over seven draws (median 0.052 dp) at the standard preset (docs/investigations/rest-noise.md)"]
