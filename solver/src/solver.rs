@@ -800,7 +800,9 @@ impl Solver {
     }
 
     /// The prediction pass in the variant of the scene's effects (viscosity, screens), with
-    /// the positions packed for the neighbour lists: true when they need new candidates.
+    /// the positions packed for the neighbour lists: true when they need new candidates. Reads
+    /// the screens' reaction and the viscous pair sums of [`Solver::stage_screens_and_viscous`],
+    /// which runs just before it.
     fn predict(&mut self, dt: f64, body: BodyForce) -> bool {
         let (ff, moves) = self.nl.for_prediction(&self.params.kernel);
         let (p, fluid) = (&self.params, &mut self.fluid);
