@@ -44,12 +44,8 @@ pub(crate) struct Screens {
 /// Scratch of one screen's stage (no allocation once sized).
 #[derive(Clone, Debug)]
 struct ScreenWork {
-    /// Per ghost: sum_f V_f u_f W_gf, the un-normalised interpolated velocity (m/s).
-    velocity_sum: Vec<f64>,
-    /// Per ghost: sum_f W_gf (1/m2).
-    weight_sum: Vec<f64>,
-    /// Per ghost: sum_f V_f W_gf, the Shepard normaliser.
-    volume_weight_sum: Vec<f64>,
+    /// Per ghost: its kernel sums over the band.
+    sums: Vec<GhostSums>,
     /// Per ghost: its reaction per unit kernel weight, −F_g / sum_f W_gf (F_g the ghost's
     /// force per unit breadth, N/m).
     reaction_per_weight: Vec<f64>,
@@ -81,9 +77,7 @@ impl Screens {
         let mut work = Vec::with_capacity(ns);
         for _ in 0..ns {
             work.push(ScreenWork {
-                velocity_sum: memory::filled(ghosts, 0.0, what)?,
-                weight_sum: memory::filled(ghosts, 0.0, what)?,
-                volume_weight_sum: memory::filled(ghosts, 0.0, what)?,
+                sums: memory::filled(ghosts, GhostSums::default(), what)?,
                 reaction_per_weight: memory::filled(ghosts, 0.0, what)?,
                 band: memory::with_capacity(band, what)?,
                 ghost_range: memory::with_capacity(band, what)?,
@@ -131,14 +125,20 @@ impl Screens {
         accel_x: &mut [f64],
     ) -> Result<(), OutOfMemory> {
         let m = p.particle_mass;
-        let rho0 = p.rest_density;
-        let vol = m / rho0;
-        let lattice_sum = p.lattice_sum;
-        let (x, z, u) = (&fluid.x, &fluid.z, &fluid.u);
-        let (kernel, shepard, have_previous) = (self.kernel, self.shepard, self.have_previous);
-        let (dzg, ng) = (self.ghost_spacing, self.ghosts);
-        let reach = kernel.support();
-        let (sx, loss, added_mass, area) = (&self.x, &self.loss, &self.added_mass, &self.area);
+        let input = StageInput {
+            x: &fluid.x,
+            z: &fluid.z,
+            u: &fluid.u,
+            kernel: self.kernel,
+            shepard: self.shepard,
+            have_previous: self.have_previous,
+            ghost_spacing: self.ghost_spacing,
+            ghosts: self.ghosts,
+            rest_density: p.rest_density,
+            volume: m / p.rest_density,
+            lattice_sum: p.lattice_sum,
+            dt,
+        };
         // the reactions of the last step sit on its band particles only: clear just those (a
         // full-array clear from this thread would pull the other thread's block into its cache)
         for w in &self.work {
@@ -147,90 +147,21 @@ impl Screens {
             }
         }
         let n_screens = self.work.len();
+        let (sx, loss, added_mass, area) = (&self.x, &self.loss, &self.added_mass, &self.area);
         self.work
             .par_iter_mut()
-            .zip(self.ghost_velocity.par_chunks_mut(ng))
+            .zip(self.ghost_velocity.par_chunks_mut(self.ghosts))
             .zip(self.force.par_iter_mut())
             .enumerate()
             .with_min_len(crate::blocks::min_len(n_screens))
             .try_for_each(|(k, ((sw, u_prev), force))| -> Result<(), OutOfMemory> {
-                let xs = sx[k];
-                let what = "the screens";
-                sw.band.clear();
-                for (i, &x) in x.iter().enumerate() {
-                    if (x - xs).abs() < reach {
-                        memory::grow(&mut sw.band, 1, what)?;
-                        sw.band.push(i as u32);
-                    }
-                }
-                sw.velocity_sum.iter_mut().for_each(|v| *v = 0.0);
-                sw.weight_sum.iter_mut().for_each(|v| *v = 0.0);
-                sw.volume_weight_sum.iter_mut().for_each(|v| *v = 0.0);
-                let ghost_range = |z: f64| {
-                    // ghosts lo..hi (empty for a particle beyond the screen's top or bottom)
-                    let lo = ((((z - reach) / dzg) - 0.5).ceil().max(0.0) as usize).min(ng);
-                    let hi = ((((z + reach) / dzg) - 0.5).floor() as i64).min(ng as i64 - 1);
-                    (lo, (hi + 1).max(lo as i64) as usize)
+                let screen = Screen {
+                    x: sx[k],
+                    loss: loss[k],
+                    added_mass: added_mass[k],
+                    area: area[k],
                 };
-                // one kernel evaluation per (particle, ghost) pair, kept for the distribution below
-                sw.weights.clear();
-                sw.ghost_range.clear();
-                memory::grow(&mut sw.ghost_range, sw.band.len(), what)?;
-                for &i in &sw.band {
-                    let i = i as usize;
-                    let (lo, hi) = ghost_range(z[i]);
-                    sw.ghost_range.push((lo as u32, hi as u32));
-                    let c0 = sw.weights.len();
-                    memory::grow(&mut sw.weights, hi - lo, what)?;
-                    sw.weights.resize(c0 + (hi - lo), 0.0);
-                    let wgt = &mut sw.weights[c0..];
-                    ghost_weights(&kernel, x[i] - xs, z[i], dzg, lo, wgt);
-                    let sums = sw.velocity_sum[lo..hi]
-                        .iter_mut()
-                        .zip(&mut sw.volume_weight_sum[lo..hi])
-                        .zip(&mut sw.weight_sum[lo..hi]);
-                    for (((su, ssvw), ssw), &wgt) in sums.zip(&*wgt) {
-                        *su += vol * u[i] * wgt;
-                        *ssvw += vol * wgt;
-                        *ssw += wgt;
-                    }
-                }
-                // screen velocity U_s (un-normalised by default), drag + added mass per ghost
-                let mut total = 0.0;
-                for (g, up) in u_prev.iter_mut().enumerate() {
-                    let ug = if shepard {
-                        if sw.volume_weight_sum[g] > 0.5 * lattice_sum {
-                            sw.velocity_sum[g] / sw.volume_weight_sum[g]
-                        } else {
-                            0.0
-                        }
-                    } else {
-                        sw.velocity_sum[g]
-                    };
-                    let acc = if have_previous { (ug - *up) / dt } else { 0.0 };
-                    *up = ug;
-                    let f = morison_force(loss[k], added_mass[k], area[k], rho0, ug, acc) * dzg;
-                    total += f;
-                    // the ghost's reaction per unit kernel weight: -F_s / sum_f' W_sf'
-                    sw.reaction_per_weight[g] = if sw.weight_sum[g] > 0.0 {
-                        -f / sw.weight_sum[g]
-                    } else {
-                        0.0
-                    };
-                }
-                *force = total;
-                // reaction -F_s W_sf / sum_f' W_sf' from every ghost onto the fluid
-                let mut c0 = 0;
-                sw.reaction.clear();
-                memory::grow(&mut sw.reaction, sw.ghost_range.len(), what)?;
-                for &(lo, hi) in &sw.ghost_range {
-                    let (lo, hi) = (lo as usize, hi as usize);
-                    let wgt = &sw.weights[c0..c0 + (hi - lo)];
-                    c0 += hi - lo;
-                    let per_weight = &sw.reaction_per_weight[lo..hi];
-                    let fi: f64 = per_weight.iter().zip(wgt).map(|(fr, w)| fr * w).sum();
-                    sw.reaction.push(fi);
-                }
+                *force = sw.stage(&input, &screen, u_prev)?;
                 Ok(())
             })?;
         self.have_previous = true;
@@ -243,6 +174,168 @@ impl Screens {
     }
 }
 
+/// The kernel sums of one ghost over the fluid particles near it.
+#[derive(Clone, Copy, Debug, Default)]
+struct GhostSums {
+    /// sum_f V_f u_f W_gf, the un-normalised interpolated velocity (m/s).
+    velocity: f64,
+    /// sum_f V_f W_gf, the Shepard normaliser.
+    volume_weight: f64,
+    /// sum_f W_gf (1/m2).
+    weight: f64,
+}
+
+/// What every screen's stage of a step reads.
+struct StageInput<'a> {
+    /// Fluid positions and horizontal velocities at the start of the step.
+    x: &'a [f64],
+    z: &'a [f64],
+    u: &'a [f64],
+    kernel: Wendland,
+    shepard: bool,
+    have_previous: bool,
+    ghost_spacing: f64,
+    ghosts: usize,
+    /// rho0 (kg/m3).
+    rest_density: f64,
+    /// Particle volume m / rho0 (m2).
+    volume: f64,
+    /// Kernel sum of the full lattice (1/m2), the Shepard normaliser's threshold.
+    lattice_sum: f64,
+    /// Step size (s).
+    dt: f64,
+}
+
+/// One screen's position (m) and Morison coefficients.
+struct Screen {
+    x: f64,
+    loss: f64,
+    added_mass: f64,
+    area: f64,
+}
+
+impl ScreenWork {
+    /// One screen's stage: its band, ghost velocities (`u_prev`: those of the last step, then
+    /// of this one), the reaction on each band particle; returns the screen's force on the tank
+    /// (N/m). Compiled for AVX when the CPU has it (the same operations, so the same bits: no
+    /// FMA, correctly rounded sqrt, exact floor and ceil).
+    fn stage(
+        &mut self,
+        input: &StageInput,
+        screen: &Screen,
+        u_prev: &mut [f64],
+    ) -> Result<f64, OutOfMemory> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (checked just above).
+            return unsafe { self.stage_avx(input, screen, u_prev) };
+        }
+        self.stage_generic(input, screen, u_prev)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn stage_avx(
+        &mut self,
+        input: &StageInput,
+        screen: &Screen,
+        u_prev: &mut [f64],
+    ) -> Result<f64, OutOfMemory> {
+        self.stage_generic(input, screen, u_prev)
+    }
+
+    #[inline(always)]
+    fn stage_generic(
+        &mut self,
+        input: &StageInput,
+        screen: &Screen,
+        u_prev: &mut [f64],
+    ) -> Result<f64, OutOfMemory> {
+        let &StageInput {
+            x,
+            z,
+            u,
+            kernel,
+            shepard,
+            have_previous,
+            ghost_spacing: dzg,
+            ghosts: ng,
+            rest_density: rho0,
+            volume: vol,
+            lattice_sum,
+            dt,
+        } = input;
+        let reach = kernel.support();
+        let xs = screen.x;
+        let what = "the screens";
+        self.band.clear();
+        for (i, &x) in x.iter().enumerate() {
+            if (x - xs).abs() < reach {
+                memory::grow(&mut self.band, 1, what)?;
+                self.band.push(i as u32);
+            }
+        }
+        self.sums.fill(GhostSums::default());
+        let ghost_range = |z: f64| {
+            // ghosts lo..hi (empty for a particle beyond the screen's top or bottom)
+            let lo = ((((z - reach) / dzg) - 0.5).ceil().max(0.0) as usize).min(ng);
+            let hi = ((((z + reach) / dzg) - 0.5).floor() as i64).min(ng as i64 - 1);
+            (lo, (hi + 1).max(lo as i64) as usize)
+        };
+        // one kernel evaluation per (particle, ghost) pair, kept for the distribution below
+        self.weights.clear();
+        self.ghost_range.clear();
+        memory::grow(&mut self.ghost_range, self.band.len(), what)?;
+        for &i in &self.band {
+            let i = i as usize;
+            let (lo, hi) = ghost_range(z[i]);
+            self.ghost_range.push((lo as u32, hi as u32));
+            let c0 = self.weights.len();
+            memory::grow(&mut self.weights, hi - lo, what)?;
+            self.weights
+                .extend(ghost_weights(&kernel, x[i] - xs, z[i], dzg, lo..hi));
+            for (s, &wgt) in self.sums[lo..hi].iter_mut().zip(&self.weights[c0..]) {
+                s.velocity += vol * u[i] * wgt;
+                s.volume_weight += vol * wgt;
+                s.weight += wgt;
+            }
+        }
+        // screen velocity U_s (un-normalised by default), drag + added mass per ghost
+        let mut total = 0.0;
+        for (g, up) in u_prev.iter_mut().enumerate() {
+            let s = self.sums[g];
+            let ug = if shepard {
+                if s.volume_weight > 0.5 * lattice_sum {
+                    s.velocity / s.volume_weight
+                } else {
+                    0.0
+                }
+            } else {
+                s.velocity
+            };
+            let acc = if have_previous { (ug - *up) / dt } else { 0.0 };
+            *up = ug;
+            let f = morison_force(screen.loss, screen.added_mass, screen.area, rho0, ug, acc) * dzg;
+            total += f;
+            // the ghost's reaction per unit kernel weight: -F_s / sum_f' W_sf'
+            self.reaction_per_weight[g] = if s.weight > 0.0 { -f / s.weight } else { 0.0 };
+        }
+        // reaction -F_s W_sf / sum_f' W_sf' from every ghost onto the fluid
+        let mut c0 = 0;
+        self.reaction.clear();
+        memory::grow(&mut self.reaction, self.ghost_range.len(), what)?;
+        for &(lo, hi) in &self.ghost_range {
+            let (lo, hi) = (lo as usize, hi as usize);
+            let wgt = &self.weights[c0..c0 + (hi - lo)];
+            c0 += hi - lo;
+            let per_weight = &self.reaction_per_weight[lo..hi];
+            let fi: f64 = per_weight.iter().zip(wgt).map(|(fr, w)| fr * w).sum();
+            self.reaction.push(fi);
+        }
+        Ok(total)
+    }
+}
+
 /// Morison force per unit height and breadth of one screen ghost:
 /// `1/2 Cl rho |U_s| U_s + Cm rho A_s a_s` (docs/model.md#d12-damping-screens).
 #[inline]
@@ -251,35 +344,18 @@ fn morison_force(cl: f64, cm: f64, area: f64, rho0: f64, ug: f64, acc: f64) -> f
 }
 
 /// Screen-kernel weights W_sf(h_s) of one fluid particle (dx from the screen, height z) and the
-/// consecutive ghosts lo, lo + 1, … at heights (g + 1/2) dzg, one per element of `out`.
-fn ghost_weights(kernel: &Wendland, dx: f64, z: f64, dzg: f64, lo: usize, out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU supports AVX (checked just above).
-        unsafe { ghost_weights_avx(kernel, dx, z, dzg, lo, out) };
-        return;
-    }
-    ghost_weights_generic(kernel, dx, z, dzg, lo, out);
-}
-
-/// [`ghost_weights_generic`] compiled with AVX (correctly rounded sqrt: the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn ghost_weights_avx(
+/// ghosts g of `ghosts` at heights (g + 1/2) dzg.
+#[inline(always)]
+fn ghost_weights(
     kernel: &Wendland,
     dx: f64,
     z: f64,
     dzg: f64,
-    lo: usize,
-    out: &mut [f64],
-) {
-    ghost_weights_generic(kernel, dx, z, dzg, lo, out);
-}
-
-#[inline(always)]
-fn ghost_weights_generic(kernel: &Wendland, dx: f64, z: f64, dzg: f64, lo: usize, out: &mut [f64]) {
-    for (k, w) in out.iter_mut().enumerate() {
-        let dz = z - ((lo + k) as f64 + 0.5) * dzg;
-        *w = kernel.w_select((dx * dx + dz * dz).sqrt());
-    }
+    ghosts: std::ops::Range<usize>,
+) -> impl Iterator<Item = f64> + '_ {
+    // (a ghost index fits in u32, whose conversion to f64 has a vector instruction)
+    ghosts.map(move |g| {
+        let dz = z - (g as u32 as f64 + 0.5) * dzg;
+        kernel.w_select((dx * dx + dz * dz).sqrt())
+    })
 }
