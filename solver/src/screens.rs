@@ -359,3 +359,77 @@ fn ghost_weights(
         kernel.w_select((dx * dx + dz * dz).sqrt())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stage compiled for AVX and the SSE2 build give the same bits (forces, ghost velocities,
+    /// reactions) on a moving liquid, in both screen-velocity forms.
+    #[test]
+    fn avx_stage_is_the_generic_stage_bit_for_bit() {
+        for shepard in [false, true] {
+            let mut scene = Scene::t3_with_screens();
+            scene.screen_options.shepard = shepard;
+            let lat = Lattice::new(&scene).unwrap();
+            let p = Parameters::new(&scene, &lat);
+            let mut fluid =
+                FluidState::at_rest(&lat, p.rest_density, p.gravity, p.still_depth).unwrap();
+            // a sloshing-like velocity field and a lattice stirred by a fraction of dp
+            for (i, ((x, z), u)) in (fluid.x.iter_mut().zip(fluid.z.iter_mut()))
+                .zip(fluid.u.iter_mut())
+                .enumerate()
+            {
+                let s = (i as f64 * 0.618_034).fract() - 0.5;
+                *x += 0.3 * lat.dx * s;
+                *z += 0.2 * lat.dz * (2.0 * s).sin();
+                *u = 0.05 * (3.0 * *x).cos() + 0.01 * s;
+            }
+            let screens = Screens::of(&scene, &lat, p.smoothing_length)
+                .unwrap()
+                .unwrap();
+            let input = StageInput {
+                x: &fluid.x,
+                z: &fluid.z,
+                u: &fluid.u,
+                kernel: screens.kernel,
+                shepard,
+                have_previous: true,
+                ghost_spacing: screens.ghost_spacing,
+                ghosts: screens.ghosts,
+                rest_density: p.rest_density,
+                volume: p.particle_mass / p.rest_density,
+                lattice_sum: p.lattice_sum,
+                dt: 5e-4,
+            };
+            for (k, work) in screens.work.iter().enumerate() {
+                let screen = Screen {
+                    x: screens.x[k],
+                    loss: screens.loss[k],
+                    added_mass: screens.added_mass[k],
+                    area: screens.area[k],
+                };
+                let run = |avx: bool| {
+                    let mut w = work.clone();
+                    let mut u_prev = vec![0.01; screens.ghosts];
+                    let force = if avx {
+                        w.stage(&input, &screen, &mut u_prev).unwrap()
+                    } else {
+                        w.stage_generic(&input, &screen, &mut u_prev).unwrap()
+                    };
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    (
+                        force.to_bits(),
+                        bits(&u_prev),
+                        bits(&w.reaction),
+                        w.band.len(),
+                    )
+                };
+                let (a, g) = (run(true), run(false));
+                assert!(a.3 > 100, "band of screen {k}: {} particles", a.3);
+                assert!(f64::from_bits(a.0) != 0.0, "screen {k} has no force");
+                assert_eq!(a, g, "screen {k}, shepard {shepard}");
+            }
+        }
+    }
+}
