@@ -18,14 +18,8 @@ pub(crate) struct Screens {
     kernel: Wendland,
     /// Shepard-normalise the interpolated ghost velocity (scene `screen_options.shepard`).
     shepard: bool,
-    /// Screen positions (m).
-    x: Vec<f64>,
-    /// Pressure-loss coefficients Cl.
-    loss: Vec<f64>,
-    /// Added-mass coefficients Cm.
-    added_mass: Vec<f64>,
-    /// Added-mass areas per unit height A_s (m).
-    area: Vec<f64>,
+    /// Each screen's position and Morison coefficients.
+    each: Vec<Screen>,
     /// Ghost spacing (m): the lattice's vertical spacing.
     ghost_spacing: f64,
     /// Ghosts per screen.
@@ -85,18 +79,19 @@ impl Screens {
                 weights: memory::with_capacity(band * per_particle, what)?,
             });
         }
-        let each = |f: fn(&crate::scene::Screen) -> f64| scene.screens.iter().map(f).collect();
         Ok(Some(Screens {
             kernel,
             shepard: scene.screen_options.shepard,
-            x: scene
+            each: scene
                 .screens
                 .iter()
-                .map(|s| s.x * scene.tank.length)
+                .map(|s| Screen {
+                    x: s.x * scene.tank.length,
+                    loss: s.cl,
+                    added_mass: s.cm,
+                    area: s.area,
+                })
                 .collect(),
-            loss: each(|s| s.cl),
-            added_mass: each(|s| s.cm),
-            area: each(|s| s.area),
             ghost_spacing: lat.dz,
             ghosts,
             ghost_velocity: memory::filled(ns * ghosts, 0.0, what)?,
@@ -108,7 +103,7 @@ impl Screens {
 
     /// Number of ghost particles of all screens.
     pub fn n_ghosts(&self) -> usize {
-        self.x.len() * self.ghosts
+        self.each.len() * self.ghosts
     }
 
     /// The screen stage of a step of size dt: ghost velocities, Morison forces
@@ -147,7 +142,7 @@ impl Screens {
             }
         }
         let n_screens = self.work.len();
-        let (sx, loss, added_mass, area) = (&self.x, &self.loss, &self.added_mass, &self.area);
+        let each = &self.each;
         self.work
             .par_iter_mut()
             .zip(self.ghost_velocity.par_chunks_mut(self.ghosts))
@@ -155,13 +150,7 @@ impl Screens {
             .enumerate()
             .with_min_len(crate::blocks::min_len(n_screens))
             .try_for_each(|(k, ((sw, u_prev), force))| -> Result<(), OutOfMemory> {
-                let screen = Screen {
-                    x: sx[k],
-                    loss: loss[k],
-                    added_mass: added_mass[k],
-                    area: area[k],
-                };
-                *force = sw.stage(&input, &screen, u_prev)?;
+                *force = sw.stage(&input, &each[k], u_prev)?;
                 Ok(())
             })?;
         self.have_previous = true;
@@ -206,11 +195,16 @@ struct StageInput<'a> {
     dt: f64,
 }
 
-/// One screen's position (m) and Morison coefficients.
+/// One screen's position and Morison coefficients.
+#[derive(Clone, Debug)]
 struct Screen {
+    /// Position (m).
     x: f64,
+    /// Pressure-loss coefficient Cl.
     loss: f64,
+    /// Added-mass coefficient Cm.
     added_mass: f64,
+    /// Added-mass area per unit height A_s (m).
     area: f64,
 }
 
@@ -403,19 +397,14 @@ mod tests {
                 dt: 5e-4,
             };
             for (k, work) in screens.work.iter().enumerate() {
-                let screen = Screen {
-                    x: screens.x[k],
-                    loss: screens.loss[k],
-                    added_mass: screens.added_mass[k],
-                    area: screens.area[k],
-                };
+                let screen = &screens.each[k];
                 let run = |avx: bool| {
                     let mut w = work.clone();
                     let mut u_prev = vec![0.01; screens.ghosts];
                     let force = if avx {
-                        w.stage(&input, &screen, &mut u_prev).unwrap()
+                        w.stage(&input, screen, &mut u_prev).unwrap()
                     } else {
-                        w.stage_generic(&input, &screen, &mut u_prev).unwrap()
+                        w.stage_generic(&input, screen, &mut u_prev).unwrap()
                     };
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     (
