@@ -194,12 +194,27 @@ pub(super) fn mean_zeta_predicted(tank: &RectTank, a0: f64, n: usize, screens: b
     (a0 / a).ln() / (2.0 * PI * n as f64)
 }
 
+/// The roundings a decay is run in: g moved by k ulps changes nothing physical but every
+/// rounding from the first step on (as the rest tests of `solver/tests/validation.rs`). The
+/// decay of these sub-dp waves depends on the rounding by about ±0.15 in its ratio to the model,
+/// so one rounding is not a measurement of the scheme.
+const DRAWS: [i64; 5] = [0, 1, -1, 2, -2];
+
+/// `scene` with g moved by `k` ulps.
+fn nudged(scene: &Scene, k: i64) -> Scene {
+    let mut s = scene.clone();
+    s.liquid.g = f64::from_bits(s.liquid.g.to_bits().wrapping_add_signed(k));
+    s
+}
+
 /// Mode-1 damping from a free decay with screens vs the ζ_eq the mechanical model predicts for the
 /// same amplitudes (a consistency check of the mechanical model, docs/model.md): the mean
-/// damping ratio `ln(a_0/a_N)/(2πN)` over the decay and the mechanical model's from the same `a_0`, within a factor
-/// 1.5. Both screen-velocity forms (Shepard-normalised or not) and the clean tank (SPH damping
-/// without screens) are measured and printed (docs/screens.md); the default (not normalised) is
-/// asserted.
+/// damping ratio `ln(a_0/a_N)/(2πN)` over the decay against the mechanical model's from the same
+/// `a_0`, each in five roundings ([`DRAWS`]); the default (not normalised) screen velocity's
+/// mean ratio over the roundings within a factor 1.5 and closer to 1 than the Shepard-normalised
+/// form's (the reason it is the default). The clean tank (SPH damping without screens) is
+/// measured and printed (docs/screens.md). Measured: plain 1.31 (1.25–1.40), Shepard 1.46
+/// (1.38–1.56).
 #[test]
 fn v5_free_decay_damping_matches_zeta_eq() {
     let tank = tank_model(&t3_draft(false));
@@ -210,24 +225,56 @@ fn v5_free_decay_damping_matches_zeta_eq() {
         ("shepard", t3_draft(true)),
         ("no screens", clean),
     ];
-    let out: Vec<(Vec<f64>, f64)> = cases.par_iter().map(|(_, s)| free_decay(s)).collect();
+    let runs: Vec<(usize, i64)> = (0..cases.len())
+        .flat_map(|c| DRAWS.map(|k| (c, k)))
+        .collect();
+    let out: Vec<(Vec<f64>, f64)> = runs
+        .par_iter()
+        .map(|&(c, k)| free_decay(&nudged(&cases[c].1, k)))
+        .collect();
     let t_lin = 2.0 * PI / tank.omega(1);
-    let mut ratio = f64::NAN;
-    for ((name, sc), (a, p)) in cases.iter().zip(&out) {
-        let z = mean_zeta(a);
-        let zp = mean_zeta_predicted(&tank, a[0], a.len() - 1, !sc.screens.is_empty());
+    let (mut plain, mut means) = (Vec::new(), Vec::new());
+    for (c, (name, sc)) in cases.iter().enumerate() {
+        let (mut ratios, mut zetas, mut periods) = (Vec::new(), Vec::new(), Vec::new());
+        for ((_, k), (a, p)) in runs.iter().zip(&out).filter(|((rc, _), _)| *rc == c) {
+            let z = mean_zeta(a);
+            let zp = mean_zeta_predicted(&tank, a[0], a.len() - 1, !sc.screens.is_empty());
+            println!(
+                "decay {name}, g {k:+} ulp: per-cycle amplitude [mm] {:.2?}, mean zeta {z:.4} vs mechanical model {zp:.4} (ratio {:.3})",
+                a.iter().map(|v| 1e3 * v).collect::<Vec<_>>(),
+                z / zp
+            );
+            ratios.push(z / zp);
+            zetas.push(z);
+            periods.push(100.0 * (p / t_lin - 1.0));
+        }
+        let range = |v: &[f64]| {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+            (v.iter().sum::<f64>() / v.len() as f64, lo, hi)
+        };
+        let (r, z, p) = (range(&ratios), range(&zetas), range(&periods));
         println!(
-            "decay {name}: per-cycle amplitude [mm] {:.2?}",
-            a.iter().map(|v| 1e3 * v).collect::<Vec<_>>()
+            "decay {name} over {} roundings: ratio mean {:.3} ({:.3}-{:.3}), mean zeta {:.4} ({:.4}-{:.4}), period vs eq. 2.24 {:+.2} % ({:+.2} to {:+.2} %)",
+            ratios.len(), r.0, r.1, r.2, z.0, z.1, z.2, p.0, p.1, p.2
         );
-        println!("decay {name}: mean zeta {z:.4} vs mechanical model {zp:.4} (ratio {:.3}); period {p:.4} s vs eq. 2.24 {t_lin:.4} s ({:+.2} %)", z / zp, 100.0 * (p / t_lin - 1.0));
+        means.push(r.0);
         if *name == "plain" {
-            ratio = z / zp;
+            plain = ratios;
         }
     }
+    let mean = means[0];
     assert!(
-        ratio > 1.0 / 1.5 && ratio < 1.5,
-        "free-decay damping / mechanical model = {ratio:.3}"
+        mean > 1.0 / 1.5 && mean < 1.5,
+        "free-decay damping / mechanical model, mean over the roundings = {mean:.3} ({plain:.3?})"
+    );
+    // the reason for the default: the plain form is the closer to the model
+    assert!(
+        means[0].ln().abs() < means[1].ln().abs(),
+        "plain {:.3} against Shepard {:.3}: the default screen velocity is not the closer",
+        means[0],
+        means[1]
     );
 }
 
