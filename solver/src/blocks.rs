@@ -22,7 +22,8 @@
 //! [`StepThreads`] chooses the width per solver ([`ThreadPolicy::Auto`], the default): it times
 //! short alternating runs of steps at the pool's width and at width 1 and keeps one thread
 //! when the pool's threads do not pay, trying again from time to time (the load of a shared
-//! machine changes). `TLD_STEP_THREADS=all` (or [`ThreadPolicy::All`]) keeps every thread of the
+//! machine changes); a choice of the pool's threads is checked while it runs, on the mean step
+//! of every 256 steps against the trial's one-thread mean ([`Sustained`]). `TLD_STEP_THREADS=all` (or [`ThreadPolicy::All`]) keeps every thread of the
 //! pool, as without the choice; `RAYON_NUM_THREADS=1` makes the pool itself one thread.
 
 use std::cell::Cell;
@@ -172,6 +173,30 @@ const PAYS: f64 = 0.95;
 /// up to [`MAX_INTERVAL`].
 const FIRST_INTERVAL: u64 = 2_000;
 const MAX_INTERVAL: u64 = 64_000;
+/// Steps per block of the sustained check of a choice of the pool's threads ([`Sustained`]).
+const CHECK_RUN: u32 = 256;
+/// The pool's threads are dropped when a check block's mean step takes more than this fraction
+/// of the trial's one-thread mean (above [`PAYS`], so that a choice near the edge does not flap).
+const HOLDS: f64 = 1.0;
+
+/// The running check of a choice of the pool's threads: the mean step over blocks of
+/// [`CHECK_RUN`] steps against the one-thread mean step of the trial that chose them.
+///
+/// The trial compares medians of short runs, which a descheduled thread's stalls do not move;
+/// on a machine whose other core is busy those stalls are what the pool's threads cost (measured
+/// with a spinning process on one core of the 2-core VM: the trial's median ratio 0.8 in some
+/// runs, while runs of 257–514 steps at two threads had a mean step 1.03–1.86 times that of one
+/// thread, docs/performance.md#threads-the-automatic-choice).
+#[derive(Clone, Debug)]
+struct Sustained {
+    /// Mean step of the trial's one-thread runs (s).
+    narrow: f64,
+    /// The block so far: its summed step times and steps.
+    sum: f64,
+    steps: u32,
+    /// No block has been measured since the trial (the choice is not final yet).
+    first: bool,
+}
 
 /// Where a solver's thread choice stands.
 #[derive(Clone, Debug)]
@@ -186,8 +211,13 @@ enum Phase {
         wide: [f64; TRIAL_PAIRS],
         narrow: [f64; TRIAL_PAIRS],
     },
-    /// Stepping at `width` for `left` more steps before the next trial.
-    Chosen { width: usize, left: u64 },
+    /// Stepping at `width` for `left` more steps before the next trial, the pool's threads
+    /// under their sustained check.
+    Chosen {
+        width: usize,
+        left: u64,
+        check: Option<Sustained>,
+    },
 }
 
 impl Phase {
@@ -296,8 +326,38 @@ impl StepThreads {
     /// Book one step of `elapsed` seconds (at the pool's width if `wide`).
     fn account(&mut self, wide: bool, pool: usize, elapsed: f64) {
         match &mut self.phase {
-            Phase::Chosen { left, .. } => {
+            Phase::Chosen { left, check, .. } => {
                 *left = left.saturating_sub(1);
+                if let (Some(c), true) = (check.as_mut(), wide) {
+                    c.sum += elapsed;
+                    c.steps += 1;
+                    if c.steps == CHECK_RUN {
+                        let mean = c.sum / f64::from(CHECK_RUN);
+                        let (narrow, first) = (c.narrow, c.first);
+                        (c.sum, c.steps, c.first) = (0.0, 0, false);
+                        if mean > HOLDS * narrow {
+                            let reason = format!(
+                                "{pool} threads took {:.0} us per step over {CHECK_RUN} steps \
+                                 against {:.0} us on 1 in the trial",
+                                1e6 * mean,
+                                1e6 * narrow
+                            );
+                            self.choose(1, pool, &reason);
+                            return;
+                        }
+                        if first {
+                            let reason = format!(
+                                "{pool} threads took {:.2} times the wall time of 1 per step \
+                                 ({:.0} us over {CHECK_RUN} steps against {:.0} us)",
+                                mean / narrow,
+                                1e6 * mean,
+                                1e6 * narrow
+                            );
+                            self.choose(pool, pool, &reason);
+                            return;
+                        }
+                    }
+                }
                 if *left == 0 {
                     self.phase = Phase::trial();
                 }
@@ -334,32 +394,58 @@ impl StepThreads {
                 let mut ratios: Vec<f64> = tw.iter().zip(tn.iter()).map(|(w, n)| w / n).collect();
                 ratios.sort_by(f64::total_cmp);
                 let ratio = 0.5 * (ratios[TRIAL_PAIRS / 2 - 1] + ratios[TRIAL_PAIRS / 2]);
-                let width = if ratio <= PAYS { pool } else { 1 };
-                if width == self.chosen {
-                    self.interval = (2 * self.interval).min(MAX_INTERVAL);
+                let steps = (TRIAL_PAIRS as u32 * TRIAL_RUN) as f64;
+                let (w, n): (f64, f64) = (tw.iter().sum(), tn.iter().sum());
+                if ratio <= PAYS {
+                    // provisional until the first sustained block confirms it
+                    self.phase = Phase::Chosen {
+                        width: pool,
+                        left: u64::MAX,
+                        check: Some(Sustained {
+                            narrow: n / steps,
+                            sum: 0.0,
+                            steps: 0,
+                            first: true,
+                        }),
+                    };
                 } else {
-                    self.interval = FIRST_INTERVAL;
-                    let (w, n): (f64, f64) = (tw.iter().sum(), tn.iter().sum());
-                    let steps = (TRIAL_PAIRS as u32 * TRIAL_RUN) as f64;
-                    self.note = Some(format!(
-                        "threads: {pool} threads took {ratio:.2} times the wall time of 1 per step \
-                         (median of {TRIAL_PAIRS} alternating pairs of {TRIAL_RUN} steps; {:.0} vs \
-                         {:.0} us per step): stepping with {width} thread{} (measured again in {} \
-                         steps; TLD_STEP_THREADS=all keeps every thread, RAYON_NUM_THREADS=1 makes \
-                         one)",
+                    let reason = format!(
+                        "{pool} threads took {ratio:.2} times the wall time of 1 per step (median \
+                         of {TRIAL_PAIRS} alternating pairs of {TRIAL_RUN} steps; {:.0} vs {:.0} us \
+                         per step)",
                         1e6 * w / steps,
                         1e6 * n / steps,
-                        if width == 1 { "" } else { "s" },
-                        self.interval
-                    ));
-                    self.chosen = width;
+                    );
+                    self.choose(1, pool, &reason);
                 }
-                self.phase = Phase::Chosen {
-                    width,
-                    left: self.interval,
-                };
             }
         }
+    }
+
+    /// Make `width` the choice for the next interval (doubled when the choice stays the same),
+    /// noting `reason` for the host's log when the choice changes.
+    fn choose(&mut self, width: usize, pool: usize, reason: &str) {
+        if width == self.chosen {
+            self.interval = (2 * self.interval).min(MAX_INTERVAL);
+        } else {
+            self.interval = FIRST_INTERVAL;
+            self.note = Some(format!(
+                "threads: {reason}: stepping with {width} thread{} (measured again in {} steps; \
+                 TLD_STEP_THREADS=all keeps every thread, RAYON_NUM_THREADS=1 makes one)",
+                if width == 1 { "" } else { "s" },
+                self.interval
+            ));
+            self.chosen = width;
+        }
+        let check = match &self.phase {
+            Phase::Chosen { check: Some(c), .. } if width == pool => Some(c.clone()),
+            _ => None,
+        };
+        self.phase = Phase::Chosen {
+            width,
+            left: self.interval,
+            check,
+        };
     }
 }
 
@@ -369,10 +455,18 @@ mod tests {
 
     /// Feed a trial with steps of `wide` s at the pool's width and `narrow` s at width 1, in
     /// the order the trial asks for them, until it decides (after the steps of the current
-    /// choice, if one is in force).
-    fn decide(t: &mut StepThreads, pool: usize, wide: f64, narrow: f64) -> usize {
+    /// choice, if one is in force), then its sustained check with steps of `sustained` s at
+    /// the pool's width.
+    fn decide_sustained(
+        t: &mut StepThreads,
+        pool: usize,
+        wide: f64,
+        narrow: f64,
+        sustained: f64,
+    ) -> usize {
         while let Phase::Chosen { width, .. } = t.phase {
-            t.account(width == pool, pool, 1e-3);
+            let is_wide = width == pool;
+            t.account(is_wide, pool, if is_wide { wide } else { narrow });
         }
         for _ in 0..2 * TRIAL_PAIRS * (TRIAL_RUN as usize + 1) {
             let Phase::Trial { run, .. } = t.phase else {
@@ -381,10 +475,29 @@ mod tests {
             let is_wide = (run % 2 == 0) != ((run / 2) % 2 == 1);
             t.account(is_wide, pool, if is_wide { wide } else { narrow });
         }
-        match t.phase {
-            Phase::Chosen { width, .. } => width,
+        for _ in 0..CHECK_RUN {
+            match &t.phase {
+                Phase::Chosen {
+                    width,
+                    check: Some(c),
+                    ..
+                } if *width == pool && c.first => t.account(true, pool, sustained),
+                _ => break,
+            }
+        }
+        match &t.phase {
+            Phase::Chosen { width, check, .. } => {
+                assert!(check.as_ref().is_none_or(|c| !c.first), "not final");
+                *width
+            }
             Phase::Trial { .. } => panic!("no decision after a whole trial"),
         }
+    }
+
+    /// [`decide_sustained`] with the pool's threads as fast in sustained stepping as in the
+    /// trial.
+    fn decide(t: &mut StepThreads, pool: usize, wide: f64, narrow: f64) -> usize {
+        decide_sustained(t, pool, wide, narrow, wide)
     }
 
     #[test]
@@ -400,7 +513,7 @@ mod tests {
         };
         assert_eq!(left, FIRST_INTERVAL);
         for _ in 0..left {
-            t.account(true, 2, 1e-3);
+            t.account(true, 2, 0.6e-3);
         }
         assert!(
             matches!(t.phase, Phase::Trial { .. }),
@@ -414,6 +527,43 @@ mod tests {
         let note = t.take_note().expect("a new choice is logged");
         assert!(note.contains("stepping with 1 thread "), "{note}");
         assert_eq!(t.interval, FIRST_INTERVAL);
+    }
+
+    #[test]
+    fn stalls_the_trial_does_not_see_drop_the_pools_threads() {
+        // the trial's medians favour two threads; their sustained mean step is 1.3 times one
+        // thread's: one thread is chosen and logged, and the interval grows while it stays so
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        assert_eq!(decide_sustained(&mut t, 2, 0.6e-3, 1.0e-3, 1.3e-3), 1);
+        let note = t.take_note().expect("the choice is logged");
+        assert!(note.contains("over 256 steps"), "{note}");
+        assert!(note.contains("stepping with 1 thread "), "{note}");
+        assert_eq!(t.interval, FIRST_INTERVAL);
+        assert_eq!(decide_sustained(&mut t, 2, 0.6e-3, 1.0e-3, 1.3e-3), 1);
+        assert_eq!(t.take_note(), None);
+        assert_eq!(t.interval, 2 * FIRST_INTERVAL);
+    }
+
+    #[test]
+    fn a_crowded_block_later_drops_the_pools_threads() {
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
+        t.take_note();
+        // another process takes the second core in the middle of the interval
+        for _ in 0..100 {
+            t.account(true, 2, 0.6e-3);
+        }
+        for _ in 0..2 * CHECK_RUN {
+            if let Phase::Chosen { width: 1, .. } = t.phase {
+                break;
+            }
+            t.account(true, 2, 1.5e-3);
+        }
+        let Phase::Chosen { width, left, .. } = t.phase else {
+            panic!("a trial instead of a choice")
+        };
+        assert_eq!((width, left), (1, FIRST_INTERVAL));
+        assert!(t.take_note().unwrap().contains("stepping with 1 thread "));
     }
 
     #[test]

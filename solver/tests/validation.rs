@@ -467,12 +467,13 @@ fn v3_small_waves_converged() {
 }
 
 /// The accuracy target of the converged scheme: small waves within 0.5 % of eq. 2.24 at
-/// dp = 7 mm. Met on T3 (+0.20 %), not on h/L = 0.25: −0.79 % from the default start (6 s
-/// settle), −0.50 % from a 3 s settle; −1.04 % at dt = 1 and 0.5 ms. At dt = 2 ms the error
-/// falls monotonically with dp, −1.23, −0.79, 0.00 % at dp = 10, 7, 5 mm: the target is met at
-/// dp = 5 mm (docs/investigations/v3-free-sloshing-frequency.md#the-time-step-not-dp-the-density-term).
+/// dp = 7 mm, the mean period error over five roundings ([`DRAWS`]) of each tank. Measured:
+/// T3 mean +0.24 % (+0.20 … +0.30 %), met; h/L = 0.25 mean −0.76 % (−0.84 … −0.65 %), not met
+/// (−0.50 % from a 3 s settle; −1.04 % at dt = 1 and 0.5 ms). At dt = 2 ms the error falls
+/// monotonically with dp, −1.23, −0.79, 0.00 % at dp = 10, 7, 5 mm (one rounding): the target is
+/// met at dp = 5 mm (docs/investigations/v3-free-sloshing-frequency.md#the-time-step-not-dp-the-density-term).
 #[test]
-#[ignore = "not met on h/L = 0.25 at dp = 7 mm: -0.79 % (T3 +0.20 %); met at dp = 5 mm (0.00 %)"]
+#[ignore = "not met on h/L = 0.25 at dp = 7 mm: mean -0.76 % over five roundings (T3 +0.24 %); met at dp = 5 mm (0.00 %)"]
 fn v3_small_waves_converged_target() {
     let mut worst: f64 = 0.0;
     for (l, h) in [(0.966, 0.119), (0.4, 0.1)] {
