@@ -36,9 +36,9 @@ pub struct TldModel {
     scene_hash: u64,
     /// Output groups (forces, probes, containment) not yet evaluated since the last state change.
     outputs_dirty: [bool; 3],
-    /// The host read the wave heights since the last doStep: the next doStep evaluates them inside
-    /// the thread pool, the probes in parallel (D14), instead of on the host's thread at the read
-    /// (a host that never reads them pays nothing).
+    /// The host read the wave heights since the last doStep: the next doStep evaluates them at
+    /// its end (D14), so that the read finds them ready (a host that never reads them pays
+    /// nothing).
     probes_read: bool,
 }
 
@@ -197,10 +197,10 @@ impl Model for TldModel {
         let probes = self.probes_read;
         let stepped: Result<(u64, Option<Vec<f64>>), StepError> = crate::pool::run(|| {
             let completed = solver.advance(h, BaseAccel { ax, az })?;
-            // the same values the host would get at its read, computed here in parallel
+            // the same values the host would get at its read
             Ok((
                 completed,
-                (probes && completed > 0).then(|| solver.probe_elevations_par()),
+                (probes && completed > 0).then(|| solver.probe_elevations()),
             ))
         });
         match stepped {

@@ -86,42 +86,6 @@ pub(crate) fn min_len(n: usize) -> usize {
     (n / blocks).max(1)
 }
 
-/// Copy nine per-particle arrays of one length into `dst` (resized to it), all in one parallel
-/// loop by thread blocks: each thread copies the particles it works on (no allocation once the
-/// destinations hold the length).
-pub(crate) fn copy_nine(dst: [&mut Vec<f64>; 9], src: [&[f64]; 9]) {
-    use rayon::prelude::*;
-    let len = min_len(src[0].len());
-    let [d0, d1, d2, d3, d4, d5, d6, d7, d8] = dst;
-    for (d, s) in [
-        &mut *d0, &mut *d1, &mut *d2, &mut *d3, &mut *d4, &mut *d5, &mut *d6, &mut *d7, &mut *d8,
-    ]
-    .into_iter()
-    .zip(src)
-    {
-        d.resize(s.len(), 0.0);
-    }
-    (
-        d0.par_chunks_mut(len),
-        d1.par_chunks_mut(len),
-        d2.par_chunks_mut(len),
-        d3.par_chunks_mut(len),
-        d4.par_chunks_mut(len),
-        d5.par_chunks_mut(len),
-        d6.par_chunks_mut(len),
-        d7.par_chunks_mut(len),
-        d8.par_chunks_mut(len),
-    )
-        .into_par_iter()
-        .enumerate()
-        .for_each(|(b, (c0, c1, c2, c3, c4, c5, c6, c7, c8))| {
-            let i0 = b * len;
-            for (c, s) in [c0, c1, c2, c3, c4, c5, c6, c7, c8].into_iter().zip(src) {
-                c.copy_from_slice(&s[i0..i0 + c.len()]);
-            }
-        });
-}
-
 /// Minimum items per task of a loop whose tasks are `grain` items at any width above 1 (loops
 /// with uneven items, split finely for balance); at width 1 the loop does not split.
 pub(crate) fn grain(n: usize, grain: usize) -> usize {

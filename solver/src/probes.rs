@@ -28,17 +28,47 @@ pub(crate) fn surface_height(
     m: f64,
     rho0: f64,
 ) -> Option<f64> {
+    surface_heights(x, z, &[xp], kernel, m, rho0)[0]
+}
+
+/// [`surface_height`] at each of `probes` (m), the columns of all of them gathered in one pass
+/// over the particles (the same values as one probe at a time).
+pub(crate) fn surface_heights(
+    x: &[f64],
+    z: &[f64],
+    probes: &[f64],
+    kernel: &Wendland,
+    m: f64,
+    rho0: f64,
+) -> Vec<Option<f64>> {
     let reach = kernel.support();
-    // the particles of the probe's column, highest first
-    let mut column: Vec<(f64, f64)> = x
-        .iter()
-        .zip(z)
-        .filter(|(&x, _)| (x - xp).abs() < reach)
-        .map(|(&x, &z)| (x - xp, z))
-        .collect();
+    // the particles of each probe's column, in particle order
+    let mut columns: Vec<Vec<(f64, f64)>> = vec![Vec::new(); probes.len()];
+    for (&xi, &zi) in x.iter().zip(z) {
+        for (column, &xp) in columns.iter_mut().zip(probes) {
+            if (xi - xp).abs() < reach {
+                column.push((xi - xp, zi));
+            }
+        }
+    }
+    columns
+        .into_iter()
+        .map(|c| column_surface(c, kernel, m, rho0))
+        .collect()
+}
+
+/// The surface height of one probe's column: its particles as (x − xp, z), in particle order.
+fn column_surface(
+    mut column: Vec<(f64, f64)>,
+    kernel: &Wendland,
+    m: f64,
+    rho0: f64,
+) -> Option<f64> {
+    let reach = kernel.support();
     if column.is_empty() {
         return None;
     }
+    // highest first (stable: equal heights keep the particle order)
     column.sort_by(|a, b| b.1.total_cmp(&a.1));
     let ztop = column[0].1;
     // [first, last) = the column's particles with |z - zq| < reach, zq decreasing
@@ -102,9 +132,9 @@ impl StillLevel {
             z: z.to_vec(),
             at_probes: Vec::new(),
         };
-        s.at_probes = probes
-            .iter()
-            .map(|&xp| s.height_at(xp, kernel, m, rho0))
+        s.at_probes = surface_heights(x, z, probes, kernel, m, rho0)
+            .into_iter()
+            .map(|h| h.unwrap_or(0.0))
             .collect();
         s
     }
@@ -118,5 +148,42 @@ impl StillLevel {
     /// Still surface height at scene probe k (m above the floor).
     pub fn at_probe(&self, k: usize) -> f64 {
         self.at_probes[k]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The probes gathered in one pass give the same bits as one probe at a time, also at a
+    /// dry column and with equal heights in a row.
+    #[test]
+    fn probes_in_one_pass_equal_one_at_a_time() {
+        let (dp, h) = (0.01, 0.013);
+        let kernel = Wendland::new(h);
+        let (mut x, mut z) = (Vec::new(), Vec::new());
+        for i in 0..40 {
+            for j in 0..(12 + i % 3) {
+                x.push((i as f64 + 0.5) * dp);
+                z.push((j as f64 + 0.5) * dp + 1e-4 * ((i * 7 + j) % 5) as f64);
+            }
+        }
+        let (m, rho0) = (1000.0 * dp * dp, 1000.0);
+        let probes = [0.0, 0.123, 0.2, 0.39, 0.9];
+        let all = surface_heights(&x, &z, &probes, &kernel, m, rho0);
+        for (k, &xp) in probes.iter().enumerate() {
+            let one = surface_height(&x, &z, xp, &kernel, m, rho0);
+            assert_eq!(
+                all[k].map(f64::to_bits),
+                one.map(f64::to_bits),
+                "probe {xp}"
+            );
+        }
+        assert!(all[4].is_none(), "x = 0.9 m is dry");
+        assert!(
+            all[1].is_some_and(|s| (s - 0.125).abs() < 0.01),
+            "{:?}",
+            all[1]
+        );
     }
 }

@@ -19,7 +19,6 @@ use crate::start::{self, Settled, SETTLE_DAMPING};
 use crate::state::SolverState;
 use crate::step::{self, finish::Stretch, BodyForce};
 use crate::tank::{BaseAccel, Force, TankForces};
-use rayon::prelude::*;
 use std::fmt;
 use std::sync::Arc;
 
@@ -445,19 +444,13 @@ impl Solver {
     /// measured from the still level of the scene at rest (as a gauge is zeroed at still
     /// water): 0 at rest.
     pub fn probe_elevations(&self) -> Vec<f64> {
-        (0..self.probes.len()).map(|k| self.probe_eta(k)).collect()
-    }
-
-    /// [`Solver::probe_elevations`] with the probes in parallel (the same values), for callers
-    /// already inside the thread pool, such as the FMU's doStep.
-    pub fn probe_elevations_par(&self) -> Vec<f64> {
-        blocks::with_width(self.threads.last_width(), || {
-            (0..self.probes.len())
-                .into_par_iter()
-                .with_min_len(blocks::min_len(self.probes.len()))
-                .map(|k| self.probe_eta(k))
-                .collect()
-        })
+        let (p, f) = (&self.params, &self.fluid);
+        let (m, rho0) = (p.particle_mass, p.rest_density);
+        crate::probes::surface_heights(&f.x, &f.z, &self.probes, &p.kernel, m, rho0)
+            .into_iter()
+            .enumerate()
+            .map(|(k, h)| h.unwrap_or(0.0) - self.still.at_probe(k))
+            .collect()
     }
 
     /// Raw free-surface elevation at each probe: the surface height minus the nominal depth h,
@@ -468,11 +461,6 @@ impl Solver {
             .iter()
             .map(|&xp| self.raw_elevation_at(xp))
             .collect()
-    }
-
-    /// Elevation at probe k above its still level (m).
-    fn probe_eta(&self, k: usize) -> f64 {
-        self.surface_height(self.probes[k]) - self.still.at_probe(k)
     }
 
     /// Free-surface height above the floor at x = xp (m; 0 for a dry column).

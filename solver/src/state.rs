@@ -115,8 +115,15 @@ impl SolverState {
 
     /// Copy a solver's particles into the state, reusing its buffers (no allocation once they
     /// hold the length): the fluid and the positions at which its candidate lists were built.
+    ///
+    /// On the calling thread: a parallel copy cost the doStep of two threads twice as much as
+    /// this one (docs/performance.md#t3-at-defaults).
     pub(crate) fn capture_particles(&mut self, fluid: &FluidState, (xc, zc): (&[f64], &[f64])) {
-        crate::blocks::copy_nine(self.particle_arrays_mut(), particle_arrays(fluid, xc, zc));
+        let src = particle_arrays(fluid, xc, zc);
+        for (d, s) in self.particle_arrays_mut().into_iter().zip(src) {
+            d.clear();
+            d.extend_from_slice(s);
+        }
     }
 
     /// The per-particle arrays in the serialised order, to fill.
