@@ -275,21 +275,9 @@ struct FreeDecay {
     amplitude: f64,
 }
 
-fn free_decay(
-    l: f64,
-    h: f64,
-    dp: f64,
-    accel_g: f64,
-    cycles: f64,
-    preset: Option<&str>,
-    dt: Option<f64>,
-) -> FreeDecay {
-    free_decay_drawn(l, h, dp, accel_g, cycles, preset, dt, 0)
-}
-
-/// [`free_decay`] with g moved by `k` ulps ([`DRAWS`]).
+/// The free decay of one tank, with g moved by `k` ulps ([`DRAWS`]; 0: the scene's g).
 #[allow(clippy::too_many_arguments)]
-fn free_decay_drawn(
+fn free_decay(
     l: f64,
     h: f64,
     dp: f64,
@@ -387,7 +375,7 @@ fn v3_cases(
 ) -> Vec<f64> {
     let mut errs = Vec::new();
     for &(l, h, dp, accel_g) in cases {
-        let f = free_decay(l, h, dp, accel_g, 6.0, preset, None);
+        let f = free_decay(l, h, dp, accel_g, 6.0, preset, None, 0);
         let err_lin = (f.period - f.linear) / f.linear;
         let err_fa = (f.period - f.nonlinear) / f.nonlinear;
         println!(
@@ -480,7 +468,7 @@ fn v3_small_waves_converged_target() {
         let errs: Vec<f64> = DRAWS
             .iter()
             .map(|&k| {
-                let f = free_decay_drawn(l, h, 0.007, 0.004, 6.0, Some("accurate"), None, k);
+                let f = free_decay(l, h, 0.007, 0.004, 6.0, Some("accurate"), None, k);
                 let err = (f.period - f.linear) / f.linear;
                 println!(
                     "V3 accurate h/L = {:.3}, g {k:+} ulp, wave {:.1} mm: period error {:+.2} % against eq. 2.24",
@@ -515,7 +503,7 @@ fn v3_small_waves_converged_in_dt() {
     let errs: Vec<f64> = [2.0e-3, 1.0e-3, 0.5e-3]
         .iter()
         .map(|&dt| {
-            let f = free_decay(0.4, 0.1, 0.007, 0.004, 6.0, Some("accurate"), Some(dt));
+            let f = free_decay(0.4, 0.1, 0.007, 0.004, 6.0, Some("accurate"), Some(dt), 0);
             let err = (f.period - f.linear) / f.linear;
             println!(
                 "V3 accurate numerics, h/L = 0.25, dt = {dt} s, wave {:.1} mm: period error {:+.2} % against eq. 2.24",
