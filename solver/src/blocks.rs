@@ -23,8 +23,9 @@
 //! short alternating runs of steps at the pool's width and at width 1 and keeps one thread
 //! when the pool's threads do not pay, trying again from time to time (the load of a shared
 //! machine changes); a choice of the pool's threads is checked while it runs, on the mean step
-//! of every 256 steps against the trial's one-thread mean ([`Sustained`]). `TLD_STEP_THREADS=all` (or [`ThreadPolicy::All`]) keeps every thread of the
-//! pool, as without the choice; `RAYON_NUM_THREADS=1` makes the pool itself one thread.
+//! of every 256 steps against the trial's one-thread mean ([`Sustained`]).
+//! `TLD_STEP_THREADS=all` (or [`ThreadPolicy::All`]) keeps every thread of the pool, as without
+//! the choice; `RAYON_NUM_THREADS=1` makes the pool itself one thread.
 
 use std::cell::Cell;
 use std::time::Instant;
