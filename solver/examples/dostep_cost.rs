@@ -1,0 +1,79 @@
+//! What a co-simulation step costs beyond the SPH step, measured in one process: T3 at defaults
+//! under resonant sine base motion, the forms alternating in blocks of 50 steps on one solver
+//! (so a drifting machine speed falls on all of them alike), the median step time of each.
+//!
+//! ```text
+//! cargo run --release -p tld-solver --example dostep_cost -- [BLOCKS]
+//! RAYON_NUM_THREADS=2 TLD_STEP_THREADS=all cargo run --release -p tld-solver --example dostep_cost
+//! ```
+//!
+//! The forms: `Solver::step` (the bare SPH step); `Solver::advance` by one dt (the FMU's doStep:
+//! the snapshot that lets the call be redone with a halved step, then the step); the same
+//! followed by `Solver::probe_elevations` (a doStep after which the host reads the wave
+//! heights). Printed: each median in µs and its ratio to the bare step. Default 40 blocks of
+//! each form.
+
+use std::time::Instant;
+use tld_solver::{BaseAccel, Scene, Solver};
+
+/// Steps per block of one form.
+const BLOCK: usize = 50;
+
+fn main() {
+    let blocks: usize = std::env::args()
+        .nth(1)
+        .map_or(40, |a| a.parse().expect("BLOCKS: a whole number"));
+    let scene = Scene::t3_with_screens();
+    let mut s = Solver::new(&scene).expect("the T3 scene");
+    let dt = s.dt();
+    let (l, h, g) = (scene.tank.length, scene.tank.depth, scene.liquid.g);
+    let k = std::f64::consts::PI / l;
+    let w = (g * k * (k * h).tanh()).sqrt();
+    let amplitude = 0.005 * l * w * w;
+    let accel = |t: f64| BaseAccel {
+        ax: amplitude * (w * t).sin(),
+        az: 0.0,
+    };
+    for _ in 0..200 {
+        let t = s.time();
+        s.advance(dt, accel(t)).expect("warm-up step");
+    }
+    let names = ["step", "advance (snapshot + step)", "advance + probes"];
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut heights = 0.0;
+    for b in 0..blocks * names.len() {
+        let form = b % names.len();
+        for _ in 0..BLOCK {
+            let t = s.time();
+            let t0 = Instant::now();
+            match form {
+                0 => s.step(dt, accel(t)).expect("step"),
+                1 => {
+                    s.advance(dt, accel(t)).expect("advance");
+                }
+                _ => {
+                    s.advance(dt, accel(t)).expect("advance");
+                    heights += s.probe_elevations().iter().sum::<f64>();
+                }
+            }
+            times[form].push(t0.elapsed().as_secs_f64() * 1e6);
+        }
+    }
+    assert!(heights.is_finite(), "wave heights");
+    let medians: Vec<f64> = times
+        .iter_mut()
+        .map(|v| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        })
+        .collect();
+    println!(
+        "T3 at defaults, {} fluid particles, {} threads, {} steps of each form:",
+        s.n_fluid(),
+        rayon::current_num_threads(),
+        blocks * BLOCK
+    );
+    for (name, m) in names.iter().zip(&medians) {
+        println!("  {name:<28} {m:8.1} us per step  x{:.3}", m / medians[0]);
+    }
+}
