@@ -293,7 +293,8 @@ impl StepThreads {
         match &mut self.phase {
             Phase::Chosen { left, check, .. } => {
                 *left = left.saturating_sub(1);
-                if let (Some(c), true) = (check.as_mut(), wide) {
+                // only a choice of the pool's threads has a check: every step here is wide
+                if let Some(c) = check.as_mut() {
                     c.sum += elapsed;
                     c.steps += 1;
                     if c.steps == CHECK_RUN {

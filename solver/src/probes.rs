@@ -172,7 +172,14 @@ mod tests {
         let probes = [0.0, 0.123, 0.2, 0.39, 0.9];
         let all = surface_heights(&x, &z, &probes, &kernel, m, rho0);
         for (k, &xp) in probes.iter().enumerate() {
-            let one = surface_height(&x, &z, xp, &kernel, m, rho0);
+            // one probe's column on its own, as a filter over the particles
+            let column: Vec<(f64, f64)> = x
+                .iter()
+                .zip(&z)
+                .filter(|(&xi, _)| (xi - xp).abs() < kernel.support())
+                .map(|(&xi, &zi)| (xi - xp, zi))
+                .collect();
+            let one = column_surface(column, &kernel, m, rho0);
             assert_eq!(
                 all[k].map(f64::to_bits),
                 one.map(f64::to_bits),
