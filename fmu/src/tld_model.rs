@@ -40,6 +40,8 @@ pub struct TldModel {
     /// its end (D14), so that the read finds them ready (a host that never reads them pays
     /// nothing).
     probes_read: bool,
+    /// The wave heights of the last evaluation (kept, so that a doStep allocates nothing).
+    eta: Vec<f64>,
 }
 
 impl Payload for SolverState {
@@ -59,10 +61,11 @@ impl Payload for SolverState {
 }
 
 impl TldModel {
-    /// Store the wave heights of the current state (probes 1–3, D14; 0 beyond the scene's probes).
-    fn set_eta(&mut self, eta: &[f64], values: &mut Values) {
+    /// Store the wave heights of the last evaluation (probes 1–3, D14; 0 beyond the scene's
+    /// probes).
+    fn set_eta(&mut self, values: &mut Values) {
         for (k, vr) in ETA.into_iter().enumerate() {
-            values.put_real(vr, eta.get(k).copied().unwrap_or(0.0));
+            values.put_real(vr, self.eta.get(k).copied().unwrap_or(0.0));
         }
         self.outputs_dirty[PROBES] = false;
     }
@@ -94,6 +97,7 @@ impl Model for TldModel {
             solver,
             outputs_dirty: [true; 3],
             probes_read: false,
+            eta: Vec::new(),
         })
     }
 
@@ -160,8 +164,8 @@ impl Model for TldModel {
         let want_eta = wants(&ETA);
         self.probes_read |= want_eta;
         if self.outputs_dirty[PROBES] && want_eta {
-            let eta = self.solver.probe_elevations();
-            self.set_eta(&eta, values);
+            self.solver.probe_elevations_into(&mut self.eta);
+            self.set_eta(values);
         }
         if self.outputs_dirty[CONTAINMENT] && wants(&[FLUID_INSIDE]) {
             values.put_real(FLUID_INSIDE, self.solver.fluid_inside());
@@ -194,14 +198,15 @@ impl Model for TldModel {
         // The whole doStep runs inside the calling thread's pool, on the calling thread itself
         // (`crate::pool`), so the ~10 parallel loops of every SPH step fork from the host's thread
         // with no hand-over to a pool thread and back (docs/fmu.md, "Threads").
-        let probes = self.probes_read;
-        let stepped: Result<(u64, Option<Vec<f64>>), StepError> = crate::pool::run(|| {
+        let (probes, eta) = (self.probes_read, &mut self.eta);
+        let stepped: Result<(u64, bool), StepError> = crate::pool::run(|| {
             let completed = solver.advance(h, BaseAccel { ax, az })?;
             // the same values the host would get at its read
-            Ok((
-                completed,
-                (probes && completed > 0).then(|| solver.probe_elevations()),
-            ))
+            let read = probes && completed > 0;
+            if read {
+                solver.probe_elevations_into(eta);
+            }
+            Ok((completed, read))
         });
         match stepped {
             Ok((completed, eta)) => {
@@ -212,8 +217,8 @@ impl Model for TldModel {
                 if completed > 0 {
                     self.outputs_dirty = [true; 3];
                     self.probes_read = false;
-                    if let Some(eta) = eta {
-                        self.set_eta(&eta, values);
+                    if eta {
+                        self.set_eta(values);
                     }
                 }
                 Ok(())

@@ -39,12 +39,25 @@ impl From<OutOfMemory> for String {
     }
 }
 
-/// Make room for `extra` more elements in `v` (exactly, when it has to grow).
+/// Make room for `extra` more elements in `v`: exactly at its first allocation; when a vector
+/// that already has memory has to grow (a neighbour list whose liquid moved into more pairs),
+/// with an eighth of headroom, so that a list that grows by a few pairs now and then is not
+/// reallocated at every rebuild (a co-simulation step allocates nothing once the lists have
+/// their working size; test `a_host_step_allocates_nothing_once_warm`).
 pub(crate) fn reserve<T>(
     v: &mut Vec<T>,
     extra: usize,
     what: &'static str,
 ) -> Result<(), OutOfMemory> {
+    if v.capacity() - v.len() >= extra {
+        return Ok(());
+    }
+    if v.capacity() > 0 {
+        let headroom = (v.len() + extra) / 8;
+        if v.try_reserve_exact(extra + headroom).is_ok() {
+            return Ok(());
+        }
+    }
     v.try_reserve_exact(extra).map_err(|_| OutOfMemory {
         what,
         bytes: extra.saturating_mul(std::mem::size_of::<T>()),

@@ -41,35 +41,61 @@ pub(crate) fn surface_heights(
     m: f64,
     rho0: f64,
 ) -> Vec<Option<f64>> {
-    let reach = kernel.support();
-    // the particles of each probe's column, in particle order
-    let mut columns: Vec<Vec<(f64, f64)>> = vec![Vec::new(); probes.len()];
-    for (&xi, &zi) in x.iter().zip(z) {
-        for (column, &xp) in columns.iter_mut().zip(probes) {
-            if (xi - xp).abs() < reach {
-                column.push((xi - xp, zi));
-            }
-        }
-    }
-    columns
-        .into_iter()
-        .map(|c| column_surface(c, kernel, m, rho0))
-        .collect()
+    let mut out = vec![None; probes.len()];
+    Columns::default().surface_heights(x, z, probes, kernel, m, rho0, |k, h| out[k] = h);
+    out
 }
 
-/// The surface height of one probe's column: its particles as (x − xp, z), in particle order.
-fn column_surface(
-    mut column: Vec<(f64, f64)>,
-    kernel: &Wendland,
-    m: f64,
-    rho0: f64,
-) -> Option<f64> {
+/// One probe column's particle: (x − xp, z, particle index).
+type Entry = (f64, f64, u32);
+
+/// The probes' columns, kept between evaluations so that, once they have grown to the columns'
+/// size, reading the wave heights allocates nothing.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Columns(Vec<Vec<Entry>>);
+
+impl Columns {
+    /// [`surface_height`] at each of `probes`, given to `put` with the probe's index, the
+    /// columns of all of them gathered in one pass over the particles.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn surface_heights(
+        &mut self,
+        x: &[f64],
+        z: &[f64],
+        probes: &[f64],
+        kernel: &Wendland,
+        m: f64,
+        rho0: f64,
+        mut put: impl FnMut(usize, Option<f64>),
+    ) {
+        let reach = kernel.support();
+        self.0.resize_with(probes.len(), Vec::new);
+        let columns = &mut self.0[..probes.len()];
+        columns.iter_mut().for_each(Vec::clear);
+        // the particles of each probe's column, in particle order
+        for (i, (&xi, &zi)) in x.iter().zip(z).enumerate() {
+            for (column, &xp) in columns.iter_mut().zip(probes) {
+                if (xi - xp).abs() < reach {
+                    column.push((xi - xp, zi, i as u32));
+                }
+            }
+        }
+        for (k, column) in columns.iter_mut().enumerate() {
+            put(k, column_surface(column, kernel, m, rho0));
+        }
+    }
+}
+
+/// The surface height of one probe's column: its particles as (x − xp, z, index), in particle
+/// order (reordered by height here).
+fn column_surface(column: &mut [Entry], kernel: &Wendland, m: f64, rho0: f64) -> Option<f64> {
     let reach = kernel.support();
     if column.is_empty() {
         return None;
     }
-    // highest first (stable: equal heights keep the particle order)
-    column.sort_by(|a, b| b.1.total_cmp(&a.1));
+    // highest first, equal heights in particle order (the order of a stable sort, without
+    // its buffer)
+    column.sort_unstable_by(|a, b| b.1.total_cmp(&a.1).then(a.2.cmp(&b.2)));
     let ztop = column[0].1;
     // [first, last) = the column's particles with |z - zq| < reach, zq decreasing
     let (mut first, mut last) = (0, 0);
@@ -83,7 +109,7 @@ fn column_surface(
         // first <= last: a particle at or above zq + reach is also above zq - reach
         let s: f64 = column[first..last]
             .iter()
-            .map(|&(dx, z)| kernel.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
+            .map(|&(dx, z, _)| kernel.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
             .sum();
         s * m
     };
@@ -173,13 +199,11 @@ mod tests {
         let all = surface_heights(&x, &z, &probes, &kernel, m, rho0);
         for (k, &xp) in probes.iter().enumerate() {
             // one probe's column on its own, as a filter over the particles
-            let column: Vec<(f64, f64)> = x
-                .iter()
-                .zip(&z)
-                .filter(|(&xi, _)| (xi - xp).abs() < kernel.support())
-                .map(|(&xi, &zi)| (xi - xp, zi))
+            let mut column: Vec<Entry> = (x.iter().zip(&z).enumerate())
+                .filter(|(_, (&xi, _))| (xi - xp).abs() < kernel.support())
+                .map(|(i, (&xi, &zi))| (xi - xp, zi, i as u32))
                 .collect();
-            let one = column_surface(column, &kernel, m, rho0);
+            let one = column_surface(&mut column, &kernel, m, rho0);
             assert_eq!(
                 all[k].map(f64::to_bits),
                 one.map(f64::to_bits),

@@ -12,7 +12,7 @@ use crate::memory::{self, OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
 use crate::neighbours::{BuildError, Neighbours};
 use crate::params::Parameters;
 use crate::ppe::{self, Converged, PpeStats};
-use crate::probes::StillLevel;
+use crate::probes::{self, StillLevel};
 use crate::scene::{ForceMethod, PressureScheme, Scene, SceneErrors, SceneProblem};
 use crate::screens::Screens;
 use crate::start::{self, Settled, SETTLE_DAMPING};
@@ -68,6 +68,8 @@ pub struct Solver {
     /// The equilibrium arrangement at rest that zeroes the probes
     /// (docs/model.md#d14-wave-height-probes).
     still: StillLevel,
+    /// The probes' columns, kept for [`Solver::probe_elevations_into`].
+    columns: probes::Columns,
     /// The converged pressure stage (scene `numerics.pressure = "converged"`), else None: the
     /// explicit pressure update of [`crate::step::pressure`].
     converged: Option<Box<Converged>>,
@@ -180,6 +182,7 @@ impl Solver {
                 .map(|f| f * scene.tank.length)
                 .collect(),
             still: StillLevel::empty(),
+            columns: probes::Columns::default(),
             converged: match scene.numerics.pressure {
                 PressureScheme::Converged => Some(Box::new(Converged::new(
                     &scene.numerics.converged,
@@ -444,13 +447,29 @@ impl Solver {
     /// measured from the still level of the scene at rest (as a gauge is zeroed at still
     /// water): 0 at rest.
     pub fn probe_elevations(&self) -> Vec<f64> {
+        let mut eta = Vec::new();
+        self.elevations_into(&mut probes::Columns::default(), &mut eta);
+        eta
+    }
+
+    /// [`Solver::probe_elevations`] into `eta` (cleared first), with column buffers the solver
+    /// keeps: once they and `eta` have grown to size, reading the wave heights allocates
+    /// nothing (what the FMU's doStep calls).
+    pub fn probe_elevations_into(&mut self, eta: &mut Vec<f64>) {
+        let mut columns = std::mem::take(&mut self.columns);
+        self.elevations_into(&mut columns, eta);
+        self.columns = columns;
+    }
+
+    /// The wave heights into `eta`, gathering the columns in `columns`.
+    fn elevations_into(&self, columns: &mut probes::Columns, eta: &mut Vec<f64>) {
         let (p, f) = (&self.params, &self.fluid);
         let (m, rho0) = (p.particle_mass, p.rest_density);
-        crate::probes::surface_heights(&f.x, &f.z, &self.probes, &p.kernel, m, rho0)
-            .into_iter()
-            .enumerate()
-            .map(|(k, h)| h.unwrap_or(0.0) - self.still.at_probe(k))
-            .collect()
+        eta.clear();
+        eta.resize(self.probes.len(), 0.0);
+        columns.surface_heights(&f.x, &f.z, &self.probes, &p.kernel, m, rho0, |k, h| {
+            eta[k] = h.unwrap_or(0.0) - self.still.at_probe(k)
+        });
     }
 
     /// Raw free-surface elevation at each probe: the surface height minus the nominal depth h,

@@ -101,6 +101,8 @@ pub struct Instance<M: Model> {
     time: f64,
     model: Option<M>,
     strings: Vec<CString>,
+    /// The variable indices of the last fmi2GetReal (kept, so that a read allocates nothing).
+    requested: Vec<usize>,
 }
 
 /// The Real inputs of a table, with their references.
@@ -132,6 +134,7 @@ impl<M: Model> Instance<M> {
             time: 0.0,
             model: None,
             strings: Vec::new(),
+            requested: Vec::new(),
         }
     }
 
@@ -240,21 +243,22 @@ impl<M: Model> Instance<M> {
     /// the model is built for that).
     pub fn get_real(&mut self, vrs: &[Fmi2ValueReference], out: &mut [f64]) -> Result<(), String> {
         let vars = M::variables();
-        let refs: Vec<RealVr> = vrs
-            .iter()
-            .map(|&vr| lookup(vars, vr))
-            .collect::<Result<_, _>>()?;
-        let idx: Vec<usize> = refs.iter().map(|r| r.0 as usize).collect();
+        self.requested.clear();
+        for &vr in vrs {
+            let r: RealVr = lookup(vars, vr)?;
+            self.requested.push(r.0 as usize);
+        }
+        let idx = &self.requested;
         if idx.iter().any(|&i| vars[i].causality == Causality::Output) {
             if self.mode == Mode::Initialization {
                 self.ensure_model()?;
             }
             if let Some(model) = &mut self.model {
-                model.update_outputs(&idx, &mut self.values);
+                model.update_outputs(&self.requested, &mut self.values);
             }
         }
-        for (o, r) in out.iter_mut().zip(refs) {
-            *o = self.values.real(r);
+        for (o, &i) in out.iter_mut().zip(&self.requested) {
+            *o = self.values.real(RealVr(i as Fmi2ValueReference));
         }
         Ok(())
     }
@@ -304,16 +308,16 @@ impl<M: Model> Instance<M> {
     /// fmi2SetReal: NaN or infinite values are rejected, naming the variable; nothing is set
     /// unless every value is accepted.
     pub fn set_real(&mut self, vrs: &[Fmi2ValueReference], vals: &[f64]) -> Result<(), String> {
-        let mut checked = Vec::with_capacity(vrs.len());
+        // every value checked before any is set: a refused call changes nothing
         for (&vr, &x) in vrs.iter().zip(vals) {
             let r: RealVr = lookup(M::variables(), vr)?;
             let v = self.settable(r.0 as usize)?;
             if !x.is_finite() {
                 return Err(format!("{} = {x} is not a finite number", v.name));
             }
-            checked.push((r, x));
         }
-        for (r, x) in checked {
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            let r: RealVr = lookup(M::variables(), vr)?;
             let changed = self.values.host_real(r, x);
             self.host_changed(r.0 as usize, changed);
         }
