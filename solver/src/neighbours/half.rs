@@ -27,7 +27,7 @@ const WINDOW: usize = 2 * CHUNK;
 const MAX_SUMS: usize = 4;
 
 /// The terms one pass adds per fluid–fluid pair, `K` sums per particle.
-pub(crate) trait PairTerm<const K: usize>: Sync {
+pub(crate) trait PairTerm<const K: usize>: Sync + Copy {
     /// What the pass reads of the first particle of a pair, loaded once for all its pairs.
     type Own: Copy;
     /// [`PairTerm::Own`] of particle i.
@@ -308,7 +308,7 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
     #[inline(always)]
     fn run_generic(&self, k: usize, win: &mut [[f64; K]]) {
         let &Chunks {
-            term,
+            term: &term,
             n,
             off,
             far_off,
@@ -365,6 +365,7 @@ mod tests {
     use crate::scene::Domain;
 
     /// A pass with a symmetric, an antisymmetric and a one-sided term.
+    #[derive(Clone, Copy)]
     struct Probe<'a>(&'a [f64]);
 
     impl PairTerm<3> for Probe<'_> {

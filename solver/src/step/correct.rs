@@ -100,6 +100,7 @@ impl Correction<'_> {
 
 /// The fluid–fluid sums of the symmetric pressure gradient: sum_j (P_i + P_j) x_ij (1/r) dW/dr
 /// (docs/model.md#d3-pressure-gradient), antisymmetric in i, j.
+#[derive(Clone, Copy)]
 pub(crate) struct GradientPairs<'a> {
     /// Predicted state [x*, z*, u*, w*] of the fluid.
     pub predicted: &'a [Predicted],

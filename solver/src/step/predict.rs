@@ -72,6 +72,7 @@ pub(crate) fn predict<const VISCOUS: bool, const SCREENS: bool>(
 
 /// The viscous pair sums of the prediction: `-sum_j c_ij (u_i - u_j)` and the same for w, with
 /// the Laplacian factors c_ij of the last evaluated pairs, before the factor 2 m nu / rho0.
+#[derive(Clone, Copy)]
 pub(crate) struct Viscous<'a> {
     /// Horizontal velocity u^n (m/s).
     pub u: &'a [f64],

@@ -95,6 +95,7 @@ fn pair_weight(p: &Parameters) -> f64 {
 
 /// The fluid–fluid sums of the pressure pass, per particle i: the kernel sum of W, of
 /// (u_i - u_j) . grad_i W_ij, of the PPE pair weights kc c_ij and of kc c_ij P_j.
+#[derive(Clone, Copy)]
 pub(crate) struct PressurePairs<'a> {
     /// Predicted state [x*, z*, u*, w*] of the fluid.
     pub predicted: &'a [Predicted],
