@@ -829,7 +829,7 @@ impl Neighbours {
             && within(&self.wf_src, fw.val.len())
             && within(&ff.a, nf)
             && within(&ff.b, nf)
-            && self.half.consistent(ff.val.len())
+            && self.half.consistent(ff)
             && within(&fw.a, nf)
             && within(&fw.b, nw)
             && self.pf.len() == nf

@@ -120,12 +120,26 @@ impl Half {
         memory::resize(&mut self.far, nfar as usize * MAX_SUMS, 0.0, what)
     }
 
-    /// Whether the layout is consistent with `npairs` pairs (checked at the rebuild: the
-    /// passes index with it unchecked).
-    pub(super) fn consistent(&self, npairs: usize) -> bool {
+    /// Whether the layout is consistent with `pairs` (checked at the rebuild: the passes index
+    /// with it unchecked): every pair of particle i has i as its first particle and a partner
+    /// at or after i's chunk, and a chunk without far slots has every partner in its window.
+    pub(super) fn consistent(&self, pairs: &Pairs) -> bool {
+        let npairs = pairs.val.len();
+        let nchunks = self.off.len().saturating_sub(1).div_ceil(CHUNK);
+        let pairs_of = |i: usize| self.off[i] as usize..self.off[i + 1] as usize;
+        let in_window = |i: usize, p: usize| {
+            let (a, j, base) = (pairs.a[p] as usize, pairs.b[p] as usize, i - i % CHUNK);
+            let k = i / CHUNK;
+            a == i && j >= base && (j - base < self.span || self.far_off[k] < self.far_off[k + 1])
+        };
         (CHUNK..=WINDOW).contains(&self.span)
             && self.off.windows(2).all(|w| w[0] <= w[1])
             && self.off.last().is_some_and(|&e| e as usize == npairs)
+            && pairs.a.len() == npairs
+            && pairs.b.len() == npairs
+            && self.far_off.len() == nchunks + 1
+            && self.far_off.windows(2).all(|w| w[0] <= w[1])
+            && (0..self.off.len() - 1).all(|i| pairs_of(i).all(|p| in_window(i, p)))
             && self
                 .far_in
                 .iter()
@@ -320,6 +334,8 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
         win.fill([0.0; K]);
         let base = k * CHUNK;
         let (mut next, end) = (far_off[k] as usize, (far_off[k + 1] as usize).min(nfar));
+        // most chunks have every partner in their window: no slot check per pair there
+        let all_near = far_off[k] == far_off[k + 1];
         for i in base..(base + CHUNK).min(n) {
             let own = term.own(i);
             let mut acc = [0.0; K];
@@ -329,6 +345,12 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
                 let (j, v) = unsafe { (at(b, p) as usize, at(val, p)) };
                 let (ti, tj) = term.pair(&own, j, v.w as f64, v.f as f64, v.c as f64);
                 add(&mut acc, &ti);
+                if all_near {
+                    // SAFETY: a chunk without far slots has every partner j in its window,
+                    // base <= j < base + span (`Half::consistent`), and `win` has span slots.
+                    add(unsafe { win.get_unchecked_mut(j - base) }, &tj);
+                    continue;
+                }
                 // the partner's slot in the window (None beyond it: a far slot)
                 match win.get_mut(j.wrapping_sub(base)) {
                     Some(s) => add(s, &tj),
