@@ -337,35 +337,54 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
         // most chunks have every partner in their window: no slot check per pair there
         let all_near = far_off[k] == far_off[k + 1];
         for i in base..(base + CHUNK).min(n) {
-            let own = term.own(i);
-            let mut acc = [0.0; K];
-            for p in off[i] as usize..off[i + 1] as usize {
-                // SAFETY: pair indices are checked at the rebuild (`Neighbours::check_indices`,
-                // `Half::consistent`).
-                let (j, v) = unsafe { (at(b, p) as usize, at(val, p)) };
-                let (ti, tj) = term.pair(&own, j, v.w as f64, v.f as f64, v.c as f64);
-                add(&mut acc, &ti);
-                if all_near {
+            let pairs = off[i] as usize..off[i + 1] as usize;
+            let acc = if all_near {
+                pair_sums(&term, i, pairs, b, val, |j, tj| {
                     // SAFETY: a chunk without far slots has every partner j in its window,
                     // base <= j < base + span (`Half::consistent`), and `win` has span slots.
-                    add(unsafe { win.get_unchecked_mut(j - base) }, &tj);
-                    continue;
-                }
-                // the partner's slot in the window (None beyond it: a far slot)
-                match win.get_mut(j.wrapping_sub(base)) {
-                    Some(s) => add(s, &tj),
-                    None if next < end => {
-                        // SAFETY: far slots far_off[k]..far_off[k + 1] belong to this chunk
-                        // alone and are within the far sums (`next < end`).
-                        unsafe { far.get().add(next).write(tj) };
-                        next += 1;
+                    add(unsafe { win.get_unchecked_mut(j - base) }, tj)
+                })
+            } else {
+                pair_sums(&term, i, pairs, b, val, |j, tj| {
+                    // the partner's slot in the window (None beyond it: a far slot)
+                    match win.get_mut(j.wrapping_sub(base)) {
+                        Some(s) => add(s, tj),
+                        None if next < end => {
+                            // SAFETY: far slots far_off[k]..far_off[k + 1] belong to this chunk
+                            // alone and are within the far sums (`next < end`).
+                            unsafe { far.get().add(next).write(*tj) };
+                            next += 1;
+                        }
+                        None => {}
                     }
-                    None => {}
-                }
-            }
+                })
+            };
             add(&mut win[i - base], &acc);
         }
     }
+}
+
+/// The sums of particle i over its pairs `pairs`, each partner's terms given to `partner`.
+#[inline(always)]
+fn pair_sums<const K: usize, T: PairTerm<K>>(
+    term: &T,
+    i: usize,
+    pairs: std::ops::Range<usize>,
+    b: &[u32],
+    val: &[PairVal],
+    mut partner: impl FnMut(usize, &[f64; K]),
+) -> [f64; K] {
+    let own = term.own(i);
+    let mut acc = [0.0; K];
+    for p in pairs {
+        // SAFETY: pair indices are checked at the rebuild (`Neighbours::check_indices`,
+        // `Half::consistent`).
+        let (j, v) = unsafe { (at(b, p) as usize, at(val, p)) };
+        let (ti, tj) = term.pair(&own, j, v.w as f64, v.f as f64, v.c as f64);
+        add(&mut acc, &ti);
+        partner(j, &tj);
+    }
+    acc
 }
 
 /// The sums of the last pass over `half`.
