@@ -94,6 +94,15 @@ pub(crate) struct Parameters {
 }
 
 impl Parameters {
+    /// The kernel summation the wave-height probes read the surface from.
+    pub(crate) fn summation(&self) -> crate::probes::Summation<'_> {
+        crate::probes::Summation {
+            kernel: &self.kernel,
+            m: self.particle_mass,
+            rho0: self.rest_density,
+        }
+    }
+
     /// The parameters of a validated, resolved scene on its start lattice.
     pub fn new(scene: &Scene, lat: &Lattice) -> Parameters {
         let n = &scene.numerics;

@@ -12,6 +12,17 @@
 
 use crate::kernel::Wendland;
 
+/// The kernel summation a probe reads the surface from: `sum_j m W(r)` against `0.5 rho0`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Summation<'a> {
+    /// The kernel W.
+    pub kernel: &'a Wendland,
+    /// Particle mass m (kg per m of breadth).
+    pub m: f64,
+    /// Rest density rho0 (kg/m3).
+    pub rho0: f64,
+}
+
 /// Height (m) of the free surface above the tank floor at x = xp: the highest z where
 /// `sum_j m W(xp, z) >= 0.5 rho0`, linearly interpolated; `None` when no particle is within one
 /// kernel support of xp (a dry column).
@@ -20,15 +31,8 @@ use crate::kernel::Wendland;
 /// highest particle of the probe's column; each sample sums only over the column's particles
 /// within one support in z (the column is sorted by height once), so a probe costs about a
 /// quarter of the kernel evaluations of summing the whole column at every sample.
-pub(crate) fn surface_height(
-    x: &[f64],
-    z: &[f64],
-    xp: f64,
-    kernel: &Wendland,
-    m: f64,
-    rho0: f64,
-) -> Option<f64> {
-    surface_heights(x, z, &[xp], kernel, m, rho0)[0]
+pub(crate) fn surface_height(x: &[f64], z: &[f64], xp: f64, sum: Summation) -> Option<f64> {
+    surface_heights(x, z, &[xp], sum)[0]
 }
 
 /// [`surface_height`] at each of `probes` (m), the columns of all of them gathered in one pass
@@ -37,12 +41,10 @@ pub(crate) fn surface_heights(
     x: &[f64],
     z: &[f64],
     probes: &[f64],
-    kernel: &Wendland,
-    m: f64,
-    rho0: f64,
+    sum: Summation,
 ) -> Vec<Option<f64>> {
     let mut out = vec![None; probes.len()];
-    Columns::default().surface_heights(x, z, probes, kernel, m, rho0, |k, h| out[k] = h);
+    Columns::default().surface_heights(x, z, probes, sum, |k, h| out[k] = h);
     out
 }
 
@@ -57,18 +59,15 @@ pub(crate) struct Columns(Vec<Vec<Entry>>);
 impl Columns {
     /// [`surface_height`] at each of `probes`, given to `put` with the probe's index, the
     /// columns of all of them gathered in one pass over the particles.
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn surface_heights(
         &mut self,
         x: &[f64],
         z: &[f64],
         probes: &[f64],
-        kernel: &Wendland,
-        m: f64,
-        rho0: f64,
+        sum: Summation,
         mut put: impl FnMut(usize, Option<f64>),
     ) {
-        let reach = kernel.support();
+        let reach = sum.kernel.support();
         self.0.resize_with(probes.len(), Vec::new);
         let columns = &mut self.0[..probes.len()];
         columns.iter_mut().for_each(Vec::clear);
@@ -81,14 +80,15 @@ impl Columns {
             }
         }
         for (k, column) in columns.iter_mut().enumerate() {
-            put(k, column_surface(column, kernel, m, rho0));
+            put(k, column_surface(column, sum));
         }
     }
 }
 
 /// The surface height of one probe's column: its particles as (x − xp, z, index), in particle
 /// order (reordered by height here).
-fn column_surface(column: &mut [Entry], kernel: &Wendland, m: f64, rho0: f64) -> Option<f64> {
+fn column_surface(column: &mut [Entry], sum: Summation) -> Option<f64> {
+    let Summation { kernel, m, rho0 } = sum;
     let reach = kernel.support();
     if column.is_empty() {
         return None;
@@ -152,13 +152,13 @@ impl StillLevel {
 
     /// The still level of the arrangement (x, z) at rest, with the heights at `probes` (m)
     /// measured once.
-    pub fn new(x: &[f64], z: &[f64], probes: &[f64], kernel: &Wendland, m: f64, rho0: f64) -> Self {
+    pub fn new(x: &[f64], z: &[f64], probes: &[f64], sum: Summation) -> Self {
         let mut s = StillLevel {
             x: x.to_vec(),
             z: z.to_vec(),
             at_probes: Vec::new(),
         };
-        s.at_probes = surface_heights(x, z, probes, kernel, m, rho0)
+        s.at_probes = surface_heights(x, z, probes, sum)
             .into_iter()
             .map(|h| h.unwrap_or(0.0))
             .collect();
@@ -167,8 +167,8 @@ impl StillLevel {
 
     /// Still surface height (m above the floor) at x = xp; 0 where the still liquid does not
     /// reach (beyond a dam-break column).
-    pub fn height_at(&self, xp: f64, kernel: &Wendland, m: f64, rho0: f64) -> f64 {
-        surface_height(&self.x, &self.z, xp, kernel, m, rho0).unwrap_or(0.0)
+    pub fn height_at(&self, xp: f64, sum: Summation) -> f64 {
+        surface_height(&self.x, &self.z, xp, sum).unwrap_or(0.0)
     }
 
     /// Still surface height at scene probe k (m above the floor).
@@ -196,14 +196,19 @@ mod tests {
         }
         let (m, rho0) = (1000.0 * dp * dp, 1000.0);
         let probes = [0.0, 0.123, 0.2, 0.39, 0.9];
-        let all = surface_heights(&x, &z, &probes, &kernel, m, rho0);
+        let sum = Summation {
+            kernel: &kernel,
+            m,
+            rho0,
+        };
+        let all = surface_heights(&x, &z, &probes, sum);
         for (k, &xp) in probes.iter().enumerate() {
             // one probe's column on its own, as a filter over the particles
             let mut column: Vec<Entry> = (x.iter().zip(&z).enumerate())
                 .filter(|(_, (&xi, _))| (xi - xp).abs() < kernel.support())
                 .map(|(i, (&xi, &zi))| (xi - xp, zi, i as u32))
                 .collect();
-            let one = column_surface(&mut column, &kernel, m, rho0);
+            let one = column_surface(&mut column, sum);
             assert_eq!(
                 all[k].map(f64::to_bits),
                 one.map(f64::to_bits),

@@ -146,8 +146,7 @@ impl Solver {
             s.start_from(&st).map_err(built)?;
         }
         let (p, f) = (&s.params, &s.fluid);
-        let (m, rho0) = (p.particle_mass, p.rest_density);
-        s.still = StillLevel::new(&f.x, &f.z, &s.probes, &p.kernel, m, rho0);
+        s.still = StillLevel::new(&f.x, &f.z, &s.probes, p.summation());
         if s.converged.is_none() {
             let (ff, fw) = (&s.nl.ff, &s.nl.fw);
             s.interior_reference = step::pressure::interior_density_mean(p, ff, fw, f.len());
@@ -463,11 +462,10 @@ impl Solver {
 
     /// The wave heights into `eta`, gathering the columns in `columns`.
     fn elevations_into(&self, columns: &mut probes::Columns, eta: &mut Vec<f64>) {
-        let (p, f) = (&self.params, &self.fluid);
-        let (m, rho0) = (p.particle_mass, p.rest_density);
+        let (sum, f) = (self.params.summation(), &self.fluid);
         eta.clear();
         eta.resize(self.probes.len(), 0.0);
-        columns.surface_heights(&f.x, &f.z, &self.probes, &p.kernel, m, rho0, |k, h| {
+        columns.surface_heights(&f.x, &f.z, &self.probes, sum, |k, h| {
             eta[k] = h.unwrap_or(0.0) - self.still.at_probe(k)
         });
     }
@@ -484,16 +482,14 @@ impl Solver {
 
     /// Free-surface height above the floor at x = xp (m; 0 for a dry column).
     fn surface_height(&self, xp: f64) -> f64 {
-        let (p, f) = (&self.params, &self.fluid);
-        let (m, rho0) = (p.particle_mass, p.rest_density);
-        crate::probes::surface_height(&f.x, &f.z, xp, &p.kernel, m, rho0).unwrap_or(0.0)
+        let (sum, f) = (self.params.summation(), &self.fluid);
+        probes::surface_height(&f.x, &f.z, xp, sum).unwrap_or(0.0)
     }
 
     /// Free-surface elevation at x = xp (m, docs/model.md#d14-wave-height-probes) above the
     /// still level of the scene at rest.
     pub fn elevation_at(&self, xp: f64) -> f64 {
-        let p = &self.params;
-        let still = (self.still).height_at(xp, &p.kernel, p.particle_mass, p.rest_density);
+        let still = self.still.height_at(xp, self.params.summation());
         self.surface_height(xp) - still
     }
 
@@ -506,9 +502,8 @@ impl Solver {
     /// Raw elevation of the still surface at x = xp (m): the level, relative to the nominal
     /// depth h, that [`Solver::elevation_at`] is measured from.
     pub fn still_level_at(&self, xp: f64) -> f64 {
-        let p = &self.params;
-        let still = (self.still).height_at(xp, &p.kernel, p.particle_mass, p.rest_density);
-        still - p.still_depth
+        let still = self.still.height_at(xp, self.params.summation());
+        still - self.params.still_depth
     }
 
     /// Solver statistics of the converged pressure scheme (None for the explicit scheme).
