@@ -37,6 +37,9 @@ fn a_master_step_allocates_nothing_once_warm() {
     // T3 with screens at dp 14 mm, dt 1 ms, swayed at resonance (f1 = 0.6 Hz) with
     // X0/L = 0.005, so the liquid moves and the neighbour lists are rebuilt in the count
     let (dt, f1, x0) = (1e-3, 0.6, 0.005 * 0.966);
+    // the pool's threads always: the automatic choice would log (a formatted line) when a
+    // loaded machine makes it drop a thread, which is the one exception
+    std::env::set_var("TLD_STEP_THREADS", "all");
     let fmu = RawInstance::initialised(c"alloc", &[("dp", 0.014), ("dt", dt)]);
     let ax = vrs(&["ax"]);
     let out = vrs(&["Fx", "Fz", "eta_left", "eta_center", "eta_right"]);
