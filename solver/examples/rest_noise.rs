@@ -60,17 +60,12 @@ fn main() {
     }
 }
 
-/// Gravity `g` moved by `k` ulps.
-fn nudged(g: f64, k: i64) -> f64 {
-    f64::from_bits(g.to_bits().wrapping_add_signed(k))
-}
-
 /// The T3 scene of the `t3` case.
 fn t3(preset: &str, options: &[&String], k: i64) -> Scene {
     let mut sc = Scene::t3_with_screens();
     sc.probes.x = (0..11).map(|k| 0.02 + 0.096 * k as f64).collect();
     sc.numerics.preset = Some(preset.into());
-    sc.liquid.g = nudged(sc.liquid.g, k);
+    sc = sc.rounding_draw(k);
     for kv in options {
         let (key, v) = kv.split_once('=').expect("KEY=VALUE");
         let v: f64 = v.parse().unwrap_or_else(|_| panic!("{key}: not a number"));
@@ -143,7 +138,7 @@ fn t3_draw(sc: &Scene, k: i64) {
 /// at the end.
 fn v1_draw(h_dp: f64, k: i64, settle: Option<f64>) -> f64 {
     let mut sc = Scene::hydrostatic_tank(h_dp);
-    sc.liquid.g = nudged(sc.liquid.g, k);
+    sc = sc.rounding_draw(k);
     sc.initial.settle = settle;
     let mut s = Solver::new(&sc).expect("solver");
     let (x0, z0) = (s.positions().0.to_vec(), s.positions().1.to_vec());

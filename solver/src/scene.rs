@@ -589,7 +589,21 @@ pub fn preset(name: &str) -> Option<Preset> {
     PRESETS.iter().copied().find(|p| p.name == name)
 }
 
+/// Rounding draws of a scene ([`Scene::rounding_draw`]): the five offsets, in units in the last
+/// place of g, that the tests run a rounding-sensitive figure in.
+pub const ROUNDING_DRAWS: [i64; 5] = [0, 1, -1, 2, -2];
+
 impl Scene {
+    /// This scene with gravity moved by `k` units in the last place (about 1.8e-15 m/s² per
+    /// unit at 9.81): nothing physical changes, every rounding from the first step on does. A
+    /// figure's spread over such draws is the part of it a reordering of sums can change
+    /// (docs/investigations/rest-noise.md); k = 0 is the scene itself.
+    pub fn rounding_draw(&self, k: i64) -> Scene {
+        let mut s = self.clone();
+        s.liquid.g = f64::from_bits(s.liquid.g.to_bits().wrapping_add_signed(k));
+        s
+    }
+
     /// Parse a scene from TOML text (unknown fields are errors). Text longer than
     /// [`bounds::SCENE_BYTES`] is refused; an error quotes at most one line of the text, cut to
     /// 80 characters ([`describe_toml_error`]).

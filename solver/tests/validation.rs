@@ -51,16 +51,10 @@ fn v1_hydrostatic_tank_lattice_start_h12() {
     v1_hydrostatic_tank(1.2, Some(0.0), PressureScheme::Explicit);
 }
 
-/// Draws of one scene for the rest tests: gravity moved by k units in the last place changes
-/// nothing physical but every rounding from the first step on (docs/investigations/rest-noise.md).
-/// A figure of a liquid at rest that holds over these draws is a property of the scheme, not of
-/// one rounding, so a change that only reorders sums cannot fail it by chance.
-const DRAWS: [i64; 5] = [0, 1, -1, 2, -2];
-
-/// `g` moved by `k` ulps.
-fn nudged(g: f64, k: i64) -> f64 {
-    f64::from_bits(g.to_bits().wrapping_add_signed(k))
-}
+/// Draws of one scene for the rest tests ([`Scene::rounding_draw`]): a figure of a liquid at
+/// rest that holds over these draws is a property of the scheme, not of one rounding, so a
+/// change that only reorders sums cannot fail it by chance.
+const DRAWS: [i64; 5] = tld_solver::scene::ROUNDING_DRAWS;
 
 /// V1 from the default start (the equilibrium start: the lattice settled at rest for
 /// `DEFAULT_SETTLE` s with damped velocities, then the clock reset) at h/dp = 1.4, in every
@@ -116,7 +110,7 @@ fn v1_hydrostatic_tank_drawn(
     k: i64,
 ) -> f64 {
     let mut sc = Scene::hydrostatic_tank(h_dp);
-    sc.liquid.g = nudged(sc.liquid.g, k);
+    sc = sc.rounding_draw(k);
     sc.initial.settle = settle;
     set_scheme(&mut sc, pressure);
     let mut s = Solver::new(&sc).unwrap();
@@ -288,7 +282,7 @@ fn free_decay(
     k: i64,
 ) -> FreeDecay {
     let mut sc = Scene::default();
-    sc.liquid.g = nudged(sc.liquid.g, k);
+    sc = sc.rounding_draw(k);
     sc.tank.length = l;
     sc.tank.breadth = 1.0;
     sc.tank.depth = h;
@@ -954,7 +948,7 @@ fn probes_at_rest(preset: &str, k: i64) -> (f64, f64) {
     let mut sc = Scene::t3_with_screens();
     sc.probes.x = gauge_positions();
     sc.numerics.preset = Some(preset.into());
-    sc.liquid.g = nudged(sc.liquid.g, k);
+    sc = sc.rounding_draw(k);
     let dp = sc.resolved().unwrap().numerics.dp;
     let mut s = Solver::new(&sc).unwrap();
     let mut worst: f64 = 0.0;

@@ -198,14 +198,7 @@ pub(super) fn mean_zeta_predicted(tank: &RectTank, a0: f64, n: usize, screens: b
 /// rounding from the first step on (as the rest tests of `solver/tests/validation.rs`). The
 /// decay of these sub-dp waves depends on the rounding by about ±0.15 in its ratio to the model,
 /// so one rounding is not a measurement of the scheme.
-const DRAWS: [i64; 5] = [0, 1, -1, 2, -2];
-
-/// `scene` with g moved by `k` ulps.
-fn nudged(scene: &Scene, k: i64) -> Scene {
-    let mut s = scene.clone();
-    s.liquid.g = f64::from_bits(s.liquid.g.to_bits().wrapping_add_signed(k));
-    s
-}
+const DRAWS: [i64; 5] = tld_solver::scene::ROUNDING_DRAWS;
 
 /// Mode-1 damping from a free decay with screens vs the ζ_eq the mechanical model predicts for the
 /// same amplitudes (a consistency check of the mechanical model, docs/model.md): the mean
@@ -230,7 +223,7 @@ fn v5_free_decay_damping_matches_zeta_eq() {
         .collect();
     let out: Vec<(Vec<f64>, f64)> = runs
         .par_iter()
-        .map(|&(c, k)| free_decay(&nudged(&cases[c].1, k)))
+        .map(|&(c, k)| free_decay(&cases[c].1.rounding_draw(k)))
         .collect();
     let t_lin = 2.0 * PI / tank.omega(1);
     let (mut plain, mut means) = (Vec::new(), Vec::new());
