@@ -43,7 +43,8 @@ impl From<OutOfMemory> for String {
 /// that already has memory has to grow (a neighbour list whose liquid moved into more pairs),
 /// with an eighth of headroom, so that a list that grows by a few pairs now and then is not
 /// reallocated at every rebuild (a co-simulation step allocates nothing once the lists have
-/// their working size; test `a_host_step_allocates_nothing_once_warm`).
+/// their working size; test `a_master_step_allocates_nothing_once_warm` of
+/// `fmu/tests/allocations.rs`).
 pub(crate) fn reserve<T>(
     v: &mut Vec<T>,
     extra: usize,

@@ -248,8 +248,7 @@ impl<M: Model> Instance<M> {
             let r: RealVr = lookup(vars, vr)?;
             self.requested.push(r.0 as usize);
         }
-        let idx = &self.requested;
-        if idx.iter().any(|&i| vars[i].causality == Causality::Output) {
+        if (self.requested.iter()).any(|&i| vars[i].causality == Causality::Output) {
             if self.mode == Mode::Initialization {
                 self.ensure_model()?;
             }
