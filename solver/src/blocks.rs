@@ -23,7 +23,8 @@
 //! short alternating runs of steps at the pool's width and at width 1 and keeps one thread
 //! when the pool's threads do not pay, trying again from time to time (the load of a shared
 //! machine changes); a choice of the pool's threads is checked while it runs, on the mean step
-//! of every 256 steps against the trial's one-thread mean ([`Sustained`]).
+//! of every 256 steps against the trial's one-thread mean, the first block deciding whether the
+//! choice holds and a later one starting a new trial ([`Sustained`]).
 //! `TLD_STEP_THREADS=all` (or [`ThreadPolicy::All`]) keeps every thread of the pool, as without
 //! the choice; `RAYON_NUM_THREADS=1` makes the pool itself one thread.
 
@@ -152,6 +153,11 @@ const HOLDS: f64 = 1.0;
 /// with a spinning process on one core of the 2-core VM: the trial's median ratio 0.8 in some
 /// runs, while runs of 257–514 steps at two threads had a mean step 1.03–1.86 times that of one
 /// thread, docs/performance.md#threads-the-automatic-choice).
+///
+/// The first block, right after its trial, decides: over the trial's mean, one thread is chosen.
+/// A later block over it starts a new trial instead, since a shared machine's speed drifts
+/// (measured: one-thread runs 1.2–1.5 wall-s per simulated s from minute to minute) and a block
+/// that is only slower than an old one-thread mean says nothing about one thread now.
 #[derive(Clone, Debug)]
 struct Sustained {
     /// Mean step of the trial's one-thread runs (s).
@@ -301,7 +307,7 @@ impl StepThreads {
                         let mean = c.sum / f64::from(CHECK_RUN);
                         let (narrow, first) = (c.narrow, c.first);
                         (c.sum, c.steps, c.first) = (0.0, 0, false);
-                        if mean > HOLDS * narrow {
+                        if mean > HOLDS * narrow && first {
                             let reason = format!(
                                 "{pool} threads took {:.0} us per step over {CHECK_RUN} steps \
                                  against {:.0} us on 1 in the trial",
@@ -309,6 +315,13 @@ impl StepThreads {
                                 1e6 * narrow
                             );
                             self.choose(1, pool, &reason);
+                            return;
+                        }
+                        if mean > HOLDS * narrow {
+                            // a later block: the trial's one-thread mean may be stale (a
+                            // shared machine's speed drifts), so both widths are timed again
+                            // and the new trial's first block decides against its own mean
+                            self.phase = Phase::trial();
                             return;
                         }
                         if first {
@@ -510,26 +523,64 @@ mod tests {
         assert_eq!(t.interval, 2 * FIRST_INTERVAL);
     }
 
+    /// Steps of `wide` s at the pool's width from a choice of two threads mid-interval until
+    /// the sustained check starts a new trial (panics if none within two blocks).
+    fn crowd_until_a_trial(t: &mut StepThreads, wide: f64) {
+        for _ in 0..100 {
+            t.account(true, 2, 0.6e-3);
+        }
+        for _ in 0..2 * CHECK_RUN {
+            if let Phase::Trial { .. } = t.phase {
+                return;
+            }
+            t.account(true, 2, wide);
+        }
+        panic!("no new trial after a block over the trial's one-thread mean");
+    }
+
     #[test]
     fn a_crowded_block_later_drops_the_pools_threads() {
         let mut t = StepThreads::new(ThreadPolicy::Auto);
         assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
         t.take_note();
-        // another process takes the second core in the middle of the interval
-        for _ in 0..100 {
-            t.account(true, 2, 0.6e-3);
-        }
-        for _ in 0..2 * CHECK_RUN {
-            if let Phase::Chosen { width: 1, .. } = t.phase {
-                break;
-            }
-            t.account(true, 2, 1.5e-3);
-        }
+        // another process takes the second core in the middle of the interval: a new trial,
+        // which sees it (two threads 1.5 times slower than one), and one thread is chosen
+        crowd_until_a_trial(&mut t, 1.5e-3);
+        assert_eq!(t.take_note(), None, "a new trial is not a new choice");
+        assert_eq!(decide(&mut t, 2, 1.5e-3, 1.0e-3), 1);
         let Phase::Chosen { width, left, .. } = t.phase else {
-            panic!("a trial instead of a choice")
+            unreachable!()
         };
         assert_eq!((width, left), (1, FIRST_INTERVAL));
         assert!(t.take_note().unwrap().contains("stepping with 1 thread "));
+        // stalls that the new trial's medians miss: its first block drops the threads
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
+        t.take_note();
+        crowd_until_a_trial(&mut t, 1.5e-3);
+        assert_eq!(decide_sustained(&mut t, 2, 0.6e-3, 1.0e-3, 1.5e-3), 1);
+        assert!(t.take_note().unwrap().contains("over 256 steps"));
+    }
+
+    #[test]
+    fn a_machine_that_slows_down_keeps_the_pools_threads() {
+        // the whole machine runs at half speed later: two threads' blocks exceed the old
+        // one-thread mean, the new trial times both widths again, and two threads still pay
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
+        t.take_note();
+        crowd_until_a_trial(&mut t, 1.2e-3);
+        assert_eq!(decide_sustained(&mut t, 2, 1.2e-3, 2.0e-3, 1.2e-3), 2);
+        assert_eq!(t.take_note(), None, "the choice did not change");
+        let Phase::Chosen { check, .. } = &t.phase else {
+            unreachable!()
+        };
+        assert!(
+            check
+                .as_ref()
+                .is_some_and(|c| (c.narrow - 2.0e-3).abs() < 1e-12),
+            "the new baseline"
+        );
     }
 
     #[test]
