@@ -20,11 +20,12 @@
 //! number, and it may change between any two steps.
 //!
 //! [`StepThreads`] chooses the width per solver ([`ThreadPolicy::Auto`], the default): it times
-//! short alternating runs of steps at the pool's width and at width 1 and keeps one thread
-//! when the pool's threads do not pay, trying again from time to time (the load of a shared
-//! machine changes); a choice of the pool's threads is checked while it runs, on the mean step
-//! of every 256 steps against the trial's one-thread mean, the first block deciding whether the
-//! choice holds and a later one starting a new trial ([`Sustained`]).
+//! short alternating runs of steps at the pool's width and at width 1 (twice as many before
+//! it drops threads) and keeps one thread when the pool's threads do not pay, trying again
+//! from time to time (the load of a shared machine changes); a choice of the pool's threads
+//! is checked while it runs, on the mean step of every 256 steps against the trial's
+//! one-thread mean, the first block deciding whether the choice holds and a later one
+//! starting a new trial ([`Sustained`]).
 //! `TLD_STEP_THREADS=all` (or [`ThreadPolicy::All`]) keeps every thread of the pool, as without
 //! the choice; `RAYON_NUM_THREADS=1` makes the pool itself one thread.
 
@@ -131,7 +132,8 @@ impl ThreadPolicy {
 
 /// Steps per timed run of a trial.
 const TRIAL_RUN: u32 = 16;
-/// Pairs of runs (pool width, width 1) per trial.
+/// Pairs of runs (pool width, width 1) per trial; when their median says one thread, as many
+/// again are timed and the median of all decides (a single noisy trial does not drop threads).
 const TRIAL_PAIRS: usize = 6;
 /// The pool's threads are kept when they take at most this fraction of one thread's time.
 const PAYS: f64 = 0.95;
@@ -174,13 +176,15 @@ struct Sustained {
 enum Phase {
     /// Timing run `run` of the current trial (pairs of a run at the pool's width and one at
     /// width 1, in the order AB BA AB …), its `done` timed steps so far, `warm` once its
-    /// first (untimed) step is taken.
+    /// first (untimed) step is taken; `pairs` pairs in all ([`TRIAL_PAIRS`], or twice that
+    /// once the first ones said one thread).
     Trial {
         run: usize,
         done: u32,
         warm: bool,
-        wide: [f64; TRIAL_PAIRS],
-        narrow: [f64; TRIAL_PAIRS],
+        pairs: usize,
+        wide: [f64; 2 * TRIAL_PAIRS],
+        narrow: [f64; 2 * TRIAL_PAIRS],
     },
     /// Stepping at `width` for `left` more steps before the next trial, the pool's threads
     /// under their sustained check.
@@ -197,8 +201,9 @@ impl Phase {
             run: 0,
             done: 0,
             warm: false,
-            wide: [0.0; TRIAL_PAIRS],
-            narrow: [0.0; TRIAL_PAIRS],
+            pairs: TRIAL_PAIRS,
+            wide: [0.0; 2 * TRIAL_PAIRS],
+            narrow: [0.0; 2 * TRIAL_PAIRS],
         }
     }
 }
@@ -345,6 +350,7 @@ impl StepThreads {
                 run,
                 done,
                 warm,
+                pairs,
                 wide: tw,
                 narrow: tn,
             } => {
@@ -367,14 +373,24 @@ impl StepThreads {
                 *done = 0;
                 *warm = false;
                 *run += 1;
-                if *run < 2 * TRIAL_PAIRS {
+                let p = *pairs;
+                if *run < 2 * p {
                     return;
                 }
-                let mut ratios: Vec<f64> = tw.iter().zip(tn.iter()).map(|(w, n)| w / n).collect();
-                ratios.sort_by(f64::total_cmp);
-                let ratio = 0.5 * (ratios[TRIAL_PAIRS / 2 - 1] + ratios[TRIAL_PAIRS / 2]);
-                let steps = (TRIAL_PAIRS as u32 * TRIAL_RUN) as f64;
-                let (w, n): (f64, f64) = (tw.iter().sum(), tn.iter().sum());
+                let mut ratios = [0.0; 2 * TRIAL_PAIRS];
+                for (r, (w, n)) in ratios.iter_mut().zip(tw.iter().zip(tn.iter())).take(p) {
+                    *r = w / n;
+                }
+                let ratios = &mut ratios[..p];
+                ratios.sort_unstable_by(f64::total_cmp);
+                let ratio = 0.5 * (ratios[p / 2 - 1] + ratios[p / 2]);
+                if ratio > PAYS && p == TRIAL_PAIRS {
+                    // one thread, from a single trial: as many pairs again before deciding
+                    *pairs = 2 * TRIAL_PAIRS;
+                    return;
+                }
+                let steps = (p as u32 * TRIAL_RUN) as f64;
+                let (w, n): (f64, f64) = (tw[..p].iter().sum(), tn[..p].iter().sum());
                 if ratio <= PAYS {
                     // provisional until the first sustained block confirms it
                     self.phase = Phase::Chosen {
@@ -390,8 +406,7 @@ impl StepThreads {
                 } else {
                     let reason = format!(
                         "{pool} threads took {ratio:.2} times the wall time of 1 per step (median \
-                         of {TRIAL_PAIRS} alternating pairs of {TRIAL_RUN} steps; {:.0} vs {:.0} us \
-                         per step)",
+                         of {p} alternating pairs of {TRIAL_RUN} steps; {:.0} vs {:.0} us per step)",
                         1e6 * w / steps,
                         1e6 * n / steps,
                     );
@@ -447,7 +462,7 @@ mod tests {
             let is_wide = width == pool;
             t.account(is_wide, pool, if is_wide { wide } else { narrow });
         }
-        for _ in 0..2 * TRIAL_PAIRS * (TRIAL_RUN as usize + 1) {
+        for _ in 0..4 * TRIAL_PAIRS * (TRIAL_RUN as usize + 1) {
             let Phase::Trial { run, .. } = t.phase else {
                 break;
             };
@@ -607,6 +622,42 @@ mod tests {
             assert!(k < 1000);
         }
         assert!(matches!(t.phase, Phase::Chosen { width: 2, .. }));
+    }
+
+    #[test]
+    fn one_noisy_trial_does_not_drop_the_pools_threads() {
+        // the first six pairs mostly see two threads slower (a tenant's burst): six more are
+        // timed, which see them paying, and the median of all twelve keeps them
+        let feed = |t: &mut StepThreads, slow_pairs: usize| {
+            let mut k = 0;
+            while let Phase::Trial { run, .. } = t.phase {
+                let is_wide = (run % 2 == 0) != ((run / 2) % 2 == 1);
+                let wide = if run / 2 < slow_pairs { 1.2e-3 } else { 0.6e-3 };
+                t.account(is_wide, 2, if is_wide { wide } else { 1e-3 });
+                k += 1;
+                assert!(k < 1000);
+            }
+            k
+        };
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        let steps = feed(&mut t, 4);
+        assert!(matches!(t.phase, Phase::Chosen { width: 2, .. }));
+        assert_eq!(
+            steps,
+            4 * TRIAL_PAIRS * (TRIAL_RUN as usize + 1),
+            "twelve pairs timed"
+        );
+        // a machine where two threads never pay: one thread, after twelve pairs
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        feed(&mut t, 2 * TRIAL_PAIRS);
+        assert!(matches!(t.phase, Phase::Chosen { width: 1, .. }));
+        assert!(t
+            .take_note()
+            .unwrap()
+            .contains("median of 12 alternating pairs"));
+        // a first trial that says two threads pay decides at once
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        assert_eq!(feed(&mut t, 0), 2 * TRIAL_PAIRS * (TRIAL_RUN as usize + 1));
     }
 
     #[test]
