@@ -538,6 +538,14 @@ mod tests {
         assert_eq!(t.interval, 2 * FIRST_INTERVAL);
     }
 
+    /// A choice of two threads (0.6 ms a step against 1 ms on one), its note taken.
+    fn two_threads_chosen() -> StepThreads {
+        let mut t = StepThreads::new(ThreadPolicy::Auto);
+        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
+        t.take_note();
+        t
+    }
+
     /// Steps of `wide` s at the pool's width from a choice of two threads mid-interval until
     /// the sustained check starts a new trial (panics if none within two blocks).
     fn crowd_until_a_trial(t: &mut StepThreads, wide: f64) {
@@ -555,9 +563,7 @@ mod tests {
 
     #[test]
     fn a_crowded_block_later_drops_the_pools_threads() {
-        let mut t = StepThreads::new(ThreadPolicy::Auto);
-        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
-        t.take_note();
+        let mut t = two_threads_chosen();
         // another process takes the second core in the middle of the interval: a new trial,
         // which sees it (two threads 1.5 times slower than one), and one thread is chosen
         crowd_until_a_trial(&mut t, 1.5e-3);
@@ -569,9 +575,7 @@ mod tests {
         assert_eq!((width, left), (1, FIRST_INTERVAL));
         assert!(t.take_note().unwrap().contains("stepping with 1 thread "));
         // stalls that the new trial's medians miss: its first block drops the threads
-        let mut t = StepThreads::new(ThreadPolicy::Auto);
-        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
-        t.take_note();
+        let mut t = two_threads_chosen();
         crowd_until_a_trial(&mut t, 1.5e-3);
         assert_eq!(decide_sustained(&mut t, 2, 0.6e-3, 1.0e-3, 1.5e-3), 1);
         assert!(t.take_note().unwrap().contains("over 256 steps"));
@@ -581,9 +585,7 @@ mod tests {
     fn a_machine_that_slows_down_keeps_the_pools_threads() {
         // the whole machine runs at half speed later: two threads' blocks exceed the old
         // one-thread mean, the new trial times both widths again, and two threads still pay
-        let mut t = StepThreads::new(ThreadPolicy::Auto);
-        assert_eq!(decide(&mut t, 2, 0.6e-3, 1.0e-3), 2);
-        t.take_note();
+        let mut t = two_threads_chosen();
         crowd_until_a_trial(&mut t, 1.2e-3);
         assert_eq!(decide_sustained(&mut t, 2, 1.2e-3, 2.0e-3, 1.2e-3), 2);
         assert_eq!(t.take_note(), None, "the choice did not change");
