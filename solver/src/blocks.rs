@@ -158,7 +158,7 @@ const HOLDS: f64 = 1.0;
 ///
 /// The first block, right after its trial, decides: over the trial's mean, one thread is chosen.
 /// A later block over it starts a new trial instead, since a shared machine's speed drifts
-/// (measured: one-thread runs 1.2–1.5 wall-s per simulated s from minute to minute) and a block
+/// (measured: one-thread runs 1.2–1.8 wall-s per simulated s within a quarter hour) and a block
 /// that is only slower than an old one-thread mean says nothing about one thread now.
 #[derive(Clone, Debug)]
 struct Sustained {
