@@ -312,33 +312,39 @@ impl StepThreads {
                         let mean = c.sum / f64::from(CHECK_RUN);
                         let (narrow, first) = (c.narrow, c.first);
                         (c.sum, c.steps, c.first) = (0.0, 0, false);
-                        if mean > HOLDS * narrow && first {
-                            let reason = format!(
-                                "{pool} threads took {:.0} us per step over {CHECK_RUN} steps \
-                                 against {:.0} us on 1 in the trial",
-                                1e6 * mean,
-                                1e6 * narrow
-                            );
-                            self.choose(1, pool, &reason);
-                            return;
-                        }
-                        if mean > HOLDS * narrow {
-                            // a later block: the trial's one-thread mean may be stale (a
-                            // shared machine's speed drifts), so both widths are timed again
-                            // and the new trial's first block decides against its own mean
-                            self.phase = Phase::trial();
-                            return;
-                        }
-                        if first {
-                            let reason = format!(
-                                "{pool} threads took {:.2} times the wall time of 1 per step \
-                                 ({:.0} us over {CHECK_RUN} steps against {:.0} us)",
-                                mean / narrow,
-                                1e6 * mean,
-                                1e6 * narrow
-                            );
-                            self.choose(pool, pool, &reason);
-                            return;
+                        match (mean > HOLDS * narrow, first) {
+                            // the block right after the trial overturns it
+                            (true, true) => {
+                                self.choose(1, pool, || {
+                                    format!(
+                                        "{pool} threads took {:.0} us per step over {CHECK_RUN} \
+                                         steps against {:.0} us on 1 in the trial",
+                                        1e6 * mean,
+                                        1e6 * narrow
+                                    )
+                                });
+                                return;
+                            }
+                            // a later block: the trial's one-thread mean may be stale (a shared
+                            // machine's speed drifts), so both widths are timed again and the
+                            // new trial's first block decides against its own mean
+                            (true, false) => {
+                                self.phase = Phase::trial();
+                                return;
+                            }
+                            (false, true) => {
+                                self.choose(pool, pool, || {
+                                    format!(
+                                        "{pool} threads took {:.2} times the wall time of 1 per \
+                                         step ({:.0} us over {CHECK_RUN} steps against {:.0} us)",
+                                        mean / narrow,
+                                        1e6 * mean,
+                                        1e6 * narrow
+                                    )
+                                });
+                                return;
+                            }
+                            (false, false) => {}
                         }
                     }
                 }
@@ -404,28 +410,31 @@ impl StepThreads {
                         }),
                     };
                 } else {
-                    let reason = format!(
-                        "{pool} threads took {ratio:.2} times the wall time of 1 per step (median \
-                         of {p} alternating pairs of {TRIAL_RUN} steps; {:.0} vs {:.0} us per step)",
-                        1e6 * w / steps,
-                        1e6 * n / steps,
-                    );
-                    self.choose(1, pool, &reason);
+                    self.choose(1, pool, || {
+                        format!(
+                            "{pool} threads took {ratio:.2} times the wall time of 1 per step \
+                             (median of {p} alternating pairs of {TRIAL_RUN} steps; {:.0} vs \
+                             {:.0} us per step)",
+                            1e6 * w / steps,
+                            1e6 * n / steps,
+                        )
+                    });
                 }
             }
         }
     }
 
     /// Make `width` the choice for the next interval (doubled when the choice stays the same),
-    /// noting `reason` for the host's log when the choice changes.
-    fn choose(&mut self, width: usize, pool: usize, reason: &str) {
+    /// noting `reason` for the host's log when the choice changes (formatted only then).
+    fn choose(&mut self, width: usize, pool: usize, reason: impl FnOnce() -> String) {
         if width == self.chosen {
             self.interval = (2 * self.interval).min(MAX_INTERVAL);
         } else {
             self.interval = FIRST_INTERVAL;
             self.note = Some(format!(
-                "threads: {reason}: stepping with {width} thread{} (measured again in {} steps; \
+                "threads: {}: stepping with {width} thread{} (measured again in {} steps; \
                  TLD_STEP_THREADS=all keeps every thread, RAYON_NUM_THREADS=1 makes one)",
+                reason(),
                 if width == 1 { "" } else { "s" },
                 self.interval
             ));
