@@ -8,10 +8,12 @@
 //! ```
 //!
 //! The forms: `Solver::step` (the bare SPH step); `Solver::advance` by one dt (the FMU's doStep:
-//! the snapshot that lets the call be redone with a halved step, then the step); the same
-//! followed by `Solver::probe_elevations` (a doStep after which the host reads the wave
-//! heights). Printed: each median in µs and its ratio to the bare step. Default 40 blocks of
-//! each form.
+//! the snapshot that lets the call be redone with a halved step, gathered by the step's
+//! finishing pass, then the step); the same followed by `Solver::probe_elevations_into`, the
+//! columns gathered by a pass of the read's own; `Solver::advance_then_read`, the step's
+//! finishing pass gathering the columns too, then the read (the FMU's doStep after which the
+//! host reads the wave heights). Printed: each median in µs and its ratio to the bare step.
+//! Default 40 blocks of each form.
 
 use std::time::Instant;
 use tld_solver::{BaseAccel, Scene, Solver};
@@ -38,7 +40,13 @@ fn main() {
         let t = s.time();
         s.advance(dt, accel(t)).expect("warm-up step");
     }
-    let names = ["step", "advance (snapshot + step)", "advance + probes"];
+    let names = [
+        "step",
+        "advance (snapshot + step)",
+        "advance + probes, own pass",
+        "advance_then_read + probes",
+    ];
+    let mut eta = Vec::new();
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut heights = 0.0;
     for b in 0..blocks * names.len() {
@@ -51,9 +59,15 @@ fn main() {
                 1 => {
                     s.advance(dt, accel(t)).expect("advance");
                 }
-                _ => {
+                2 => {
                     s.advance(dt, accel(t)).expect("advance");
-                    heights += s.probe_elevations().iter().sum::<f64>();
+                    s.probe_elevations_into(&mut eta);
+                    heights += eta.iter().sum::<f64>();
+                }
+                _ => {
+                    s.advance_then_read(dt, accel(t), true).expect("advance");
+                    s.probe_elevations_into(&mut eta);
+                    heights += eta.iter().sum::<f64>();
                 }
             }
             times[form].push(t0.elapsed().as_secs_f64() * 1e6);

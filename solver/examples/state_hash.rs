@@ -91,7 +91,8 @@ fn main() {
                 ax: -x0 * w1 * w1 * (w1 * t).sin(),
                 az: 0.2 * (2.0 * w1 * t).sin(),
             };
-            s.advance(dt, a).expect("step");
+            // the last step gathers the probes' columns, as a doStep before a read does
+            s.advance_then_read(dt, a, k + 1 == n).expect("step");
         }
         let mut particles = Hash::new();
         let (x, z) = s.positions();

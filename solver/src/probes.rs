@@ -65,21 +65,53 @@ impl Columns {
         z: &[f64],
         probes: &[f64],
         sum: Summation,
-        mut put: impl FnMut(usize, Option<f64>),
+        put: impl FnMut(usize, Option<f64>),
     ) {
+        self.clear(probes.len());
         let reach = sum.kernel.support();
-        self.0.resize_with(probes.len(), Vec::new);
-        let columns = &mut self.0[..probes.len()];
-        columns.iter_mut().for_each(Vec::clear);
-        // the particles of each probe's column, in particle order
         for (i, (&xi, &zi)) in x.iter().zip(z).enumerate() {
-            for (column, &xp) in columns.iter_mut().zip(probes) {
-                if (xi - xp).abs() < reach {
-                    column.push((xi - xp, zi, i as u32));
-                }
+            self.push(i, xi, zi, probes, reach);
+        }
+        self.surfaces(sum, put);
+    }
+
+    /// Empty columns for `n` probes (their buffers kept).
+    pub(crate) fn clear(&mut self, n: usize) {
+        self.0.resize_with(n, Vec::new);
+        self.0.iter_mut().for_each(Vec::clear);
+    }
+
+    /// Room in every column for `particles` entries (a block of that many particles fills
+    /// none beyond it, so its columns never grow again).
+    pub(crate) fn reserve(&mut self, particles: usize) {
+        self.0.iter_mut().for_each(|c| c.reserve(particles));
+    }
+
+    /// Particle i at (xi, zi) into the column of every probe (m) within `reach` (m) of it;
+    /// pushed in particle order, the columns are those of one pass over the particles.
+    #[inline]
+    pub(crate) fn push(&mut self, i: usize, xi: f64, zi: f64, probes: &[f64], reach: f64) {
+        for (column, &xp) in self.0.iter_mut().zip(probes) {
+            if (xi - xp).abs() < reach {
+                column.push((xi - xp, zi, i as u32));
             }
         }
-        for (k, column) in columns.iter_mut().enumerate() {
+    }
+
+    /// The columns of `parts`, gathered from consecutive blocks of particles, appended in
+    /// block order: the columns of one pass over all of them.
+    pub(crate) fn join(&mut self, n: usize, parts: &[Columns]) {
+        self.clear(n);
+        for part in parts {
+            for (column, from) in self.0.iter_mut().zip(&part.0) {
+                column.extend_from_slice(from);
+            }
+        }
+    }
+
+    /// The surface height of each gathered column, given to `put` with the probe's index.
+    pub(crate) fn surfaces(&mut self, sum: Summation, mut put: impl FnMut(usize, Option<f64>)) {
+        for (k, column) in self.0.iter_mut().enumerate() {
             put(k, column_surface(column, sum));
         }
     }
@@ -87,47 +119,131 @@ impl Columns {
 
 /// The surface height of one probe's column: its particles as (x − xp, z, index), in particle
 /// order (reordered by height here).
+///
+/// The search needs the column sorted by height (highest first, equal heights in particle
+/// order), but only down to one support below the lowest sample it takes, in practice a few
+/// rows under the top. So the particles within [`BAND`] supports of the top are moved to the
+/// front and sorted alone; only a search that reaches below them sorts the rest and starts
+/// again. The order is a total one, so the band sorted alone is the top of the whole column
+/// sorted: the same samples, the same bits.
 fn column_surface(column: &mut [Entry], sum: Summation) -> Option<f64> {
-    let Summation { kernel, m, rho0 } = sum;
-    let reach = kernel.support();
-    if column.is_empty() {
-        return None;
+    let reach = sum.kernel.support();
+    let ztop = column.iter().map(|e| e.1).max_by(f64::total_cmp)?;
+    let band = ztop - BAND * reach;
+    let mut k = 0;
+    for i in 0..column.len() {
+        if column[i].1 >= band {
+            column.swap(i, k);
+            k += 1;
+        }
     }
-    // highest first, equal heights in particle order (the order of a stable sort, without
-    // its buffer)
-    column.sort_unstable_by(|a, b| b.1.total_cmp(&a.1).then(a.2.cmp(&b.2)));
-    let ztop = column[0].1;
-    // [first, last) = the column's particles with |z - zq| < reach, zq decreasing
-    let (mut first, mut last) = (0, 0);
-    let mut density = |zq: f64| -> f64 {
-        while first < column.len() && column[first].1 >= zq + reach {
-            first += 1;
+    let by_height = |a: &Entry, b: &Entry| b.1.total_cmp(&a.1).then(a.2.cmp(&b.2));
+    column[..k].sort_unstable_by(by_height);
+    match search(&column[..k], band, sum) {
+        Ok(found) => found,
+        Err(BelowBand) => {
+            column[k..].sort_unstable_by(by_height);
+            search(column, f64::NEG_INFINITY, sum).unwrap_or(None)
         }
-        while last < column.len() && column[last].1 > zq - reach {
-            last += 1;
+    }
+}
+
+/// A window [first, last) over a column sorted by height, highest first: its particles within
+/// one support of some height of [zlo, zhi], for ranges that move down.
+#[derive(Default)]
+struct Window {
+    first: usize,
+    last: usize,
+}
+
+impl Window {
+    /// `m sum_j W` with each particle j of the window at its nearest distance to the segment
+    /// x = xp, z in [zlo, zhi]: the density at zq for zlo = zhi = zq, and over a run of samples
+    /// a bound of the density at each (W falls with the distance).
+    fn sum(&mut self, column: &[Entry], zlo: f64, zhi: f64, sum: Summation) -> f64 {
+        let reach = sum.kernel.support();
+        while self.first < column.len() && column[self.first].1 >= zhi + reach {
+            self.first += 1;
         }
-        // first <= last: a particle at or above zq + reach is also above zq - reach
-        let s: f64 = column[first..last]
+        while self.last < column.len() && column[self.last].1 > zlo - reach {
+            self.last += 1;
+        }
+        // first <= last: a particle at or above zhi + reach is also above zlo - reach
+        let s: f64 = column[self.first..self.last]
             .iter()
-            .map(|&(dx, z, _)| kernel.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
+            .map(|&(dx, z, _)| {
+                let dz = if z > zhi {
+                    z - zhi
+                } else if z < zlo {
+                    zlo - z
+                } else {
+                    0.0
+                };
+                sum.kernel.w((dx * dx + dz * dz).sqrt())
+            })
             .sum();
-        s * m
-    };
-    let target = 0.5 * rho0;
-    let step = 0.05 * kernel.h;
-    let mut zq = ztop + reach;
-    let mut prev = density(zq);
-    while zq > -reach {
-        let znext = zq - step;
-        let d = density(znext);
-        if d >= target {
-            let frac = (target - d) / (prev - d);
-            return Some(znext + frac * step);
-        }
-        prev = d;
-        zq = znext;
+        s * sum.m
     }
-    None
+}
+
+/// Supports below the top of a column that [`column_surface`] sorts first.
+const BAND: f64 = 3.0;
+
+/// A search of [`search`] that needs particles below the sorted band.
+struct BelowBand;
+
+/// The surface search of [`column_surface`] over `column`, sorted by height, which holds every
+/// particle of the probe's column at or above `band` (m): `Err` when a sample needs particles
+/// below it.
+fn search(column: &[Entry], band: f64, sum: Summation) -> Result<Option<f64>, BelowBand> {
+    let reach = sum.kernel.support();
+    let (mut samples, mut runs) = (Window::default(), Window::default());
+    let within = |window: &mut Window, zlo: f64, zhi: f64| {
+        if zlo - reach < band {
+            return Err(BelowBand);
+        }
+        Ok(window.sum(column, zlo, zhi, sum))
+    };
+    let mut density = |zq: f64| within(&mut samples, zq, zq);
+    let mut bound = |zlo: f64, zhi: f64| within(&mut runs, zlo, zhi);
+    let ztop = column[0].1;
+    let target = 0.5 * sum.rho0;
+    let step = 0.05 * sum.kernel.h;
+    // The samples zq, from one support above the top down by `step`: the surface is the first
+    // one at or above the target, interpolated with the one before. Runs of SKIP samples whose
+    // bound is under the target are not sampled: W falls with the distance, so the bound (each
+    // particle at its nearest distance to the run) is at least the density at every sample of
+    // the run, and the same sample is found with the same value as by sampling each one.
+    const SKIP: usize = 8;
+    let mut zq = ztop + reach;
+    let mut prev = Some(density(zq)?);
+    while zq > -reach {
+        let (zhi, mut zlo, mut run) = (zq - step, zq, 0);
+        while run < SKIP && zlo > -reach {
+            zlo -= step;
+            run += 1;
+        }
+        if bound(zlo, zhi)? < target * (1.0 - 1e-9) {
+            (zq, prev) = (zlo, None);
+            continue;
+        }
+        let mut before = match prev {
+            Some(d) => d,
+            None => density(zq)?,
+        };
+        for _ in 0..run {
+            let znext = zq - step;
+            let d = density(znext)?;
+            if d >= target {
+                let frac = (target - d) / (before - d);
+                return Ok(Some(znext + frac * step));
+            }
+            before = d;
+            zq = znext;
+        }
+        prev = Some(before);
+    }
+    Ok(None)
 }
 
 /// The still level of a scene: its equilibrium arrangement at rest and the surface heights that
@@ -220,6 +336,102 @@ mod tests {
             all[1].is_some_and(|s| (s - 0.125).abs() < 0.01),
             "{:?}",
             all[1]
+        );
+    }
+
+    /// The plain search: the column fully sorted, every sample taken.
+    fn sampled_at_every_step(column: &mut [Entry], sum: Summation) -> Option<f64> {
+        let Summation { kernel, m, rho0 } = sum;
+        let reach = kernel.support();
+        column.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.2.cmp(&b.2)));
+        let density = |zq: f64| -> f64 {
+            let s: f64 = (column.iter())
+                .filter(|e| (e.1 - zq).abs() < reach)
+                .map(|&(dx, z, _)| kernel.w((dx * dx + (z - zq) * (z - zq)).sqrt()))
+                .sum();
+            s * m
+        };
+        let (target, step) = (0.5 * rho0, 0.05 * kernel.h);
+        let mut zq = column.first()?.1 + reach;
+        let mut prev = density(zq);
+        while zq > -reach {
+            let znext = zq - step;
+            let d = density(znext);
+            if d >= target {
+                return Some(znext + (target - d) / (prev - d) * step);
+            }
+            prev = d;
+            zq = znext;
+        }
+        None
+    }
+
+    /// The search sorting only the top band and skipping runs under their bound finds the
+    /// same bits as sampling every step of the fully sorted column: over disturbed lattices,
+    /// with drops and spray above the surface (some far enough to need the whole column), and
+    /// with columns too sparse to reach the target.
+    #[test]
+    fn the_band_and_the_skipped_runs_give_the_same_bits_as_every_sample() {
+        let (dp, h) = (0.007, 0.0091);
+        let kernel = Wendland::new(h);
+        let sum = Summation {
+            kernel: &kernel,
+            m: 1000.0 * dp * dp,
+            rho0: 1000.0,
+        };
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut found, mut below_band, mut dry) = (0, 0, 0);
+        for case in 0..400 {
+            let mut column: Vec<Entry> = Vec::new();
+            let rows = 2 + case % 17;
+            let jitter = 0.3 * dp * uniform();
+            for i in 0..6 {
+                for j in 0..rows {
+                    let dx = (i as f64 - 2.5) * dp + jitter * (uniform() - 0.5);
+                    let z = (j as f64 + 0.5) * dp + jitter * (uniform() - 0.5);
+                    column.push((dx, z, column.len() as u32));
+                }
+            }
+            let top = rows as f64 * dp;
+            // drops and spray: up to 5 particles as far as 8 supports above the surface
+            for _ in 0..(case % 6) {
+                let dz = 8.0 * kernel.support() * uniform().powi(2);
+                let dx = 4.0 * h * (uniform() - 0.5);
+                column.push((dx, top + dz, column.len() as u32));
+            }
+            if case % 7 == 0 {
+                // a sparse column: every other particle gone
+                column = (column.into_iter().enumerate())
+                    .filter(|(k, _)| k % 2 == 0)
+                    .map(|(_, e)| e)
+                    .collect();
+            }
+            // gathered in particle order, as the probes do
+            column.sort_by_key(|e| e.2);
+            let mut plain = column.clone();
+            let expected = sampled_at_every_step(&mut plain, sum);
+            let got = column_surface(&mut column, sum);
+            assert_eq!(
+                got.map(f64::to_bits),
+                expected.map(f64::to_bits),
+                "case {case}: {got:?} against {expected:?}"
+            );
+            let ztop = plain[0].1;
+            match expected {
+                Some(s) if s < ztop - (BAND - 1.0) * kernel.support() => below_band += 1,
+                Some(_) => found += 1,
+                None => dry += 1,
+            }
+        }
+        assert!(
+            found > 100 && below_band > 10 && dry > 0,
+            "cases: {found} in the band, {below_band} below it, {dry} without a surface"
         );
     }
 }

@@ -94,6 +94,8 @@ pub struct Solver {
     clock: StepClock,
     /// Reused snapshot of the state at the start of `advance` (step refinement).
     snapshot: Option<SolverState>,
+    /// What the last step of an `advance` gathered for the next call and the probes.
+    handoff: step::handoff::Handoff,
     /// How many of the pool's threads the steps use (timing only, never a number).
     threads: blocks::StepThreads,
 }
@@ -205,11 +207,13 @@ impl Solver {
             refinements: 0,
             clock: StepClock::default(),
             snapshot: None,
+            handoff: step::handoff::Handoff::default(),
             threads: blocks::StepThreads::from_env(),
             params,
         };
         // the snapshot of `advance`'s step refinement, allocated now rather than at the first step
         s.snapshot = Some(s.try_state()?);
+        s.handoff = step::handoff::Handoff::new(s.try_state()?);
         Ok(s)
     }
 
@@ -465,9 +469,13 @@ impl Solver {
         let (sum, f) = (self.params.summation(), &self.fluid);
         eta.clear();
         eta.resize(self.probes.len(), 0.0);
-        columns.surface_heights(&f.x, &f.z, &self.probes, sum, |k, h| {
-            eta[k] = h.unwrap_or(0.0) - self.still.at_probe(k)
-        });
+        let put = |k: usize, h: Option<f64>| eta[k] = h.unwrap_or(0.0) - self.still.at_probe(k);
+        if self.handoff.probes_ready() {
+            columns.join(self.probes.len(), self.handoff.columns());
+            columns.surfaces(sum, put);
+        } else {
+            columns.surface_heights(&f.x, &f.z, &self.probes, sum, put);
+        }
     }
 
     /// Raw free-surface elevation at each probe: the surface height minus the nominal depth h,
@@ -528,13 +536,18 @@ impl Solver {
 
     /// Capture the dynamic state into `st`, reusing its buffers (no allocation once sized).
     fn state_into(&self, st: &mut SolverState) {
+        st.capture_particles(&self.fluid, self.nl.candidate_positions());
+        self.state_besides_particles_into(st);
+    }
+
+    /// [`Solver::state_into`] but for the per-particle arrays.
+    fn state_besides_particles_into(&self, st: &mut SolverState) {
         st.time = self.time;
         st.steps = self.steps;
         st.reflections = self.reflections;
         st.clock = self.clock;
         st.forces = self.forces;
         st.domain = self.params.domain;
-        st.capture_particles(&self.fluid, self.nl.candidate_positions());
         match &self.screens {
             Some(s) => {
                 st.screen_velocity_known = s.have_previous;
@@ -553,6 +566,7 @@ impl Solver {
         let ns = self.screens.as_ref().map_or(0, |s| s.ghost_velocity.len());
         let (n, dt) = (self.fluid.len(), self.params.time_step);
         st.check_for(n, ns, &self.params.domain, dt, self.converged.is_none())?;
+        self.handoff.forget();
         self.time = st.time;
         self.clock = st.clock;
         self.steps = st.steps;
@@ -580,7 +594,23 @@ impl Solver {
     /// events. The limit is never exceeded silently: if the finest split still breaks it, the
     /// error is returned (the grid position and the pending step are then left as before the
     /// call, the particles as the failed step left them).
+    ///
+    /// The call's last step gathers the next call's snapshot in its finishing pass (module
+    /// `step::handoff`), so a call that follows another copies no particle arrays of its own.
     pub fn advance(&mut self, duration: f64, a: BaseAccel) -> Result<u64, StepError> {
+        self.advance_then_read(duration, a, false)
+    }
+
+    /// [`Solver::advance`] for a caller that then reads the wave heights
+    /// ([`Solver::probe_elevations_into`]) when `probes`: the call's last step also gathers the
+    /// probes' columns in its finishing pass, so that the read makes no pass of its own over the
+    /// particles. The same values as [`Solver::advance`] and a read after it.
+    pub fn advance_then_read(
+        &mut self,
+        duration: f64,
+        a: BaseAccel,
+        probes: bool,
+    ) -> Result<u64, StepError> {
         let fail = |message: String| StepError {
             time: self.time,
             message,
@@ -611,7 +641,15 @@ impl Solver {
                 time_step_limit: false,
             })?,
         };
-        self.state_into(&mut snapshot);
+        if self.handoff.take_snapshot(&mut snapshot) {
+            self.state_besides_particles_into(&mut snapshot);
+        } else {
+            self.state_into(&mut snapshot);
+        }
+        let gather = step::handoff::Gather {
+            snapshot: true,
+            probes,
+        };
         let k0 = self.clock.k;
         let mut result: Result<(), StepError> = Ok(());
         for refine in 0..=MAX_REFINEMENTS {
@@ -619,8 +657,14 @@ impl Solver {
             let sub = dt / split as f64;
             result = (0..plan.steps).try_for_each(|j| {
                 let aj = if j == 0 { plan.first } else { a };
-                for _ in 0..split {
-                    self.step_on_grid(sub, aj)?;
+                for s in 0..split {
+                    let last = j + 1 == plan.steps && s + 1 == split;
+                    let g = if last {
+                        gather
+                    } else {
+                        step::handoff::Gather::NOTHING
+                    };
+                    self.step_on_grid(sub, aj, g)?;
                 }
                 self.time = self.clock.grid_time(k0 + j + 1, dt);
                 Ok(())
@@ -667,7 +711,7 @@ impl Solver {
     /// outside the step grid of [`Solver::advance`]: a later `advance` starts a new grid at
     /// the time this step reaches (a pending partial step of an earlier `advance` is dropped).
     pub fn step(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
-        self.step_on_grid(dt, a)?;
+        self.step_on_grid(dt, a, step::handoff::Gather::NOTHING)?;
         self.clock = StepClock::at(self.time);
         Ok(())
     }
@@ -695,19 +739,31 @@ impl Solver {
     }
 
     /// One internal step: the body of [`Solver::step`] and of the grid steps of `advance`, at
-    /// the width the thread choice gives (`blocks`).
-    fn step_on_grid(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
+    /// the width the thread choice gives (`blocks`), its finishing pass gathering what `gather`
+    /// asks for (module `step::handoff`).
+    fn step_on_grid(
+        &mut self,
+        dt: f64,
+        a: BaseAccel,
+        gather: step::handoff::Gather,
+    ) -> Result<(), StepError> {
         let mut threads = std::mem::replace(
             &mut self.threads,
             blocks::StepThreads::new(ThreadPolicy::All),
         );
-        let r = threads.step(|| self.step_at_width(dt, a));
+        let r = threads.step(|| self.step_at_width(dt, a, gather));
         self.threads = threads;
         r
     }
 
     /// [`Solver::step_on_grid`] inside the width of its thread choice.
-    fn step_at_width(&mut self, dt: f64, a: BaseAccel) -> Result<(), StepError> {
+    fn step_at_width(
+        &mut self,
+        dt: f64,
+        a: BaseAccel,
+        gather: step::handoff::Gather,
+    ) -> Result<(), StepError> {
+        self.handoff.forget();
         let t = self.time;
         let fail = |message: String| StepError {
             time: t,
@@ -753,7 +809,12 @@ impl Solver {
             },
             _ => Stretch::NONE,
         };
-        self.finish(dt, a, stretch).map_err(|e| StepError {
+        // the converged scheme's shifting moves the particles after the finishing pass
+        let gather = match self.converged {
+            None => gather,
+            Some(_) => step::handoff::Gather::NOTHING,
+        };
+        self.finish(dt, a, stretch, gather).map_err(|e| StepError {
             time: t,
             message: e.message,
             time_step_limit: e.time_step_limit,
@@ -777,6 +838,7 @@ impl Solver {
         self.time += dt;
         // saturating: a restored state may carry any count
         self.steps = self.steps.saturating_add(1);
+        self.handoff.completed();
         Ok(())
     }
 
@@ -900,6 +962,7 @@ impl Solver {
         dt: f64,
         a: BaseAccel,
         stretch: Stretch,
+        gather: step::handoff::Gather,
     ) -> Result<(), step::finish::Unfinished> {
         let finish = match (self.containment.reflection, self.buffer_zone) {
             (true, true) => step::finish::finish::<true, true>,
@@ -914,7 +977,8 @@ impl Solver {
             u,
             w,
             pressure,
-            ..
+            predicted_x,
+            predicted_z,
         } = &mut self.fluid;
         let StepScratch {
             predicted,
@@ -925,6 +989,13 @@ impl Solver {
             chunk_sums,
             ..
         } = &mut self.scratch;
+        let sources = step::handoff::Sources {
+            pressure,
+            predicted: (predicted_x, predicted_z),
+            candidates: self.nl.candidate_positions(),
+            probes: &self.probes,
+            reach: self.params.kernel.support(),
+        };
         let correction = step::correct::Correction {
             p: &self.params,
             dt,
@@ -951,6 +1022,7 @@ impl Solver {
             &mut self.forces,
             &mut self.reflections,
             chunk_sums,
+            (&mut self.handoff, gather, sources),
         )
     }
 }

@@ -55,7 +55,7 @@ const CLOCK_BYTES: usize = 8 * 8;
 const HEADER: usize = 8 + 5 * 8 + 8 + 4 * 8 + 4 * 8;
 
 /// Per-particle arrays of a state, in the order of the serialised format.
-const PARTICLE_ARRAYS: usize = 9;
+pub(crate) const PARTICLE_ARRAYS: usize = 9;
 
 /// Names of the per-particle arrays in the serialised order, for messages.
 const ARRAY_NAMES: [&str; PARTICLE_ARRAYS] = ["x", "z", "u", "w", "p", "x*", "z*", "x_c", "z_c"];

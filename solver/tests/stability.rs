@@ -385,6 +385,50 @@ fn advance_refines_the_step_at_the_limit() {
     assert_eq!(contained(&sc, &s), 1.0);
 }
 
+/// A call redone at the time-step limit starts again from the snapshot that the previous
+/// call's last step gathered in its finishing pass (module `step::handoff`): the same bits as
+/// from a snapshot copied at the call, and the probes' columns gathered by that step read the
+/// same wave heights as a pass of their own.
+#[test]
+fn a_call_redone_from_the_handed_on_snapshot_equals_one_from_a_copy() {
+    let mut sc = Scene::default();
+    sc.numerics.dp = 0.014;
+    sc.numerics.dt = 1.2e-3;
+    let w = omega1(&sc);
+    let x0 = 0.05 * sc.tank.length;
+    let (mut handed, mut copied) = (Solver::new(&sc).unwrap(), Solver::new(&sc).unwrap());
+    let mut eta = Vec::new();
+    for k in 0..1700 {
+        let h = [1.0, 2.0, 0.5][k % 3] * 1.2e-3;
+        let t = handed.reached();
+        let a = BaseAccel {
+            ax: -x0 * w * w * (w * t).sin() * 4.0,
+            az: 0.0,
+        };
+        handed.advance_then_read(h, a, k % 2 == 0).unwrap();
+        // a restore forgets what the last step gathered: the next call copies its snapshot
+        copied.set_state(&copied.state()).unwrap();
+        copied.advance(h, a).unwrap();
+        if k % 2 == 0 {
+            handed.probe_elevations_into(&mut eta);
+            let own: Vec<u64> = copied
+                .probe_elevations()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect();
+            assert_eq!(
+                eta.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                own,
+                "call {k}"
+            );
+        }
+    }
+    println!("refinements: {}", handed.refinements());
+    assert!(handed.refinements() > 0, "the case trips the limit");
+    assert_eq!(handed.refinements(), copied.refinements());
+    assert!(handed.state().to_bytes() == copied.state().to_bytes());
+}
+
 /// The refinement at the time-step limit works on the internal steps of one `advance` call
 /// whatever the call's length: the case of `advance_refines_the_step_at_the_limit` driven with
 /// calls of 0.37, 2.9 and 1 dt (steps that end inside an internal step, batches of several

@@ -9,6 +9,7 @@
 //! does not depend on the thread count.
 
 use super::correct::{Corrected, Correction};
+use super::handoff::{self, Handoff};
 use crate::blocks::{self, CHUNK};
 use crate::containment::Containment;
 use crate::scene::Domain;
@@ -46,8 +47,9 @@ pub(crate) struct Unfinished {
 /// `reflections` (updated also when the step then breaks the time-step limit), chunk by chunk
 /// in one parallel loop; `screen_force_x` is the screens' horizontal force on the tank (N/m,
 /// None without screens); the new heights are stretched by `stretch`, the volume hold
-/// (docs/model.md#volume-hold-of-the-explicit-scheme). `REFLECTION`: with the containment's reflection; `BUFFER_ZONE`: the
-/// correction's buffer zone ([`Correction::run`]).
+/// (docs/model.md#volume-hold-of-the-explicit-scheme). Each chunk, once finished, gathers what
+/// `gather` asks for into `handoff` (module [`handoff`]). `REFLECTION`: with the containment's
+/// reflection; `BUFFER_ZONE`: the correction's buffer zone ([`Correction::run`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn finish<const REFLECTION: bool, const BUFFER_ZONE: bool>(
     containment: &Containment,
@@ -60,6 +62,7 @@ pub(crate) fn finish<const REFLECTION: bool, const BUFFER_ZONE: bool>(
     forces: &mut TankForces,
     reflections: &mut u64,
     parts: &mut Vec<ChunkSums>,
+    (handoff, gather, sources): (&mut Handoff, handoff::Gather, handoff::Sources),
 ) -> Result<(), Unfinished> {
     let (p, dt) = (correction.p, correction.dt);
     let n = x.len();
@@ -82,9 +85,10 @@ pub(crate) fn finish<const REFLECTION: bool, const BUFFER_ZONE: bool>(
                         .zip(wall_force_z.par_chunks_mut(CHUNK)),
                 ),
         )
+        .zip(handoff.targets(gather, n))
         .enumerate()
         .with_min_len(blocks::min_len(nchunks))
-        .map(|(k, (((x, z), (u, w)), ((un, wn), (fx, fz))))| {
+        .map(|(k, ((((x, z), (u, w)), ((un, wn), (fx, fz))), to))| {
             let i0 = k * CHUNK;
             let out = Corrected {
                 u_next: &mut *un,
@@ -93,18 +97,22 @@ pub(crate) fn finish<const REFLECTION: bool, const BUFFER_ZONE: bool>(
                 wall_force_z: &mut *fz,
             };
             correction.run::<BUFFER_ZONE>(i0..i0 + x.len(), out);
-            Chunk {
+            let part = Chunk {
                 i0,
-                x,
-                z,
-                u,
-                w,
+                x: &mut *x,
+                z: &mut *z,
+                u: &mut *u,
+                w: &mut *w,
                 u_next: un,
                 w_next: wn,
                 wall_force_x: fx,
                 wall_force_z: fz,
             }
-            .finish::<REFLECTION>(containment, &p.domain, dt, stretch)
+            .finish::<REFLECTION>(containment, &p.domain, dt, stretch);
+            if part.error.is_none() {
+                to.gather(i0, (x, z, u, w), &sources);
+            }
+            part
         })
         .collect_into_vec(parts);
     let mut tot = ChunkSums::default();

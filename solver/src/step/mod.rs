@@ -26,6 +26,7 @@
 
 pub(crate) mod correct;
 pub(crate) mod finish;
+pub(crate) mod handoff;
 pub(crate) mod predict;
 pub(crate) mod pressure;
 pub(crate) mod walls;

@@ -1,0 +1,199 @@
+//! What the last internal step of a call of `Solver::advance` hands on to what follows the call,
+//! gathered in its finishing pass ([`super::finish`]) while each thread still holds its own block
+//! of particles in its cache: the particle arrays of the next call's snapshot (the state a call
+//! is redone from when a step breaks the time-step limit), and, when the caller reads the wave
+//! heights, the probes' columns (docs/model.md#d14-wave-height-probes).
+//!
+//! Gathered there, neither needs a pass of its own over all particles on the calling thread
+//! alone: at two threads such a pass reads the other thread's half of the arrays out of that
+//! thread's cache, and a parallel pass of its own would add a fork-join to the step. The values
+//! are the same bits as a copy and a gather after the call: the same particles, in the same order.
+//!
+//! What was gathered stays current until the state changes: every step and every restore
+//! forgets it ([`Handoff::forget`]).
+
+use super::super::blocks::CHUNK;
+use crate::probes::Columns;
+use crate::state::{SolverState, PARTICLE_ARRAYS};
+use rayon::iter::{repeat_n, Either};
+use rayon::prelude::*;
+
+/// What a step's finishing pass gathers for what follows it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Gather {
+    /// The particle arrays of the next call's snapshot.
+    pub snapshot: bool,
+    /// The probes' columns.
+    pub probes: bool,
+}
+
+impl Gather {
+    /// Nothing (every step but the last of a call, and every step of the converged scheme,
+    /// whose particle shifting moves the particles after the finishing pass).
+    pub const NOTHING: Gather = Gather {
+        snapshot: false,
+        probes: false,
+    };
+}
+
+/// The particle arrays a snapshot holds besides the positions and velocities the finishing
+/// pass writes, and what the probes' columns need; read-only in the pass.
+#[derive(Clone, Copy)]
+pub(crate) struct Sources<'a> {
+    /// Pressure (Pa).
+    pub pressure: &'a [f64],
+    /// Predicted positions x*, z* of the step (m).
+    pub predicted: (&'a [f64], &'a [f64]),
+    /// Positions at which the neighbour candidates were built (m).
+    pub candidates: (&'a [f64], &'a [f64]),
+    /// Probe positions (m).
+    pub probes: &'a [f64],
+    /// Kernel support (m): the half width of a probe's column.
+    pub reach: f64,
+}
+
+/// One chunk's share of what the pass gathers.
+pub(crate) struct ChunkHandoff<'a> {
+    /// The chunk's part of the snapshot's particle arrays, in the serialised order.
+    snapshot: Option<[&'a mut [f64]; PARTICLE_ARRAYS]>,
+    /// The probes' columns of the chunk's particles.
+    columns: Option<&'a mut Columns>,
+}
+
+impl ChunkHandoff<'_> {
+    /// Gather from the chunk of particles `i0..i0 + x.len()` at the end of the step: x, z, u, w
+    /// are the chunk's final positions and velocities.
+    pub fn gather(self, i0: usize, (x, z, u, w): (&[f64], &[f64], &[f64], &[f64]), from: &Sources) {
+        let r = i0..i0 + x.len();
+        if let Some(dst) = self.snapshot {
+            let src = [
+                x,
+                z,
+                u,
+                w,
+                &from.pressure[r.clone()],
+                &from.predicted.0[r.clone()],
+                &from.predicted.1[r.clone()],
+                &from.candidates.0[r.clone()],
+                &from.candidates.1[r],
+            ];
+            for (d, s) in dst.into_iter().zip(src) {
+                d.copy_from_slice(s);
+            }
+        }
+        if let Some(columns) = self.columns {
+            columns.clear(from.probes.len());
+            columns.reserve(x.len());
+            for (k, (&xi, &zi)) in x.iter().zip(z).enumerate() {
+                columns.push(i0 + k, xi, zi, from.probes, from.reach);
+            }
+        }
+    }
+}
+
+/// What the last step of a call gathered, kept by the solver with its buffers.
+#[derive(Debug, Default)]
+pub(crate) struct Handoff {
+    /// The next call's snapshot (its particle arrays; the rest is filled at the call).
+    next: Option<SolverState>,
+    /// The probes' columns of each chunk of particles.
+    columns: Vec<Columns>,
+    /// What the pass under way was asked for and could gather.
+    asked: Gather,
+    /// What was gathered and is current.
+    ready: Gather,
+}
+
+impl Handoff {
+    /// A handoff that can gather a snapshot into `next` (a state of the solver, for its sizes).
+    pub fn new(next: SolverState) -> Handoff {
+        Handoff {
+            next: Some(next),
+            ..Handoff::default()
+        }
+    }
+
+    /// The state changed: nothing gathered is current.
+    pub fn forget(&mut self) {
+        self.ready = Gather::NOTHING;
+    }
+
+    /// The step whose pass gathered completed: what it gathered is current.
+    pub fn completed(&mut self) {
+        self.ready = self.asked;
+    }
+
+    /// True when the probes' columns of the current state are gathered.
+    pub fn probes_ready(&self) -> bool {
+        self.ready.probes
+    }
+
+    /// The probes' columns of each chunk, in chunk order (current when
+    /// [`Handoff::probes_ready`]).
+    pub fn columns(&self) -> &[Columns] {
+        &self.columns
+    }
+
+    /// Swap a gathered snapshot of the current state into `snapshot` (its particle arrays
+    /// only); false, leaving `snapshot` as it was, when none is current.
+    pub fn take_snapshot(&mut self, snapshot: &mut SolverState) -> bool {
+        match (self.ready.snapshot, self.next.as_mut()) {
+            (true, Some(next)) => {
+                std::mem::swap(next, snapshot);
+                self.ready.snapshot = false;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// One target per chunk of `n` particles (chunks of [`CHUNK`], in order) for the
+    /// finishing pass to gather what `gather` asks for; forgets what was gathered before.
+    pub fn targets(
+        &mut self,
+        gather: Gather,
+        n: usize,
+    ) -> impl IndexedParallelIterator<Item = ChunkHandoff<'_>> {
+        let nchunks = n.div_ceil(CHUNK);
+        self.ready = Gather::NOTHING;
+        self.asked = Gather {
+            snapshot: gather.snapshot && self.next.is_some(),
+            probes: gather.probes,
+        };
+        let snapshot = match (gather.snapshot, self.next.as_mut()) {
+            (true, Some(next)) => {
+                let [a, b, c, d, e, f, g, h, i] = next.particle_arrays_mut();
+                for v in [
+                    &mut *a, &mut *b, &mut *c, &mut *d, &mut *e, &mut *f, &mut *g, &mut *h, &mut *i,
+                ] {
+                    v.resize(n, 0.0);
+                }
+                Either::Left(
+                    (
+                        a.par_chunks_mut(CHUNK),
+                        b.par_chunks_mut(CHUNK),
+                        c.par_chunks_mut(CHUNK),
+                        d.par_chunks_mut(CHUNK),
+                        e.par_chunks_mut(CHUNK),
+                        f.par_chunks_mut(CHUNK),
+                        g.par_chunks_mut(CHUNK),
+                        h.par_chunks_mut(CHUNK),
+                        i.par_chunks_mut(CHUNK),
+                    )
+                        .into_par_iter()
+                        .map(|(a, b, c, d, e, f, g, h, i)| Some([a, b, c, d, e, f, g, h, i])),
+                )
+            }
+            _ => Either::Right(repeat_n((), nchunks).map(|()| None)),
+        };
+        let columns = if gather.probes {
+            self.columns.resize_with(nchunks, Columns::default);
+            Either::Left(self.columns[..nchunks].par_iter_mut().map(Some))
+        } else {
+            Either::Right(repeat_n((), nchunks).map(|()| None))
+        };
+        snapshot
+            .zip(columns)
+            .map(|(snapshot, columns)| ChunkHandoff { snapshot, columns })
+    }
+}
