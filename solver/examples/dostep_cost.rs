@@ -12,8 +12,8 @@
 //! finishing pass, then the step); the same followed by `Solver::probe_elevations_into`, the
 //! columns gathered by a pass of the read's own; `Solver::advance_then_read`, the step's
 //! finishing pass gathering the columns too, then the read (the FMU's doStep after which the
-//! host reads the wave heights). Printed: each median in µs and its ratio to the bare step.
-//! Default 40 blocks of each form.
+//! host reads the wave heights). Printed: each median in µs and its ratio to the bare step, and
+//! the median of the last form's read alone. Default 40 blocks of each form.
 
 use std::time::Instant;
 use tld_solver::{BaseAccel, Scene, Solver};
@@ -47,6 +47,7 @@ fn main() {
         "advance_then_read + probes",
     ];
     let mut eta = Vec::new();
+    let mut reads = Vec::new();
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut heights = 0.0;
     for b in 0..blocks * names.len() {
@@ -66,7 +67,9 @@ fn main() {
                 }
                 _ => {
                     s.advance_then_read(dt, accel(t), true).expect("advance");
+                    let read = Instant::now();
                     s.probe_elevations_into(&mut eta);
+                    reads.push(read.elapsed().as_secs_f64() * 1e6);
                     heights += eta.iter().sum::<f64>();
                 }
             }
@@ -90,4 +93,9 @@ fn main() {
     for (name, m) in names.iter().zip(&medians) {
         println!("  {name:<28} {m:8.1} us per step  x{:.3}", m / medians[0]);
     }
+    reads.sort_by(f64::total_cmp);
+    println!(
+        "  the read after advance_then_read alone: {:.1} us",
+        reads[reads.len() / 2]
+    );
 }

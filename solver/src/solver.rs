@@ -809,9 +809,13 @@ impl Solver {
             },
             _ => Stretch::NONE,
         };
-        // the converged scheme's shifting moves the particles after the finishing pass
+        // the converged scheme's shifting moves the particles after the finishing pass; on one
+        // thread the copy at the next call's start is the cheaper snapshot (docs/performance.md)
         let gather = match self.converged {
-            None => gather,
+            None => step::handoff::Gather {
+                snapshot: gather.snapshot && blocks::width() > 1,
+                probes: gather.probes,
+            },
             Some(_) => step::handoff::Gather::NOTHING,
         };
         self.finish(dt, a, stretch, gather).map_err(|e| StepError {

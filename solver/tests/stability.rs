@@ -6,7 +6,7 @@
 //! kinetic energy, the surface never above a lid, and a mean Fz equal to the weight.
 
 use std::f64::consts::PI;
-use tld_solver::{BaseAccel, PressureScheme, Scene, Solver};
+use tld_solver::{BaseAccel, PressureScheme, Scene, Solver, ThreadPolicy};
 
 /// The converged pressure scheme on a hard-case scene, at 4x its explicit step with the guard's
 /// CFL number raised to 0.25 (within the converged projection's measured stable range; the
@@ -397,6 +397,8 @@ fn a_call_redone_from_the_handed_on_snapshot_equals_one_from_a_copy() {
     let w = omega1(&sc);
     let x0 = 0.05 * sc.tank.length;
     let (mut handed, mut copied) = (Solver::new(&sc).unwrap(), Solver::new(&sc).unwrap());
+    // the snapshot is handed on only by steps split over threads
+    handed.set_thread_policy(ThreadPolicy::All);
     let mut eta = Vec::new();
     for k in 0..1700 {
         let h = [1.0, 2.0, 0.5][k % 3] * 1.2e-3;
