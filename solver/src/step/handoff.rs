@@ -10,7 +10,8 @@
 //! are the same bits as a copy and a gather after the call: the same particles, in the same order.
 //!
 //! What was gathered stays current until the state changes: every step and every restore
-//! forgets it ([`Handoff::forget`]).
+//! forgets it ([`Handoff::forget`]). On one thread the solver asks for no snapshot here: the
+//! copy at the next call's start measured cheaper there (docs/performance.md).
 
 use super::super::blocks::CHUNK;
 use crate::probes::Columns;

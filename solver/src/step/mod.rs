@@ -18,8 +18,9 @@
 //! 7. [`correct`]: u^{n+1} with the symmetric pressure gradient, wall pair forces
 //!    (docs/model.md#d10-correction-and-position-update, docs/model.md#d13-tank-force);
 //! 8. [`finish`]: `x^{n+1} = x^n + dt (u^n + u^{n+1})/2`, containment
-//!    ([`crate::containment`]), tank forces, time-step limit; then, with the converged scheme,
-//!    particle shifting (module `ppe`).
+//!    ([`crate::containment`]), tank forces, time-step limit, and at the last step of a call of
+//!    `Solver::advance` what [`handoff`] hands on to the next call and the probes; then, with the
+//!    converged scheme, particle shifting (module `ppe`).
 //!
 //! Effects a scene does not have cost nothing: the passes that an effect changes are compiled
 //! once with it and once without (const parameters), and the step picks its variant once.
