@@ -66,14 +66,30 @@ fn particle_arrays<'a>(
     candidate_x: &'a [f64],
     candidate_z: &'a [f64],
 ) -> [&'a [f64]; PARTICLE_ARRAYS] {
-    [
-        &f.x,
-        &f.z,
-        &f.u,
-        &f.w,
+    in_serialised_order(
+        (&f.x, &f.z, &f.u, &f.w),
         &f.pressure,
-        &f.predicted_x,
-        &f.predicted_z,
+        (&f.predicted_x, &f.predicted_z),
+        (candidate_x, candidate_z),
+    )
+}
+
+/// Positions and velocities, pressure, predicted positions and candidate positions (all of the
+/// same particles) in the serialised order ([`ARRAY_NAMES`]).
+pub(crate) fn in_serialised_order<'a>(
+    (x, z, u, w): (&'a [f64], &'a [f64], &'a [f64], &'a [f64]),
+    pressure: &'a [f64],
+    (predicted_x, predicted_z): (&'a [f64], &'a [f64]),
+    (candidate_x, candidate_z): (&'a [f64], &'a [f64]),
+) -> [&'a [f64]; PARTICLE_ARRAYS] {
+    [
+        x,
+        z,
+        u,
+        w,
+        pressure,
+        predicted_x,
+        predicted_z,
         candidate_x,
         candidate_z,
     ]

@@ -397,34 +397,45 @@ fn a_call_redone_from_the_handed_on_snapshot_equals_one_from_a_copy() {
     let w = omega1(&sc);
     let x0 = 0.05 * sc.tank.length;
     let (mut handed, mut copied) = (Solver::new(&sc).unwrap(), Solver::new(&sc).unwrap());
-    // the snapshot is handed on only by steps split over threads
+    // the snapshot is handed on only by steps split over threads: two of them, on any machine
     handed.set_thread_policy(ThreadPolicy::All);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
     let mut eta = Vec::new();
-    for k in 0..1700 {
-        let h = [1.0, 2.0, 0.5][k % 3] * 1.2e-3;
-        let t = handed.reached();
-        let a = BaseAccel {
-            ax: -x0 * w * w * (w * t).sin() * 4.0,
-            az: 0.0,
-        };
-        handed.advance_then_read(h, a, k % 2 == 0).unwrap();
-        // a restore forgets what the last step gathered: the next call copies its snapshot
-        copied.set_state(&copied.state()).unwrap();
-        copied.advance(h, a).unwrap();
-        if k % 2 == 0 {
-            handed.probe_elevations_into(&mut eta);
-            let own: Vec<u64> = copied
-                .probe_elevations()
-                .iter()
-                .map(|v| v.to_bits())
-                .collect();
-            assert_eq!(
-                eta.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                own,
-                "call {k}"
-            );
+    pool.install(|| {
+        for k in 0..1700 {
+            let h = [1.0, 2.0, 0.5][k % 3] * 1.2e-3;
+            let t = handed.reached();
+            let a = BaseAccel {
+                ax: -x0 * w * w * (w * t).sin() * 4.0,
+                az: 0.0,
+            };
+            handed.advance_then_read(h, a, k % 2 == 0).unwrap();
+            // a restore forgets what the last step gathered: the next call copies its snapshot
+            copied.set_state(&copied.state()).unwrap();
+            copied.advance(h, a).unwrap();
+            if k % 2 == 0 {
+                handed.probe_elevations_into(&mut eta);
+                let own: Vec<u64> = copied
+                    .probe_elevations()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect();
+                assert_eq!(
+                    eta.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    own,
+                    "call {k}"
+                );
+            }
         }
-    }
+    });
+    assert_eq!(
+        handed.step_threads(),
+        2,
+        "the steps ran split over two threads"
+    );
     println!("refinements: {}", handed.refinements());
     assert!(handed.refinements() > 0, "the case trips the limit");
     assert_eq!(handed.refinements(), copied.refinements());

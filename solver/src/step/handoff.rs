@@ -15,7 +15,7 @@
 
 use super::super::blocks::CHUNK;
 use crate::probes::Columns;
-use crate::state::{SolverState, PARTICLE_ARRAYS};
+use crate::state::{in_serialised_order, SolverState, PARTICLE_ARRAYS};
 use rayon::iter::{repeat_n, Either};
 use rayon::prelude::*;
 
@@ -67,17 +67,13 @@ impl ChunkHandoff<'_> {
     pub fn gather(self, i0: usize, (x, z, u, w): (&[f64], &[f64], &[f64], &[f64]), from: &Sources) {
         let r = i0..i0 + x.len();
         if let Some(dst) = self.snapshot {
-            let src = [
-                x,
-                z,
-                u,
-                w,
+            let ((px, pz), (xc, zc)) = (from.predicted, from.candidates);
+            let src = in_serialised_order(
+                (x, z, u, w),
                 &from.pressure[r.clone()],
-                &from.predicted.0[r.clone()],
-                &from.predicted.1[r.clone()],
-                &from.candidates.0[r.clone()],
-                &from.candidates.1[r],
-            ];
+                (&px[r.clone()], &pz[r.clone()]),
+                (&xc[r.clone()], &zc[r]),
+            );
             for (d, s) in dst.into_iter().zip(src) {
                 d.copy_from_slice(s);
             }
@@ -163,12 +159,10 @@ impl Handoff {
         };
         let snapshot = match (gather.snapshot, self.next.as_mut()) {
             (true, Some(next)) => {
-                let [a, b, c, d, e, f, g, h, i] = next.particle_arrays_mut();
-                for v in [
-                    &mut *a, &mut *b, &mut *c, &mut *d, &mut *e, &mut *f, &mut *g, &mut *h, &mut *i,
-                ] {
+                for v in next.particle_arrays_mut() {
                     v.resize(n, 0.0);
                 }
+                let [a, b, c, d, e, f, g, h, i] = next.particle_arrays_mut();
                 Either::Left(
                     (
                         a.par_chunks_mut(CHUNK),
