@@ -50,7 +50,13 @@ thread_local! {
         .use_current_thread()
         .build()
         .ok()
-        .map(Arc::new);
+        .map(|pool| {
+            // a worker registers with the deques' epoch collector at its first steal, an
+            // allocation; the host thread may steal for the first time only many doSteps in
+            // (when the other worker is late to a job), so it registers here instead
+            let _ = crossbeam_epoch::is_pinned();
+            Arc::new(pool)
+        });
 }
 
 /// Whether the calling thread is (or now becomes) the owner thread; `false` once a second

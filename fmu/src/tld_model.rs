@@ -200,8 +200,7 @@ impl Model for TldModel {
         // with no hand-over to a pool thread and back (docs/fmu.md, "Threads").
         let (probes, eta) = (self.probes_read, &mut self.eta);
         let stepped: Result<(u64, bool), StepError> = crate::pool::run(|| {
-            // the last internal step gathers the probes' columns when the host reads them
-            let completed = solver.advance_then_read(h, BaseAccel { ax, az }, probes)?;
+            let completed = solver.advance(h, BaseAccel { ax, az })?;
             // the same values the host would get at its read
             let read = probes && completed > 0;
             if read {

@@ -9,11 +9,12 @@
 //!
 //! The forms: `Solver::step` (the bare SPH step); `Solver::advance` by one dt (the FMU's doStep:
 //! the snapshot that lets the call be redone with a halved step, gathered by the step's
-//! finishing pass, then the step); the same followed by `Solver::probe_elevations_into`, the
-//! columns gathered by a pass of the read's own; `Solver::advance_then_read`, the step's
-//! finishing pass gathering the columns too, then the read (the FMU's doStep after which the
-//! host reads the wave heights). Printed: each median in µs and its ratio to the bare step, and
-//! the median of the last form's read alone. Default 40 blocks of each form.
+//! finishing pass at two threads, then the step); the same followed by
+//! `Solver::probe_elevations`, the probes' columns gathered by a pass over every particle; the
+//! same followed by `Solver::probe_elevations_into`, the columns gathered from the probes'
+//! candidate lists (the FMU's doStep after which the host reads the wave heights). Printed:
+//! each median in µs and its ratio to the bare step, the median of the last form's read alone
+//! and how often its candidate lists were rebuilt. Default 40 blocks of each form.
 
 use std::time::Instant;
 use tld_solver::{BaseAccel, Scene, Solver};
@@ -43,8 +44,8 @@ fn main() {
     let names = [
         "step",
         "advance (snapshot + step)",
-        "advance + probes, own pass",
-        "advance_then_read + probes",
+        "advance + probes, every particle",
+        "advance + probes, candidates",
     ];
     let mut eta = Vec::new();
     let mut reads = Vec::new();
@@ -62,11 +63,10 @@ fn main() {
                 }
                 2 => {
                     s.advance(dt, accel(t)).expect("advance");
-                    s.probe_elevations_into(&mut eta);
-                    heights += eta.iter().sum::<f64>();
+                    heights += s.probe_elevations().iter().sum::<f64>();
                 }
                 _ => {
-                    s.advance_then_read(dt, accel(t), true).expect("advance");
+                    s.advance(dt, accel(t)).expect("advance");
                     let read = Instant::now();
                     s.probe_elevations_into(&mut eta);
                     reads.push(read.elapsed().as_secs_f64() * 1e6);
@@ -91,11 +91,13 @@ fn main() {
         blocks * BLOCK
     );
     for (name, m) in names.iter().zip(&medians) {
-        println!("  {name:<28} {m:8.1} us per step  x{:.3}", m / medians[0]);
+        println!("  {name:<32} {m:8.1} us per step  x{:.3}", m / medians[0]);
     }
     reads.sort_by(f64::total_cmp);
     println!(
-        "  the read after advance_then_read alone: {:.1} us",
-        reads[reads.len() / 2]
+        "  the read from the candidates alone: {:.1} us; their lists built {} times in {} reads",
+        reads[reads.len() / 2],
+        s.probe_candidate_builds(),
+        reads.len()
     );
 }

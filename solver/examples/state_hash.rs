@@ -85,15 +85,25 @@ fn main() {
         let mut s = Solver::new(&scene).expect("scene");
         let dt = scene.numerics.dt;
         let n = (seconds / dt).round() as u64;
+        let mut eta = Vec::new();
         for k in 0..n {
             let t = k as f64 * dt;
             let a = BaseAccel {
                 ax: -x0 * w1 * w1 * (w1 * t).sin(),
                 az: 0.2 * (2.0 * w1 * t).sin(),
             };
-            // the last step gathers the probes' columns, as a doStep before a read does
-            s.advance_then_read(dt, a, k + 1 == n).expect("step");
+            s.advance(dt, a).expect("step");
+            // the wave heights read after every step, as an FMU host reading eta does
+            s.probe_elevations_into(&mut eta);
         }
+        assert_eq!(
+            eta.iter().map(|e| e.to_bits()).collect::<Vec<_>>(),
+            s.probe_elevations()
+                .iter()
+                .map(|e| e.to_bits())
+                .collect::<Vec<_>>(),
+            "the read from the probes' candidate lists differs from a pass over every particle"
+        );
         let mut particles = Hash::new();
         let (x, z) = s.positions();
         let (u, w) = s.velocities();
@@ -105,7 +115,7 @@ fn main() {
         let (fm, fw) = (s.force_momentum(), s.force_walls());
         outputs.values(&[fm.fx, fm.fz, fw.fx, fw.fz]);
         outputs.values(&s.screen_forces());
-        outputs.values(&s.probe_elevations());
+        outputs.values(&eta);
         let mut state = Hash::new();
         state.bytes(&s.state().to_bytes());
         println!(

@@ -81,12 +81,6 @@ impl Columns {
         self.0.iter_mut().for_each(Vec::clear);
     }
 
-    /// Room in every column for `particles` entries (a block of that many particles fills
-    /// none beyond it, so its columns never grow again).
-    pub(crate) fn reserve(&mut self, particles: usize) {
-        self.0.iter_mut().for_each(|c| c.reserve(particles));
-    }
-
     /// Particle i at (xi, zi) into the column of every probe (m) within `reach` (m) of it;
     /// pushed in particle order, the columns are those of one pass over the particles.
     #[inline]
@@ -98,15 +92,36 @@ impl Columns {
         }
     }
 
-    /// The columns of `parts`, gathered from consecutive blocks of particles, appended in
-    /// block order: the columns of one pass over all of them.
-    pub(crate) fn join(&mut self, n: usize, parts: &[Columns]) {
-        self.clear(n);
-        for part in parts {
-            for (column, from) in self.0.iter_mut().zip(&part.0) {
-                column.extend_from_slice(from);
-            }
+    /// [`Columns::surface_heights`] with the columns gathered from `candidates` (rebuilt first
+    /// when a particle has moved too far since their build), from about a twentieth of the
+    /// particles. Each column comes sorted by height: the candidates are kept in the order of
+    /// the last read, in which a step moves few of them past another, so an insertion sort puts
+    /// them in order in about one comparison each. The order by height is a total one, so the
+    /// columns are sorted as [`column_surface`] sorts them: the same bits.
+    pub(crate) fn surface_heights_from(
+        &mut self,
+        candidates: &mut Candidates,
+        (x, z): (&[f64], &[f64]),
+        probes: &[f64],
+        sum: Summation,
+        put: impl FnMut(usize, Option<f64>),
+    ) {
+        let reach = sum.kernel.support();
+        candidates.refresh(x, probes, reach);
+        self.clear(probes.len());
+        for ((column, order), &xp) in self.0.iter_mut().zip(&mut candidates.members).zip(probes) {
+            // room for every particle: a column never grows again once warm
+            column.reserve(x.len());
+            column.extend(order.iter().map(|&i| {
+                let i = i as usize;
+                (x[i] - xp, z[i], i as u32)
+            }));
+            insertion_sort(column, higher_first);
+            order.clear();
+            order.extend(column.iter().map(|e| e.2));
+            column.retain(|e| e.0.abs() < reach);
         }
+        self.surfaces(sum, put);
     }
 
     /// The surface height of each gathered column, given to `put` with the probe's index.
@@ -114,6 +129,73 @@ impl Columns {
         for (k, column) in self.0.iter_mut().enumerate() {
             put(k, column_surface(column, sum));
         }
+    }
+}
+
+/// The particles that may be in each probe's column (Verlet lists for the probes): those within
+/// the column's half width `reach` plus twice [`CANDIDATE_SLACK`] supports of the probe when
+/// they were built. Valid while no particle has moved more than the slack in x since: a
+/// particle outside the lists is then still more than `reach` from the probe (with the slack's
+/// second half to spare for rounding). Checked at every read, so they stay right whatever moved
+/// the particles (a step, a restore, a shift).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Candidates {
+    /// x of each particle when the lists were built (m).
+    built_at: Vec<f64>,
+    /// Each probe's candidates: in particle order when built, then in the order by height of
+    /// the last read ([`Columns::surface_heights_from`]).
+    members: Vec<Vec<u32>>,
+    /// The half width `reach` (m) and probe positions the lists were built for.
+    built_for: (f64, Vec<f64>),
+    /// Builds so far.
+    builds: u64,
+}
+
+/// Displacement in x, in kernel supports, that [`Candidates`] tolerate before a rebuild (a
+/// quarter of the smoothing length: at T3 resonance, a build every few tens of reads).
+pub(crate) const CANDIDATE_SLACK: f64 = 0.125;
+
+impl Candidates {
+    /// Rebuild the lists when a particle has moved more than the slack since their build (or
+    /// is not finite), or when the particles, probes or reach are others.
+    fn refresh(&mut self, x: &[f64], probes: &[f64], reach: f64) {
+        let slack = CANDIDATE_SLACK * reach;
+        let same = self.built_at.len() == x.len()
+            && self.built_for.0 == reach
+            && self.built_for.1 == probes;
+        // one flag over all particles (no early exit: the loop vectorises); a NaN is never
+        // within the slack
+        let moved = !same
+            || x.iter().zip(&self.built_at).fold(false, |moved, (a, b)| {
+                let within = (a - b).abs() < slack;
+                moved | !within
+            });
+        if !moved {
+            return;
+        }
+        self.builds += 1;
+        self.built_at.clear();
+        self.built_at.extend_from_slice(x);
+        self.built_for.0 = reach;
+        self.built_for.1.clear();
+        self.built_for.1.extend_from_slice(probes);
+        self.members.resize_with(probes.len(), Vec::new);
+        let wide = reach + 2.0 * slack;
+        for (members, &xp) in self.members.iter_mut().zip(probes) {
+            members.clear();
+            members.reserve(x.len());
+            members.extend(
+                x.iter()
+                    .enumerate()
+                    .filter(|&(_, &xi)| (xi - xp).abs() < wide)
+                    .map(|(i, _)| i as u32),
+            );
+        }
+    }
+
+    /// Builds of the lists so far.
+    pub fn builds(&self) -> u64 {
+        self.builds
     }
 }
 
@@ -137,14 +219,33 @@ fn column_surface(column: &mut [Entry], sum: Summation) -> Option<f64> {
             k += 1;
         }
     }
-    let by_height = |a: &Entry, b: &Entry| b.1.total_cmp(&a.1).then(a.2.cmp(&b.2));
-    column[..k].sort_unstable_by(by_height);
+    column[..k].sort_unstable_by(higher_first);
     match search(&column[..k], band, sum) {
         Ok(found) => found,
         Err(BelowBand) => {
-            column[k..].sort_unstable_by(by_height);
+            column[k..].sort_unstable_by(higher_first);
             search(column, f64::NEG_INFINITY, sum).unwrap_or(None)
         }
+    }
+}
+
+/// The order of a column by height: highest first, equal heights in particle order (a total
+/// order, so every sort gives the same column).
+fn higher_first(a: &Entry, b: &Entry) -> std::cmp::Ordering {
+    b.1.total_cmp(&a.1).then(a.2.cmp(&b.2))
+}
+
+/// Sort `v` by `order` in place, moving each element down past the greater ones before it: in
+/// about one comparison per element when few are out of order.
+fn insertion_sort<T: Copy>(v: &mut [T], order: impl Fn(&T, &T) -> std::cmp::Ordering) {
+    for i in 1..v.len() {
+        let item = v[i];
+        let mut j = i;
+        while j > 0 && order(&item, &v[j - 1]).is_lt() {
+            v[j] = v[j - 1];
+            j -= 1;
+        }
+        v[j] = item;
     }
 }
 
@@ -291,6 +392,12 @@ impl StillLevel {
     pub fn at_probe(&self, k: usize) -> f64 {
         self.at_probes[k]
     }
+
+    /// A `put` for [`Columns::surface_heights`] that writes probe k's surface height, measured
+    /// from the still level (a dry column at 0 m), into `eta[k]`.
+    pub fn zeroed<'a>(&'a self, eta: &'a mut [f64]) -> impl FnMut(usize, Option<f64>) + 'a {
+        move |k, h| eta[k] = h.unwrap_or(0.0) - self.at_probe(k)
+    }
 }
 
 #[cfg(test)]
@@ -366,6 +473,25 @@ mod tests {
         None
     }
 
+    /// Water (1000 kg/m3) at spacing `dp` summed with `kernel`.
+    fn water(kernel: &Wendland, dp: f64) -> Summation<'_> {
+        Summation {
+            kernel,
+            m: 1000.0 * dp * dp,
+            rho0: 1000.0,
+        }
+    }
+
+    /// Uniform draws in [0, 1) from a xorshift generator seeded with `seed`.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// The search sorting only the top band and skipping runs under their bound finds the
     /// same bits as sampling every step of the fully sorted column: over disturbed lattices,
     /// with drops and spray above the surface (some far enough to need the whole column), and
@@ -374,18 +500,8 @@ mod tests {
     fn the_band_and_the_skipped_runs_give_the_same_bits_as_every_sample() {
         let (dp, h) = (0.007, 0.0091);
         let kernel = Wendland::new(h);
-        let sum = Summation {
-            kernel: &kernel,
-            m: 1000.0 * dp * dp,
-            rho0: 1000.0,
-        };
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let sum = water(&kernel, dp);
+        let mut uniform = uniform(0x9e37_79b9_7f4a_7c15);
         let (mut found, mut below_band, mut dry) = (0, 0, 0);
         for case in 0..400 {
             let mut column: Vec<Entry> = Vec::new();
@@ -432,6 +548,66 @@ mod tests {
         assert!(
             found > 100 && below_band > 10 && dry > 0,
             "cases: {found} in the band, {below_band} below it, {dry} without a surface"
+        );
+    }
+
+    /// Wave heights read from the probes' candidate lists give the same bits as a pass over
+    /// every particle, read after read, while the particles drift (the lists rebuilt once a
+    /// particle has moved more than the slack), jump (a restore) or turn NaN.
+    #[test]
+    fn the_candidate_lists_give_the_same_bits_as_every_particle() {
+        let (dp, h) = (0.01, 0.013);
+        let kernel = Wendland::new(h);
+        let sum = water(&kernel, dp);
+        let (mut x, mut z) = (Vec::new(), Vec::new());
+        for i in 0..40 {
+            for j in 0..12 {
+                x.push((i as f64 + 0.5) * dp);
+                z.push((j as f64 + 0.5) * dp);
+            }
+        }
+        let probes = [0.0, 0.05, 0.123, 0.2, 0.39];
+        let mut uniform = uniform(0x2545_f491_4f6c_dd1d);
+        let (mut candidates, mut columns) = (Candidates::default(), Columns::default());
+        let reads = 600;
+        for read in 0..reads {
+            // a standing wave's drift, a tenth of a spacing per read at most, and jitter
+            let phase = 0.05 * read as f64;
+            for (xi, zi) in x.iter_mut().zip(z.iter_mut()) {
+                let s = (std::f64::consts::PI * *xi / 0.4).cos();
+                *xi += 0.1 * dp * phase.cos() * (1.0 - s * s) + 0.01 * dp * (uniform() - 0.5);
+                *zi += 0.05 * dp * phase.sin() * s + 0.01 * dp * (uniform() - 0.5);
+            }
+            if read % 97 == 50 {
+                // a restore: particles swap places across the probes
+                let n = x.len();
+                x.swap(7, n - 8);
+                z.swap(7, n - 8);
+            }
+            let nan = read % 150 == 149;
+            if nan {
+                x[100] = f64::NAN;
+            }
+            let mut every = vec![f64::NAN; probes.len()];
+            Columns::default()
+                .surface_heights(&x, &z, &probes, sum, |k, h| every[k] = h.unwrap_or(-1.0));
+            let mut from = vec![f64::NAN; probes.len()];
+            columns.surface_heights_from(&mut candidates, (&x, &z), &probes, sum, |k, h| {
+                from[k] = h.unwrap_or(-1.0)
+            });
+            assert_eq!(
+                from.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                every.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "read {read}: {from:?} against {every:?}"
+            );
+            if nan {
+                x[100] = 0.5 * (x[99] + x[101]);
+            }
+        }
+        let builds = candidates.builds();
+        assert!(
+            builds > 20 && builds < reads as u64 / 3,
+            "{builds} builds in {reads} reads"
         );
     }
 }

@@ -70,6 +70,8 @@ pub struct Solver {
     still: StillLevel,
     /// The probes' columns, kept for [`Solver::probe_elevations_into`].
     columns: probes::Columns,
+    /// The particles that may be in the probes' columns, for [`Solver::probe_elevations_into`].
+    probe_candidates: probes::Candidates,
     /// The converged pressure stage (scene `numerics.pressure = "converged"`), else None: the
     /// explicit pressure update of [`crate::step::pressure`].
     converged: Option<Box<Converged>>,
@@ -184,6 +186,7 @@ impl Solver {
                 .collect(),
             still: StillLevel::empty(),
             columns: probes::Columns::default(),
+            probe_candidates: probes::Candidates::default(),
             converged: match scene.numerics.pressure {
                 PressureScheme::Converged => Some(Box::new(Converged::new(
                     &scene.numerics.converged,
@@ -450,32 +453,39 @@ impl Solver {
     /// measured from the still level of the scene at rest (as a gauge is zeroed at still
     /// water): 0 at rest.
     pub fn probe_elevations(&self) -> Vec<f64> {
-        let mut eta = Vec::new();
-        self.elevations_into(&mut probes::Columns::default(), &mut eta);
+        let (sum, f) = (self.params.summation(), &self.fluid);
+        let mut eta = vec![0.0; self.probes.len()];
+        probes::Columns::default().surface_heights(
+            &f.x,
+            &f.z,
+            &self.probes,
+            sum,
+            self.still.zeroed(&mut eta),
+        );
         eta
     }
 
-    /// [`Solver::probe_elevations`] into `eta` (cleared first), with column buffers the solver
-    /// keeps: once they and `eta` have grown to size, reading the wave heights allocates
-    /// nothing (what the FMU's doStep calls).
+    /// [`Solver::probe_elevations`] into `eta` (cleared first), with column buffers and the
+    /// probes' candidate lists the solver keeps (docs/model.md#d14-wave-height-probes): the
+    /// same values from the particles that may be in the columns only, and once the buffers
+    /// and `eta` have grown to size, reading the wave heights allocates nothing (what the FMU's
+    /// doStep calls).
     pub fn probe_elevations_into(&mut self, eta: &mut Vec<f64>) {
-        let mut columns = std::mem::take(&mut self.columns);
-        self.elevations_into(&mut columns, eta);
-        self.columns = columns;
-    }
-
-    /// The wave heights into `eta`, gathering the columns in `columns`.
-    fn elevations_into(&self, columns: &mut probes::Columns, eta: &mut Vec<f64>) {
         let (sum, f) = (self.params.summation(), &self.fluid);
         eta.clear();
         eta.resize(self.probes.len(), 0.0);
-        let put = |k: usize, h: Option<f64>| eta[k] = h.unwrap_or(0.0) - self.still.at_probe(k);
-        if self.handoff.probes_ready() {
-            columns.join(self.probes.len(), self.handoff.columns());
-            columns.surfaces(sum, put);
-        } else {
-            columns.surface_heights(&f.x, &f.z, &self.probes, sum, put);
-        }
+        self.columns.surface_heights_from(
+            &mut self.probe_candidates,
+            (&f.x, &f.z),
+            &self.probes,
+            sum,
+            self.still.zeroed(eta),
+        );
+    }
+
+    /// Builds of the probes' candidate lists by [`Solver::probe_elevations_into`] so far.
+    pub fn probe_candidate_builds(&self) -> u64 {
+        self.probe_candidates.builds()
     }
 
     /// Raw free-surface elevation at each probe: the surface height minus the nominal depth h,
@@ -598,19 +608,6 @@ impl Solver {
     /// The call's last step gathers the next call's snapshot in its finishing pass (module
     /// `step::handoff`), so a call that follows another copies no particle arrays of its own.
     pub fn advance(&mut self, duration: f64, a: BaseAccel) -> Result<u64, StepError> {
-        self.advance_then_read(duration, a, false)
-    }
-
-    /// [`Solver::advance`] for a caller that then reads the wave heights
-    /// ([`Solver::probe_elevations_into`]) when `probes`: the call's last step also gathers the
-    /// probes' columns in its finishing pass, so that the read makes no pass of its own over the
-    /// particles. The same values as [`Solver::advance`] and a read after it.
-    pub fn advance_then_read(
-        &mut self,
-        duration: f64,
-        a: BaseAccel,
-        probes: bool,
-    ) -> Result<u64, StepError> {
         let fail = |message: String| StepError {
             time: self.time,
             message,
@@ -646,10 +643,7 @@ impl Solver {
         } else {
             self.state_into(&mut snapshot);
         }
-        let gather = step::handoff::Gather {
-            snapshot: true,
-            probes,
-        };
+        let gather = step::handoff::Gather { snapshot: true };
         let k0 = self.clock.k;
         let mut result: Result<(), StepError> = Ok(());
         for refine in 0..=MAX_REFINEMENTS {
@@ -814,7 +808,6 @@ impl Solver {
         let gather = match self.converged {
             None => step::handoff::Gather {
                 snapshot: gather.snapshot && blocks::width() > 1,
-                probes: gather.probes,
             },
             Some(_) => step::handoff::Gather::NOTHING,
         };
@@ -997,8 +990,6 @@ impl Solver {
             pressure,
             predicted: (predicted_x, predicted_z),
             candidates: self.nl.candidate_positions(),
-            probes: &self.probes,
-            reach: self.params.kernel.support(),
         };
         let correction = step::correct::Correction {
             p: &self.params,

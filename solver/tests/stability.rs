@@ -387,8 +387,9 @@ fn advance_refines_the_step_at_the_limit() {
 
 /// A call redone at the time-step limit starts again from the snapshot that the previous
 /// call's last step gathered in its finishing pass (module `step::handoff`): the same bits as
-/// from a snapshot copied at the call, and the probes' columns gathered by that step read the
-/// same wave heights as a pass of their own.
+/// from a snapshot copied at the call; and the wave heights read from the probes' candidate
+/// lists, kept across the calls, their refinements and restores, are those of a pass over every
+/// particle.
 #[test]
 fn a_call_redone_from_the_handed_on_snapshot_equals_one_from_a_copy() {
     let mut sc = Scene::default();
@@ -412,7 +413,7 @@ fn a_call_redone_from_the_handed_on_snapshot_equals_one_from_a_copy() {
                 ax: -x0 * w * w * (w * t).sin() * 4.0,
                 az: 0.0,
             };
-            handed.advance_then_read(h, a, k % 2 == 0).unwrap();
+            handed.advance(h, a).unwrap();
             // a restore forgets what the last step gathered: the next call copies its snapshot
             copied.set_state(&copied.state()).unwrap();
             copied.advance(h, a).unwrap();

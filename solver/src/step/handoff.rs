@@ -1,20 +1,18 @@
-//! What the last internal step of a call of `Solver::advance` hands on to what follows the call,
+//! What the last internal step of a call of `Solver::advance` hands on to the next call,
 //! gathered in its finishing pass ([`super::finish`]) while each thread still holds its own block
 //! of particles in its cache: the particle arrays of the next call's snapshot (the state a call
-//! is redone from when a step breaks the time-step limit), and, when the caller reads the wave
-//! heights, the probes' columns (docs/model.md#d14-wave-height-probes).
+//! is redone from when a step breaks the time-step limit).
 //!
-//! Gathered there, neither needs a pass of its own over all particles on the calling thread
-//! alone: at two threads such a pass reads the other thread's half of the arrays out of that
-//! thread's cache, and a parallel pass of its own would add a fork-join to the step. The values
-//! are the same bits as a copy and a gather after the call: the same particles, in the same order.
+//! Gathered there, the snapshot needs no copy of its own on the calling thread alone: at two
+//! threads such a copy reads the other thread's half of the arrays out of that thread's cache,
+//! and a parallel copy of its own would add a fork-join to the step. The values are the same
+//! bits as a copy after the call.
 //!
 //! What was gathered stays current until the state changes: every step and every restore
 //! forgets it ([`Handoff::forget`]). On one thread the solver asks for no snapshot here: the
 //! copy at the next call's start measured cheaper there (docs/performance.md).
 
 use super::super::blocks::CHUNK;
-use crate::probes::Columns;
 use crate::state::{in_serialised_order, SolverState, PARTICLE_ARRAYS};
 use rayon::iter::{repeat_n, Either};
 use rayon::prelude::*;
@@ -24,21 +22,16 @@ use rayon::prelude::*;
 pub(crate) struct Gather {
     /// The particle arrays of the next call's snapshot.
     pub snapshot: bool,
-    /// The probes' columns.
-    pub probes: bool,
 }
 
 impl Gather {
     /// Nothing (every step but the last of a call, and every step of the converged scheme,
     /// whose particle shifting moves the particles after the finishing pass).
-    pub const NOTHING: Gather = Gather {
-        snapshot: false,
-        probes: false,
-    };
+    pub const NOTHING: Gather = Gather { snapshot: false };
 }
 
 /// The particle arrays a snapshot holds besides the positions and velocities the finishing
-/// pass writes, and what the probes' columns need; read-only in the pass.
+/// pass writes; read-only in the pass.
 #[derive(Clone, Copy)]
 pub(crate) struct Sources<'a> {
     /// Pressure (Pa).
@@ -47,18 +40,12 @@ pub(crate) struct Sources<'a> {
     pub predicted: (&'a [f64], &'a [f64]),
     /// Positions at which the neighbour candidates were built (m).
     pub candidates: (&'a [f64], &'a [f64]),
-    /// Probe positions (m).
-    pub probes: &'a [f64],
-    /// Kernel support (m): the half width of a probe's column.
-    pub reach: f64,
 }
 
 /// One chunk's share of what the pass gathers.
 pub(crate) struct ChunkHandoff<'a> {
     /// The chunk's part of the snapshot's particle arrays, in the serialised order.
     snapshot: Option<[&'a mut [f64]; PARTICLE_ARRAYS]>,
-    /// The probes' columns of the chunk's particles.
-    columns: Option<&'a mut Columns>,
 }
 
 impl ChunkHandoff<'_> {
@@ -78,13 +65,6 @@ impl ChunkHandoff<'_> {
                 d.copy_from_slice(s);
             }
         }
-        if let Some(columns) = self.columns {
-            columns.clear(from.probes.len());
-            columns.reserve(x.len());
-            for (k, (&xi, &zi)) in x.iter().zip(z).enumerate() {
-                columns.push(i0 + k, xi, zi, from.probes, from.reach);
-            }
-        }
     }
 }
 
@@ -93,8 +73,6 @@ impl ChunkHandoff<'_> {
 pub(crate) struct Handoff {
     /// The next call's snapshot (its particle arrays; the rest is filled at the call).
     next: Option<SolverState>,
-    /// The probes' columns of each chunk of particles.
-    columns: Vec<Columns>,
     /// What the pass under way was asked for and could gather.
     asked: Gather,
     /// What was gathered and is current.
@@ -118,17 +96,6 @@ impl Handoff {
     /// The step whose pass gathered completed: what it gathered is current.
     pub fn completed(&mut self) {
         self.ready = self.asked;
-    }
-
-    /// True when the probes' columns of the current state are gathered.
-    pub fn probes_ready(&self) -> bool {
-        self.ready.probes
-    }
-
-    /// The probes' columns of each chunk, in chunk order (current when
-    /// [`Handoff::probes_ready`]).
-    pub fn columns(&self) -> &[Columns] {
-        &self.columns
     }
 
     /// Swap a gathered snapshot of the current state into `snapshot` (its particle arrays
@@ -155,9 +122,8 @@ impl Handoff {
         self.ready = Gather::NOTHING;
         self.asked = Gather {
             snapshot: gather.snapshot && self.next.is_some(),
-            probes: gather.probes,
         };
-        let snapshot = match (gather.snapshot, self.next.as_mut()) {
+        match (gather.snapshot, self.next.as_mut()) {
             (true, Some(next)) => {
                 for v in next.particle_arrays_mut() {
                     v.resize(n, 0.0);
@@ -180,15 +146,7 @@ impl Handoff {
                 )
             }
             _ => Either::Right(repeat_n((), nchunks).map(|()| None)),
-        };
-        let columns = if gather.probes {
-            self.columns.resize_with(nchunks, Columns::default);
-            Either::Left(self.columns[..nchunks].par_iter_mut().map(Some))
-        } else {
-            Either::Right(repeat_n((), nchunks).map(|()| None))
-        };
-        snapshot
-            .zip(columns)
-            .map(|(snapshot, columns)| ChunkHandoff { snapshot, columns })
+        }
+        .map(|snapshot| ChunkHandoff { snapshot })
     }
 }
