@@ -216,8 +216,9 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-/// fmi2SetDebugLogging: loggingOn with no categories switches every category; with categories
-/// only those (unknown names → fmi2Error).
+/// fmi2SetDebugLogging: no categories switch every category; loggingOn with categories enables
+/// only those, off with categories switches those off (`Logger::set_debug_logging`; unknown
+/// names → fmi2Error).
 ///
 /// # Safety
 /// Host contract of FMI 2.0: `c` from fmi2Instantiate, `categories` holds `n` strings.

@@ -181,6 +181,24 @@ def test_debug_logging_off_silences_events(make_slave, vr):
     assert "noSuchCategory" in s.log.text()
 
 
+@pytest.mark.parametrize("logging_on", [False, True])
+def test_debug_logging_with_categories_enables_only_those(make_slave, vr, logging_on):
+    """fmi2SetDebugLogging(fmi2True, 1, ["logStatusWarning"]) (FMI 2.0 §2.1.5): only warnings
+    reach the logger afterwards, whatever loggingOn was at fmi2Instantiate; with no categories
+    every one is on again."""
+    s = make_slave(logging_on=logging_on)
+    s.setDebugLogging(True, ["logStatusWarning"])
+    s.log.messages.clear()  # fmi2Instantiate's own events
+    # a scene without probes: the initialization warns about the wave heights
+    init(s, vr, strings={"scene": "[probes]\nx = []\n"})
+    cats = {cat for _, cat, _ in s.log.messages}
+    assert cats == {"logStatusWarning"}, s.log.messages
+    s.log.messages.clear()
+    s.setDebugLogging(True, [])
+    s.terminate()
+    assert any(cat == "logEvents" for _, cat, _ in s.log.messages), s.log.messages
+
+
 BAD_PARAMETERS = [
     ("dp <= 0", {"dp": 0.0}, {}, {}, "dp (numerics.dp)"),
     ("depth above the lid", {"h": 0.5}, {"ceiling": True}, {}, "h (tank.depth)"),
