@@ -224,6 +224,8 @@ impl Model for TldModel {
                 }
                 Ok(())
             }
+            // `Solver::advance` put the solver back to the call's start: the outputs are
+            // evaluated again from it, i.e. they are those of fmi2LastSuccessfulTime
             Err(e) => {
                 self.outputs_dirty = [true; 3];
                 Err(StepFailure::Failed(e.to_string()))
@@ -656,6 +658,74 @@ mod tests {
         assert!(Instance::state_from_bytes(&bad)
             .unwrap_err()
             .contains("GUID"));
+    }
+
+    /// After a failed doStep (the time-step limit still broken, particles out of the simulated
+    /// domain) the outputs are those of fmi2LastSuccessfulTime, the state the instance gives is
+    /// that one, saved as stepComplete: it restores, into this instance and into a fresh one,
+    /// and the steps from it are those of an instance that never took the failed step.
+    #[test]
+    fn a_failed_step_leaves_the_outputs_and_the_state_of_the_last_successful_step() {
+        let all: Vec<u32> = [FX, FZ, FLUID_INSIDE]
+            .iter()
+            .chain(&ETA)
+            .map(|v| v.vr())
+            .collect();
+        let make = || {
+            let mut i = Instance::new("t", None, None, false);
+            i.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3]).unwrap();
+            i.set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])
+                .unwrap();
+            i.enter_initialization().unwrap();
+            i.exit_initialization().unwrap();
+            i.set_real(&[AX.vr()], &[0.5]).unwrap();
+            i.do_step(0.0, 0.0105).unwrap();
+            i
+        };
+        let read = |i: &mut Instance| {
+            let mut out = vec![0.0; all.len()];
+            i.get_real(&all, &mut out).unwrap();
+            out.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        let go_on = |i: &mut Instance| {
+            i.set_real(&[AX.vr()], &[0.5]).unwrap();
+            i.do_step(0.0105, 0.0095).unwrap();
+            read(i)
+        };
+        let straight = go_on(&mut make());
+        for (ax, needle) in [
+            (1e4, "time-step limit"),
+            (1e6, "outside the simulated domain"),
+        ] {
+            let mut i = make();
+            let before = read(&mut i);
+            i.set_real(&[AX.vr()], &[ax]).unwrap();
+            let e = i.do_step(0.0105, 0.01).unwrap_err();
+            assert!(e.contains(needle), "{e}");
+            assert_eq!(i.mode(), crate::shell::modes::Mode::StepFailed);
+            assert_eq!(i.time(), 0.0105);
+            assert_eq!(
+                read(&mut i),
+                before,
+                "ax = {ax}: the outputs of the last step"
+            );
+            let st = i.get_state().unwrap();
+            let bytes = st.to_bytes();
+            let mut fresh = Instance::new("t", None, None, false);
+            fresh.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3]).unwrap();
+            fresh
+                .set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])
+                .unwrap();
+            fresh
+                .set_state(&Instance::state_from_bytes(&bytes).unwrap())
+                .unwrap();
+            i.set_state(&st).unwrap();
+            for j in [&mut i, &mut fresh] {
+                assert_eq!(j.mode(), crate::shell::modes::Mode::StepComplete);
+                assert_eq!(j.time(), 0.0105);
+                assert_eq!(go_on(j), straight, "ax = {ax}");
+            }
+        }
     }
 
     /// Recompute the checksum of a serialized state (its last 8 bytes).

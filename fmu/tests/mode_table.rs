@@ -28,9 +28,19 @@ fn mode_of(c: Fmi2Component) -> Mode {
     unsafe { &*(c as *const Component) }.mode()
 }
 
-/// A serialized state of a coarse instance after one step that failed (ax = 5000 m/s2: even
-/// the halved internal steps break the time-step limit), saved in stepFailed, and one saved in
-/// terminated.
+/// Take a step that fails on an initialized instance (ax = 5000 m/s2: even the halved internal
+/// steps break the time-step limit): the instance is then in stepFailed.
+fn fail_a_step(c: Fmi2Component) {
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(fmi2SetReal(c, &AX.0, 1, &5000.0), FMI2_OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.01, FMI2_TRUE), FMI2_ERROR);
+    }
+    assert_eq!(mode_of(c), Mode::StepFailed);
+}
+
+/// A serialized state of a coarse instance after one step that failed ([`fail_a_step`]; the
+/// state of the last successful time, saved as stepComplete), and one saved in terminated.
 fn failed_and_terminated_states() -> (Vec<u8>, Vec<u8>) {
     let (c, _log) = instantiate_logged("failing", None);
     let save = |c: Fmi2Component| {
@@ -54,10 +64,8 @@ fn failed_and_terminated_states() -> (Vec<u8>, Vec<u8>) {
         assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
         set_coarse(c);
         assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
-        assert_eq!(fmi2SetReal(c, &AX.0, 1, &5000.0), FMI2_OK);
-        assert_eq!(fmi2DoStep(c, 0.0, 0.01, FMI2_TRUE), FMI2_ERROR);
     }
-    assert_eq!(mode_of(c), Mode::StepFailed);
+    fail_a_step(c);
     let failed = save(c);
     // SAFETY: a live instance.
     unsafe { assert_eq!(fmi2Terminate(c), FMI2_OK) };
@@ -103,7 +111,7 @@ fn instance_in(mode: Mode, saved: &(Vec<u8>, Vec<u8>)) -> (Fmi2Component, Box<Lo
                 assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
                 assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
                 match mode {
-                    Mode::StepFailed => restore(c, &saved.0),
+                    Mode::StepFailed => fail_a_step(c),
                     Mode::Terminated => restore(c, &saved.1),
                     _ => {}
                 }

@@ -592,8 +592,12 @@ impl Solver {
     /// resonance) the call's internal steps are all redone from the call's initial state, each
     /// split in two, up to [`MAX_REFINEMENTS`] times; [`Solver::refinements`] counts these
     /// events. The limit is never exceeded silently: if the finest split still breaks it, the
-    /// error is returned (the grid position and the pending step are then left as before the
-    /// call, the particles as the failed step left them).
+    /// error is returned.
+    ///
+    /// A failed call changes nothing: whatever the error (the time-step limit, a particle
+    /// leaving the simulated domain), the solver is put back to the call's initial state
+    /// (particles, time, forces, grid position and pending step), so [`Solver::try_state`]
+    /// after it is that state, one [`Solver::set_state`] accepts.
     ///
     /// The call's last step gathers the next call's snapshot in its finishing pass (module
     /// `step::handoff`), so a call that follows another copies no particle arrays of its own.
@@ -682,6 +686,12 @@ impl Solver {
                     self.refinements = self.refinements.saturating_add(1);
                 }
                 _ => break,
+            }
+        }
+        if let Err(e) = &mut result {
+            // back to the call's start (a restore that failed inside the loop is retried)
+            if let Err(message) = self.set_state(&snapshot) {
+                e.message = format!("{}; restoring the start of the step: {message}", e.message);
             }
         }
         self.snapshot = Some(snapshot);

@@ -474,3 +474,43 @@ fn advance_refines_irregular_calls_at_the_limit() {
     assert!(x.iter().chain(z).all(|v| v.is_finite()));
     assert_eq!(contained(&sc, &s), 1.0);
 }
+
+/// A failed `advance` changes nothing: after the time-step limit still broken at the finest
+/// split (ax = 1e4 m/s²) and after particles thrown out of the simulated domain (ax = 1e6 m/s²)
+/// the solver's state is, bit for bit, the one at the call's start, `set_state` accepts it, and
+/// the solver goes on from it as one that never took the failed call.
+#[test]
+fn a_failed_advance_leaves_the_solver_at_the_call_start() {
+    let mut sc = Scene::default();
+    sc.numerics.dp = 0.02;
+    sc.numerics.dt = 1e-3;
+    sc.initial.settle = Some(0.0);
+    for (ax, needle) in [
+        (1e4, "time-step limit"),
+        (1e6, "outside the simulated domain"),
+    ] {
+        let mut s = Solver::new(&sc).unwrap();
+        let mut fresh = Solver::new(&sc).unwrap();
+        // a pending partial step too
+        for solver in [&mut s, &mut fresh] {
+            solver
+                .advance(0.0105, BaseAccel { ax: 0.5, az: 0.0 })
+                .unwrap();
+        }
+        let before = s.state().to_bytes();
+        let e = s.advance(0.01, BaseAccel { ax, az: 0.0 }).unwrap_err();
+        assert!(e.message.contains(needle), "ax = {ax}: {e}");
+        assert!(s.state().to_bytes() == before, "ax = {ax}: state changed");
+        assert_eq!((s.time(), s.force()), (fresh.time(), fresh.force()));
+        s.set_state(&s.state()).unwrap();
+        for solver in [&mut s, &mut fresh] {
+            solver
+                .advance(0.0095, BaseAccel { ax: 0.5, az: 0.0 })
+                .unwrap();
+        }
+        assert!(
+            s.state().to_bytes() == fresh.state().to_bytes(),
+            "ax = {ax}"
+        );
+    }
+}

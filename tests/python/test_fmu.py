@@ -324,6 +324,38 @@ def test_failed_step_reports_and_rolls_back(make_slave, vr):
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
 
 
+@pytest.mark.parametrize("ax", [1.0e4, 1.0e6], ids=["time-step limit", "domain exit"])
+def test_the_state_after_a_failed_step_is_the_last_successful_one(make_slave, vr, ax):
+    """After a doStep that failed (the time-step limit still broken; particles thrown out of
+    the simulated domain) the outputs read those of fmi2LastSuccessfulTime and the state the
+    instance gives restores, serialized into a fresh instance too, and continues from there."""
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
+
+    scene = {"scene": "[initial]\nsettle = 0.0\n"}
+    fine = {"dp": 0.02, "dt": 1e-3}
+    s = make_slave("failing")
+    init(s, vr, reals=fine, strings=scene)
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    before = outputs(s, vr)
+    s.setReal([vr["ax"]], [ax])
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+    assert s.getRealStatus(fmi2LastSuccessfulTime) == 0.01
+    assert outputs(s, vr) == before
+    blob = s.serializeFMUstate(s.getFMUstate())
+    fresh = make_slave("fresh")
+    init(fresh, vr, reals=fine, strings=scene)
+    fresh.setFMUstate(fresh.deSerializeFMUstate(blob))
+    s.setFMUstate(s.deSerializeFMUstate(blob))
+    ends = []
+    for inst in (s, fresh):
+        assert outputs(inst, vr) == before
+        inst.setReal([vr["ax"]], [0.5])
+        inst.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+        ends.append(outputs(inst, vr))
+    assert ends[0] == ends[1]
+
+
 def test_default_start_is_the_equilibrium_with_the_probes_at_zero(make_slave, vr, tmp_path):
     """The default start is the equilibrium start (docs/scene.md): the instance starts at t = 0 at
     rest (Fx = 0, Fz = -rho g h L b, all liquid inside) with every probe at 0 (eta is measured from

@@ -34,7 +34,9 @@ pub enum StepFailure {
     /// Refused before any work (e.g. beyond the model's bound of one step): the instance stays
     /// where it was.
     Refused(String),
-    /// The step failed on the way: the instance goes to stepFailed.
+    /// The step failed on the way: the model is back at the step's start (its outputs and its
+    /// saved state are those of the communication point the step started from); the instance
+    /// goes to stepFailed.
     Failed(String),
 }
 
@@ -433,11 +435,17 @@ impl<M: Model> Instance<M> {
         inputs(M::variables()).count()
     }
 
-    /// fmi2GetFMUstate.
+    /// fmi2GetFMUstate. After a failed step the model is at fmi2LastSuccessfulTime
+    /// ([`StepFailure::Failed`]): the state is that of the last successful step, saved as
+    /// stepComplete, so that restoring it continues from there.
     pub fn get_state(&mut self) -> Result<SavedState<M::State>, String> {
         let model = self.model.as_ref().ok_or("no model (internal error)")?;
+        let mode = match self.mode {
+            Mode::StepFailed => Mode::StepComplete,
+            m => m,
+        };
         Ok(SavedState {
-            mode: self.mode,
+            mode,
             time: self.time,
             inputs: inputs(M::variables())
                 .map(|(r, _)| self.values.real(r))
