@@ -101,6 +101,10 @@ impl Model for TldModel {
         })
     }
 
+    fn time_step(&self) -> f64 {
+        self.solver.dt()
+    }
+
     fn report(&self, time: f64, log: &Logger) {
         let s = &self.solver;
         log.event(&format!(
@@ -772,6 +776,77 @@ mod tests {
             };
             assert!(e.contains(needle), "{needle}: {e}");
         }
+    }
+
+    /// A coarse instance (dp = 20 mm, dt = 1 ms, from the lattice) of the experiment `start`,
+    /// `stop`; the error of fmi2ExitInitializationMode if it refuses.
+    fn started(start: f64, stop: Option<f64>) -> Result<Instance, String> {
+        let mut i = Instance::new("t", None, None, false);
+        i.setup_experiment(start, stop)?;
+        i.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3])?;
+        i.set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])?;
+        i.enter_initialization()?;
+        i.exit_initialization()?;
+        Ok(i)
+    }
+
+    /// The communication point must continue from the FMU time within a few spacings of doubles
+    /// and 1e-9 of the step, whatever the magnitude of the time: at an epoch-like start (1.7e9 s)
+    /// a 1 s gap is refused (it was within the tolerance relative to |t|), and the host's own
+    /// rounding (`t0 + k h` against the FMU's `t + h`) is accepted.
+    #[test]
+    fn the_communication_point_tolerance_does_not_grow_with_the_time() {
+        let t0 = 1.7e9;
+        let mut i = started(t0, None).unwrap();
+        i.do_step(t0, 0.01).unwrap();
+        let e = i.do_step(t0 + 0.01 + 1.0, 0.01).unwrap_err();
+        assert!(e.contains("does not continue"), "{e}");
+        let e = i.do_step(t0 + 0.01 + 1e-5, 0.01).unwrap_err();
+        assert!(e.contains("does not continue"), "{e}");
+        for k in 1..200 {
+            // the host's time as t0 + k h, the FMU's as the sum of the steps
+            i.do_step(t0 + k as f64 * 0.01, 0.01).unwrap();
+        }
+        let mut i = started(0.0, None).unwrap();
+        let mut t = 0.0;
+        for k in 0..300 {
+            let h = [1e-3, 3.7e-4, 2.2e-3][k % 3];
+            i.do_step(t, h).unwrap();
+            t += h;
+        }
+        assert!(
+            i.do_step(t + 1e-9, 1e-3).is_err(),
+            "1e-9 s off at t = {t} s"
+        );
+        let k = 10_000;
+        let mut i = started(0.0, None).unwrap();
+        for j in 0..k {
+            i.do_step(j as f64 * 1e-4, 1e-4).unwrap();
+        }
+    }
+
+    /// A startTime (or stopTime) near which doubles are too far apart for the internal step is
+    /// refused at fmi2ExitInitializationMode naming it (at 1e308 s, t + h is t: the FMU time
+    /// would never advance); the instance is then in the error mode.
+    #[test]
+    fn a_start_time_the_internal_step_cannot_follow_is_refused() {
+        for (start, stop, name) in [
+            (1e308, None, "startTime = "),
+            (1e13, None, "startTime = 10000000000000 s"),
+            (0.0, Some(1e15), "stopTime = 1000000000000000 s"),
+        ] {
+            let e = started(start, stop).err().unwrap_or_default();
+            assert!(e.contains(name) && e.contains("too large"), "{name}: {e}");
+        }
+        let mut i = Instance::new("t", None, None, false);
+        i.setup_experiment(1e308, None).unwrap();
+        i.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3]).unwrap();
+        i.enter_initialization().unwrap();
+        assert!(i.exit_initialization().is_err());
+        assert_eq!(i.mode(), crate::shell::modes::Mode::Error);
+        // an epoch-like start resolves dt = 1 ms (doubles 2.4e-7 s apart there)
+        let mut i = started(1.7e9, Some(1.7e9 + 10.0)).unwrap();
+        i.do_step(1.7e9, 0.01).unwrap();
     }
 
     /// Inputs and parameters refused by the shell, each naming the variable, and communication

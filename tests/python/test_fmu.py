@@ -356,6 +356,30 @@ def test_the_state_after_a_failed_step_is_the_last_successful_one(make_slave, vr
     assert ends[0] == ends[1]
 
 
+def test_communication_points_at_an_epoch_like_start_time(make_slave, vr):
+    """At startTime = 1.7e9 s a communication point 1 s past the FMU time is refused (the
+    tolerance does not grow with |t|), and so is a startTime so large that t + h is t."""
+    t0 = 1.7e9
+    s = make_slave("epoch", logging_on=True)
+    s.setupExperiment(startTime=t0)
+    s.enterInitializationMode()
+    s.setReal([vr[k] for k in COARSE], list(COARSE.values()))
+    s.exitInitializationMode()
+    s.doStep(currentCommunicationPoint=t0, communicationStepSize=0.01)
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=t0 + 0.01 + 1.0, communicationStepSize=0.01)
+    assert "does not continue" in s.log.text()
+    for k in range(1, 5):
+        s.doStep(currentCommunicationPoint=t0 + k * 0.01, communicationStepSize=0.01)
+    huge = make_slave("huge")
+    huge.setupExperiment(startTime=1e308)
+    huge.enterInitializationMode()
+    huge.setReal([vr[k] for k in COARSE], list(COARSE.values()))
+    with pytest.raises(FMICallException):
+        huge.exitInitializationMode()
+    assert "startTime = " in huge.log.text() and "too large" in huge.log.text(), huge.log.text()
+
+
 def test_default_start_is_the_equilibrium_with_the_probes_at_zero(make_slave, vr, tmp_path):
     """The default start is the equilibrium start (docs/scene.md): the instance starts at t = 0 at
     rest (Fx = 0, Fz = -rho g h L b, all liquid inside) with every probe at 0 (eta is measured from

@@ -55,6 +55,11 @@ pub trait Model: Sized {
     /// problem.
     fn build(values: &Values, log: &Logger, resources: &Resources) -> Result<Self, String>;
 
+    /// The model's internal time step (s): the FMU time must resolve it, so
+    /// fmi2ExitInitializationMode refuses a startTime or stopTime near which consecutive doubles
+    /// are more than [`MAX_TIME_SPACING`] of it apart.
+    fn time_step(&self) -> f64;
+
     /// Log what initialization built (once, at fmi2ExitInitializationMode, at `time`).
     fn report(&self, time: f64, log: &Logger);
 
@@ -86,6 +91,32 @@ pub trait Model: Sized {
 
     /// Restore a saved state (checked by [`Payload::check`]).
     fn restore(&mut self, state: &Self::State) -> Result<(), String>;
+}
+
+/// The largest spacing of consecutive doubles near the experiment's times, as a fraction of the
+/// model's time step ([`Model::time_step`]): beyond it a time near startTime cannot follow the
+/// internal steps (at startTime = 1e308 s, t + h is t: the FMU time never advances).
+pub const MAX_TIME_SPACING: f64 = 1e-3;
+
+/// Communication points within this many spacings of doubles ([`spacing`]) of the FMU time, plus
+/// [`STEP_TOLERANCE`] of the step, continue from it: they absorb the rounding of a host's
+/// `t + h` sums and of its `t0 + k h` products, whatever the magnitude of t.
+pub const TIME_ULPS: f64 = 8.0;
+
+/// The part of a communication step by which a communication point may miss the FMU time
+/// ([`TIME_ULPS`]).
+pub const STEP_TOLERANCE: f64 = 1e-9;
+
+/// The spacing of doubles at `t` (its unit in the last place; infinite beyond the largest).
+pub fn spacing(t: f64) -> f64 {
+    let a = t.abs();
+    a.next_up() - a
+}
+
+/// How far a communication point may be from the FMU time `time` for a step of `h`
+/// ([`TIME_ULPS`], [`STEP_TOLERANCE`]).
+fn time_tolerance(time: f64, t: f64, h: f64) -> f64 {
+    TIME_ULPS * spacing(time.abs().max(t.abs())) + STEP_TOLERANCE * h
 }
 
 /// Value of the cookie field of a live [`Instance`] (catches some stale or foreign pointers).
@@ -224,10 +255,41 @@ impl<M: Model> Instance<M> {
             return Err(e);
         }
         let model = self.model.as_ref().ok_or("no model (internal error)")?;
+        if let Err(e) = self.check_times(model.time_step()) {
+            self.mode = Mode::Error;
+            return Err(e);
+        }
+        let model = self.model.as_ref().ok_or("no model (internal error)")?;
         model.effective_parameters(&mut self.values);
         self.time = self.start_time;
         self.mode = Mode::StepComplete;
         model.report(self.time, &self.log);
+        Ok(())
+    }
+
+    /// The experiment's times resolve the model's time step `dt`: near startTime and stopTime
+    /// consecutive doubles are at most [`MAX_TIME_SPACING`] dt apart.
+    fn check_times(&self, dt: f64) -> Result<(), String> {
+        let limit = MAX_TIME_SPACING * dt;
+        for (name, t) in [
+            ("startTime", Some(self.start_time)),
+            ("stopTime", self.stop_time),
+        ] {
+            let Some(t) = t else { continue };
+            if spacing(t) > limit {
+                // the largest magnitude whose spacing is within the limit: 2^(e + 1) with
+                // 2^(e - 52) <= limit
+                let largest = 2f64.powi(limit.log2().floor() as i32 + 53);
+                return Err(format!(
+                    "{name} = {t} s (fmi2SetupExperiment) is too large for the internal step dt = {dt} s: \
+                     consecutive times near it are {} s apart, more than dt/{}, so the FMU time \
+                     could not follow the internal steps; with this dt the experiment's times must \
+                     stay below {largest} s",
+                    spacing(t),
+                    1.0 / MAX_TIME_SPACING
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -370,7 +432,7 @@ impl<M: Model> Instance<M> {
                 "communicationStepSize must be finite and > 0, got {h}"
             ));
         }
-        let tol = 1e-9 * (1.0 + self.time.abs().max(h));
+        let tol = time_tolerance(self.time, t, h);
         if !(t.is_finite() && (t - self.time).abs() <= tol) {
             return Err(format!(
                 "currentCommunicationPoint = {t} s does not continue from the FMU time {} s",
