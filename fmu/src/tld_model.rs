@@ -85,6 +85,9 @@ impl Model for TldModel {
         let scene = scene_of(values, log, resources)?;
         let solver =
             crate::pool::run(|| Solver::new(&scene)).map_err(|e| invalid(problem_lines(&e.0)))?;
+        if let Some(note) = added_mass_without_area(&scene) {
+            log.warning(&note);
+        }
         if scene.probes.x.len() < 3 {
             log.warning(&format!(
                 "the scene has {} probes: eta outputs beyond them read 0",
@@ -191,10 +194,15 @@ impl Model for TldModel {
         let solver = &mut self.solver;
         let (steps, bound) = (solver.steps_for(h), max_steps_per_do_step(solver.n_fluid()));
         if steps > bound {
+            // beyond the counter's range (it saturates), the count as a float
+            let (count, steps) = match steps {
+                u64::MAX => (format!("{:.3e}", h / solver.dt()), h / solver.dt()),
+                n => (n.to_string(), n as f64),
+            };
             return Err(StepFailure::Refused(format!(
-                "communicationStepSize = {h} s needs {steps} internal steps of dt = {} s ({:.3e} particle-steps for {} fluid particles); one doStep may take at most {bound} internal steps ({MAX_PARTICLE_STEPS_PER_DO_STEP} particle-steps), i.e. communicationStepSize <= {:.4e} s: use shorter communication steps or a larger dt",
+                "communicationStepSize = {h} s needs {count} internal steps of dt = {} s ({:.3e} particle-steps for {} fluid particles); one doStep may take at most {bound} internal steps ({MAX_PARTICLE_STEPS_PER_DO_STEP} particle-steps), i.e. communicationStepSize <= {:.4e} s: use shorter communication steps or a larger dt",
                 solver.dt(),
-                steps as f64 * solver.n_fluid() as f64,
+                steps * solver.n_fluid() as f64,
                 solver.n_fluid(),
                 bound as f64 * solver.dt()
             )));
@@ -387,6 +395,23 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
     }
 }
 
+/// The warning for screens whose added-mass coefficient has no effect: the added-mass force
+/// `Cm ρ0 A_s a_s` (docs/model.md, D12) vanishes with the area A_s (`area`, a scene field with no
+/// FMU parameter, 0 by default), so a Cm != 0 with area = 0 changes nothing.
+fn added_mass_without_area(scene: &Scene) -> Option<String> {
+    let idle: Vec<String> = (scene.screens.iter().enumerate())
+        .filter(|(_, s)| s.cm != 0.0 && s.area == 0.0)
+        .map(|(i, s)| format!("screens[{i}] (cm = {})", s.cm))
+        .collect();
+    (!idle.is_empty()).then(|| {
+        format!(
+            "Cm has no effect on {}: the added-mass force Cm rho A a needs the screen's area > 0 \
+             (scene field screens[].area, 0 by default; set it in the scene)",
+            idle.join(", ")
+        )
+    })
+}
+
 /// A screen at `x` (fraction of L) with the current values of the per-screen parameters (Cl,
 /// Cm), whether or not the host set them.
 fn screen_at(x: f64, values: &Values) -> Screen {
@@ -489,6 +514,64 @@ mod tests {
         ] {
             assert!(e.contains(needle), "{needle} missing in {e}");
         }
+    }
+
+    /// A negative Cm, a dt below `MIN_DT` and screens within one dp of an end wall are refused,
+    /// all at once, each naming its variable and the reason; a dt at the floor is accepted.
+    #[test]
+    fn cm_dt_floor_and_screens_at_the_walls_are_checked() {
+        let e = scene(&values(|v| {
+            v.host_real(crate::vars::CM, -1.0);
+            v.host_real(DT, 5e-324);
+            v.host_string(SCREENS, "0.001,0.5,0.999");
+        }))
+        .unwrap_err();
+        for needle in [
+            "Cm (screens[0].cm): must be finite and >= 0, got -1",
+            "dt (numerics.dt): dt = ",
+            "below the smallest internal step 1e-9 s",
+            "screens (screens[0].x): screen at 0.001 L",
+            "from the left wall",
+            "screens (screens[2].x): screen at 0.999 L",
+            "from the right wall",
+        ] {
+            assert!(e.contains(needle), "{needle} missing in {e}");
+        }
+        assert!(!e.contains("screens[1].x"), "{e}");
+        let s = scene(&values(|v| {
+            v.host_real(DP, 0.02);
+            v.host_real(DT, tld_solver::MIN_DT);
+            v.host_string(SCREENS, "0.021,0.979");
+        }))
+        .unwrap();
+        assert_eq!(s.numerics.dt, 1e-9);
+    }
+
+    /// Cm != 0 on a screen of area 0 has no effect (the added-mass force is Cm rho A a): the
+    /// initialization warns, naming the screens; with an area, or with Cm = 0, it does not.
+    #[test]
+    fn cm_without_an_area_is_reported() {
+        let mut sc = Scene::t3_with_screens();
+        assert_eq!(added_mass_without_area(&sc), None);
+        sc.screens[1].cm = 1.5;
+        let note = added_mass_without_area(&sc).unwrap();
+        assert!(
+            note.contains("screens[1] (cm = 1.5)") && !note.contains("screens[0]"),
+            "{note}"
+        );
+        assert!(note.contains("area"), "{note}");
+        sc.screens[1].area = 0.01;
+        assert_eq!(added_mass_without_area(&sc), None);
+    }
+
+    /// A doStep whose internal-step count saturates the counter says how many steps it needs
+    /// as a float, not as the counter's maximum.
+    #[test]
+    fn a_step_count_beyond_the_counter_is_reported_as_a_float() {
+        let mut i = coarse();
+        let e = i.do_step(0.0, 1e300).unwrap_err();
+        assert!(!e.contains(&u64::MAX.to_string()), "{e}");
+        assert!(e.contains("needs 2.000e303 internal steps"), "{e}");
     }
 
     /// The deep tank of Faltinsen et al. (2000): at dp 7 mm the default dt (0.5 ms) exceeds

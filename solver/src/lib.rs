@@ -46,7 +46,7 @@ pub use blocks::ThreadPolicy;
 pub use clock::GRID_TOLERANCE;
 pub use memory::{OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
 pub use ppe::PpeStats;
-pub use scene::{bounds, Domain};
+pub use scene::{bounds, Domain, MIN_DT};
 pub use scene::{
     ConvergedOptions, DensityOption, ForceMethod, Initial, PressureScheme, Scene, SceneErrors,
     SceneProblem, Screen,

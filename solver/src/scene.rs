@@ -330,6 +330,14 @@ fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
 
+/// Smallest accepted internal step `numerics.dt` (s). No scene needs a shorter one: the stable
+/// steps of a 1 mm deep tank at dp = 10 µm are 1.4e-5 s (wave) and 2.5e-5 s (viscous), ten
+/// thousand times longer. At 1e-9 s a simulated second is already 1e9 internal steps, so the cost
+/// bound of one FMU doStep (1e9 particle-steps) limits even the smallest scene (32 fluid
+/// particles) to doSteps of 0.03 s, and the step count of any doStep shorter than 1.8e10 s fits
+/// its 64-bit counter.
+pub const MIN_DT: f64 = 1e-9;
+
 /// Longest accepted settling time `initial.settle` (s).
 pub const MAX_SETTLE: f64 = 60.0;
 
@@ -930,6 +938,16 @@ impl Scene {
                 bad(name, format!("must be a finite number > 0, got {val}"));
             }
         }
+        if positive(self.numerics.dt) && self.numerics.dt < MIN_DT {
+            bad(
+                "numerics.dt",
+                format!(
+                    "dt = {} s is below the smallest internal step {MIN_DT:e} s (a simulated \
+                     second would be more than 1e9 internal steps)",
+                    self.numerics.dt
+                ),
+            );
+        }
         if !(self.liquid.nu.is_finite() && self.liquid.nu >= 0.0) {
             bad(
                 "liquid.nu",
@@ -1110,10 +1128,10 @@ impl Scene {
                     format!("must be finite and >= 0, got {}", s.cl),
                 );
             }
-            if !s.cm.is_finite() {
+            if !(s.cm.is_finite() && s.cm >= 0.0) {
                 bad(
                     &format!("screens[{i}].cm"),
-                    format!("must be finite, got {}", s.cm),
+                    format!("must be finite and >= 0, got {}", s.cm),
                 );
             }
             if !(s.area.is_finite() && s.area >= 0.0) {
@@ -1125,6 +1143,23 @@ impl Scene {
         }
         for (i, s) in self.screens.iter().enumerate() {
             let gap = MIN_SCREEN_GAP_DP * self.numerics.dp;
+            let (left, right) = (s.x * t.length, (1.0 - s.x) * t.length);
+            if s.x > 0.0 && s.x < 1.0 && gap > 0.0 && left.min(right) < gap {
+                let (wall, distance) = if left < right {
+                    ("left", left)
+                } else {
+                    ("right", right)
+                };
+                bad(
+                    &format!("screens[{i}].x"),
+                    format!(
+                        "screen at {} L is {distance:.3e} m from the {wall} wall, within one \
+                         particle spacing dp = {} m: the particles cannot resolve the flow \
+                         between the screen and the wall",
+                        s.x, self.numerics.dp
+                    ),
+                );
+            }
             let near = self.screens[..i]
                 .iter()
                 .position(|o| ((o.x - s.x) * t.length).abs() < gap);
@@ -1265,8 +1300,9 @@ pub fn describe_toml_error(text: &str, e: &toml::de::Error) -> String {
     format!("line {line_no}, column {column}: {message} (the line reads: {quoted:?})")
 }
 
-/// Minimum distance between two screens, in particle spacings dp: the particles cannot resolve
-/// two screens closer than one spacing (they would act as one screen with the summed loss).
+/// Minimum distance between two screens, and between a screen and an end wall, in particle
+/// spacings dp: the particles cannot resolve two screens closer than one spacing (they would act
+/// as one screen with the summed loss), nor the flow between a screen and a wall closer than that.
 const MIN_SCREEN_GAP_DP: f64 = 1.0;
 
 impl Signal {

@@ -211,6 +211,10 @@ BAD_PARAMETERS = [
     ("scene file that is a device", {}, {}, {"scene": "/dev/zero"}, "not a regular file"),
     ("bad TOML text", {}, {}, {"scene": "[tank]\nlenght = 1.2"}, "unknown field `lenght`"),
     ("too many particles", {"L": 1.0e4}, {}, {}, "more than the bound of 1e6"),
+    ("negative Cm", {"Cm": -1.0}, {}, {}, "Cm (screens[0].cm): must be finite and >= 0"),
+    ("dt below the floor", {"dt": 5e-324}, {}, {}, "below the smallest internal step"),
+    ("screen at the left wall", {}, {}, {"screens": "0.001,0.5"}, "from the left wall"),
+    ("screen at the right wall", {}, {}, {"screens": "0.5,0.999"}, "from the right wall"),
 ]
 
 
@@ -225,6 +229,15 @@ def test_bad_parameters_raise_at_exit_initialization(make_slave, vr, label, real
     s.reset()
     init(s, vr)
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+
+
+def test_cm_without_a_screen_area_is_a_warning(make_slave, vr):
+    """The added-mass force Cm rho A a vanishes with the screens' area (0 unless the scene sets
+    it): a Cm != 0 on such screens is a warning naming them."""
+    s = make_slave(logging_on=True)
+    init(s, vr, reals={"Cm": 1.0})
+    warnings = [m for _, cat, m in s.log.messages if cat == "logStatusWarning"]
+    assert any("Cm has no effect" in m and "screens[0]" in m and "screens[1]" in m for m in warnings), warnings
 
 
 def test_default_dt_is_capped_at_the_stable_step_of_a_deep_tank(make_slave, vr):
