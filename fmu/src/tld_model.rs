@@ -10,7 +10,7 @@ use crate::shell::state_format::Payload;
 use crate::shell::values::Values;
 use crate::shell::{Model, StepFailure};
 use crate::vars::{self, SceneLink, AX, AZ, DT, ETA, FLUID_INSIDE, FX, FZ, SCENE, VARIABLES};
-use tld_solver::{BaseAccel, Scene, Screen, Solver, SolverState, StepError};
+use tld_solver::{num, BaseAccel, Scene, Screen, Solver, SolverState, StepError};
 
 /// Bound on the work of one fmi2DoStep, in fluid-particle internal steps (particles x steps,
 /// before refinements at the time-step limit): a doStep needing more is refused with fmi2Error
@@ -115,20 +115,21 @@ impl Model for TldModel {
             s.n_fluid(),
             s.n_wall(),
             s.n_screen(),
-            self.scene.numerics.dp,
-            s.dt(),
-            time
+            num(self.scene.numerics.dp),
+            num(s.dt()),
+            num(time)
         ));
         let (n, dt) = (s.n_fluid(), s.dt());
         let bound = max_steps_per_do_step(n);
         let cost = format!(
-            "cost scale: {n} fluid particles, dt = {dt} s: {:.4e} internal steps ({:.3e} particle-steps) per simulated second; one doStep may take at most {bound} internal steps, i.e. communicationStepSize <= {:.4e} s",
+            "cost scale: {n} fluid particles, dt = {} s: {:.4e} internal steps ({:.3e} particle-steps) per simulated second; one doStep may take at most {bound} internal steps, i.e. communicationStepSize <= {:.4e} s",
+            num(dt),
             1.0 / dt,
             n as f64 / dt,
             bound as f64 * dt
         );
         if (bound as f64) * dt < DEFAULT_STEP_SIZE {
-            log.warning(&format!("{cost}: shorter than the default experiment's stepSize {DEFAULT_STEP_SIZE} s (is dt = {dt} s intended?)"));
+            log.warning(&format!("{cost}: shorter than the default experiment's stepSize {DEFAULT_STEP_SIZE} s (is dt = {} s intended?)", num(dt)));
         } else {
             log.event(&cost);
         }
@@ -200,8 +201,9 @@ impl Model for TldModel {
                 n => (n.to_string(), n as f64),
             };
             return Err(StepFailure::Refused(format!(
-                "communicationStepSize = {h} s needs {count} internal steps of dt = {} s ({:.3e} particle-steps for {} fluid particles); one doStep may take at most {bound} internal steps ({MAX_PARTICLE_STEPS_PER_DO_STEP} particle-steps), i.e. communicationStepSize <= {:.4e} s: use shorter communication steps or a larger dt",
-                solver.dt(),
+                "communicationStepSize = {} s needs {count} internal steps of dt = {} s ({:.3e} particle-steps for {} fluid particles); one doStep may take at most {bound} internal steps ({MAX_PARTICLE_STEPS_PER_DO_STEP} particle-steps), i.e. communicationStepSize <= {:.4e} s: use shorter communication steps or a larger dt",
+                num(h),
+                num(solver.dt()),
                 steps * solver.n_fluid() as f64,
                 solver.n_fluid(),
                 bound as f64 * solver.dt()
@@ -401,7 +403,7 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
 fn added_mass_without_area(scene: &Scene) -> Option<String> {
     let idle: Vec<String> = (scene.screens.iter().enumerate())
         .filter(|(_, s)| s.cm != 0.0 && s.area == 0.0)
-        .map(|(i, s)| format!("screens[{i}] (cm = {})", s.cm))
+        .map(|(i, s)| format!("screens[{i}] (cm = {})", num(s.cm)))
         .collect();
     (!idle.is_empty()).then(|| {
         format!(
@@ -572,6 +574,37 @@ mod tests {
         let e = i.do_step(0.0, 1e300).unwrap_err();
         assert!(!e.contains(&u64::MAX.to_string()), "{e}");
         assert!(e.contains("needs 2.000e303 internal steps"), "{e}");
+    }
+
+    /// Very large and very small numbers appear in messages in exponent form, so no message
+    /// spells out hundreds of digits: a doStep of 1e300 s, a tank 1e-300 m long, dt = 5e-324 s,
+    /// a startTime of 1e300 s.
+    #[test]
+    fn messages_show_extreme_numbers_compactly() {
+        let e = coarse().do_step(0.0, 1e300).unwrap_err();
+        assert!(e.contains("communicationStepSize = 1e300 s"), "{e}");
+        let e = coarse().do_step(0.0, -1e300).unwrap_err();
+        assert!(e.contains("got -1e300"), "{e}");
+        let mut messages = vec![e];
+        messages.push(
+            scene(&values(|v| {
+                v.host_real(L, 1e-300);
+            }))
+            .unwrap_err(),
+        );
+        let e = scene(&values(|v| {
+            v.host_real(DT, 5e-324);
+            v.host_real(L, 1e300);
+        }))
+        .unwrap_err();
+        assert!(e.contains("dt = 5e-324 s") && e.contains("1e300"), "{e}");
+        messages.push(e);
+        messages.push(started(1e300, None).err().unwrap_or_default());
+        for m in &messages {
+            for line in m.lines() {
+                assert!(line.len() < 400, "{} characters: {line}", line.len());
+            }
+        }
     }
 
     /// The deep tank of Faltinsen et al. (2000): at dp 7 mm the default dt (0.5 ms) exceeds
@@ -914,9 +947,9 @@ mod tests {
     #[test]
     fn a_start_time_the_internal_step_cannot_follow_is_refused() {
         for (start, stop, name) in [
-            (1e308, None, "startTime = "),
-            (1e13, None, "startTime = 10000000000000 s"),
-            (0.0, Some(1e15), "stopTime = 1000000000000000 s"),
+            (1e308, None, "startTime = 1e308 s"),
+            (1e13, None, "startTime = 1e13 s"),
+            (0.0, Some(1e15), "stopTime = 1e15 s"),
         ] {
             let e = started(start, stop).err().unwrap_or_default();
             assert!(e.contains(name) && e.contains("too large"), "{name}: {e}");

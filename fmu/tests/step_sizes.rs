@@ -270,7 +270,7 @@ fn a_do_step_beyond_the_step_bound_is_refused_at_once() {
     for needle in [
         "communicationStepSize = 0.01 s",
         "10000000 internal steps",
-        "dt = 0.000000001 s",
+        "dt = 1e-9 s",
         "at most",
     ] {
         assert!(e.contains(needle), "{needle} missing in: {e}");

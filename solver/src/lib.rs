@@ -31,6 +31,7 @@ pub mod kernel;
 mod lattice;
 mod memory;
 mod neighbours;
+pub mod num;
 mod params;
 mod ppe;
 mod probes;
@@ -45,6 +46,7 @@ mod tank;
 pub use blocks::ThreadPolicy;
 pub use clock::GRID_TOLERANCE;
 pub use memory::{OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
+pub use num::{num, Compact};
 pub use ppe::PpeStats;
 pub use scene::{bounds, Domain, MIN_DT};
 pub use scene::{

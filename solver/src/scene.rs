@@ -4,6 +4,7 @@
 //!
 //! [`Scene::validate`] reports every problem at once, each naming the field and the reason.
 
+use crate::num::num;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -419,7 +420,10 @@ impl fmt::Display for Domain {
         write!(
             f,
             "{:.4} <= x <= {:.4} m, {:.4} <= z <= {:.4} m",
-            self.x0, self.x1, self.z0, self.z1
+            num(self.x0),
+            num(self.x1),
+            num(self.z0),
+            num(self.z1)
         )
     }
 }
@@ -756,7 +760,8 @@ impl Scene {
         let capped = two_digits_below(limit);
         self.numerics.dt = capped;
         Some(format!(
-            "{what} = {dt} s exceeds the stable step of this tank ({rule} = {limit:.3e} s); the step is {capped:.2e} s"
+            "{what} = {dt} s exceeds the stable step of this tank ({rule} = {limit:.3e} s); the step is {capped:.2e} s",
+            dt = num(dt)
         ))
     }
 
@@ -845,7 +850,10 @@ impl Scene {
         let d = crate::lattice::Dims::of(self);
         let tank = format!(
             "tank.length = {} m, tank.depth = {} m, tank.height = {} m at numerics.dp = {} m",
-            t.length, t.depth, t.height, n.dp
+            num(t.length),
+            num(t.depth),
+            num(t.height),
+            num(n.dp)
         );
         if d.n_fluid() > bounds::FLUID_PARTICLES {
             bad(
@@ -853,11 +861,11 @@ impl Scene {
                 format!(
                     "{tank} give {} x {} = {:.4e} fluid particles, more than the bound of {:.0e} \
                      (about {:.1} GB of memory): use a coarser dp or a smaller tank",
-                    d.nfx,
-                    d.nz,
+                    num(d.nfx),
+                    num(d.nz),
                     d.n_fluid(),
                     bounds::FLUID_PARTICLES,
-                    d.n_fluid() * crate::memory::BYTES_PER_FLUID as f64 / 1e9
+                    num(d.n_fluid() * crate::memory::BYTES_PER_FLUID as f64 / 1e9)
                 ),
             );
         }
@@ -894,11 +902,13 @@ impl Scene {
                 bad(
                     "initial.settle",
                     format!(
-                        "settling {settle} s at dt = {dt} s is {:.0} steps of {} fluid particles = \
+                        "settling {} s at dt = {} s is {} steps of {} fluid particles = \
                          {work:.3e} particle steps, more than the bound of {:.0e} (minutes of \
                          initialisation){}: settle for less time or at a coarser dp",
-                        (settle / dt).round(),
-                        d.n_fluid(),
+                        num(settle),
+                        num(dt),
+                        num((settle / dt).round()),
+                        num(d.n_fluid()),
                         bounds::SETTLE_PARTICLE_STEPS,
                         if self.initial.settle.is_none() {
                             " (the default equilibrium start; initial.settle = 0 starts from \
@@ -935,29 +945,33 @@ impl Scene {
             ("numerics.cfl", self.numerics.cfl),
         ] {
             if !positive(val) {
-                bad(name, format!("must be a finite number > 0, got {val}"));
+                bad(
+                    name,
+                    format!("must be a finite number > 0, got {}", num(val)),
+                );
             }
         }
         if positive(self.numerics.dt) && self.numerics.dt < MIN_DT {
             bad(
                 "numerics.dt",
                 format!(
-                    "dt = {} s is below the smallest internal step {MIN_DT:e} s (a simulated \
-                     second would be more than 1e9 internal steps)",
-                    self.numerics.dt
+                    "dt = {} s is below the smallest internal step {} s (a simulated second \
+                     would be more than 1e9 internal steps)",
+                    num(self.numerics.dt),
+                    num(MIN_DT)
                 ),
             );
         }
         if !(self.liquid.nu.is_finite() && self.liquid.nu >= 0.0) {
             bad(
                 "liquid.nu",
-                format!("must be finite and >= 0, got {}", self.liquid.nu),
+                format!("must be finite and >= 0, got {}", num(self.liquid.nu)),
             );
         }
         if !(self.liquid.g.is_finite() && self.liquid.g >= 0.0) {
             bad(
                 "liquid.g",
-                format!("must be finite and >= 0, got {}", self.liquid.g),
+                format!("must be finite and >= 0, got {}", num(self.liquid.g)),
             );
         }
         if let Some(name) = &self.numerics.preset {
@@ -974,7 +988,8 @@ impl Scene {
                     "tank.depth",
                     format!(
                         "depth {} m must be below the lid at tank.height = {} m",
-                        t.depth, t.height
+                        num(t.depth),
+                        num(t.height)
                     ),
                 );
             } else if t.depth > t.height {
@@ -982,21 +997,23 @@ impl Scene {
                     "tank.depth",
                     format!(
                         "depth {} m exceeds the wall height tank.height = {} m",
-                        t.depth, t.height
+                        num(t.depth),
+                        num(t.height)
                     ),
                 );
             }
         }
         let dp = self.numerics.dp;
         if positive(dp) && positive(t.depth) && dp > t.depth / 4.0 {
-            bad("numerics.dp", format!("dp = {dp} m is too coarse for the depth {} m: need dp <= h/4 (at least 4 layers)", t.depth));
+            bad("numerics.dp", format!("dp = {} m is too coarse for the depth {} m: need dp <= h/4 (at least 4 layers)", num(dp), num(t.depth)));
         }
         if positive(dp) && positive(t.length) && dp > t.length / 8.0 {
             bad(
                 "numerics.dp",
                 format!(
-                    "dp = {dp} m is too coarse for the length {} m: need dp <= L/8",
-                    t.length
+                    "dp = {} m is too coarse for the length {} m: need dp <= L/8",
+                    num(dp),
+                    num(t.length)
                 ),
             );
         }
@@ -1009,8 +1026,9 @@ impl Scene {
             bad(
                 "tank.height",
                 format!(
-                    "freeboard H - h = {} m is less than one particle spacing dp = {dp} m",
-                    t.height - t.depth
+                    "freeboard H - h = {} m is less than one particle spacing dp = {} m",
+                    num(t.height - t.depth),
+                    num(dp)
                 ),
             );
         }
@@ -1018,7 +1036,7 @@ impl Scene {
         if positive(hdp) && !(1.0..=2.0).contains(&hdp) {
             bad(
                 "numerics.h_dp",
-                format!("h/dp = {hdp} outside the supported range [1.0, 2.0]"),
+                format!("h/dp = {} outside the supported range [1.0, 2.0]", num(hdp)),
             );
         }
         if self.walls.layers < 3 {
@@ -1044,26 +1062,26 @@ impl Scene {
         if !(n.alpha.is_finite() && (0.0..=1.0).contains(&n.alpha)) {
             bad(
                 "numerics.alpha",
-                format!("must be in [0, 1], got {}", n.alpha),
+                format!("must be in [0, 1], got {}", num(n.alpha)),
             );
         }
         if !(n.eta_h.is_finite() && n.eta_h > 0.0 && n.eta_h < 1.0) {
             bad(
                 "numerics.eta_h",
-                format!("must be in (0, 1), got {}", n.eta_h),
+                format!("must be in (0, 1), got {}", num(n.eta_h)),
             );
         }
         if !(n.free_surface.is_finite() && n.free_surface > 0.0 && n.free_surface < 1.0) {
             bad(
                 "numerics.free_surface",
-                format!("must be in (0, 1), got {}", n.free_surface),
+                format!("must be in (0, 1), got {}", num(n.free_surface)),
             );
         }
         let cv = &n.converged;
         if !(cv.tolerance.is_finite() && cv.tolerance > 0.0 && cv.tolerance < 1.0) {
             bad(
                 "numerics.converged.tolerance",
-                format!("must be in (0, 1), got {}", cv.tolerance),
+                format!("must be in (0, 1), got {}", num(cv.tolerance)),
             );
         }
         if !(1..=MAX_PPE_ITERATIONS).contains(&cv.max_iterations) {
@@ -1078,13 +1096,13 @@ impl Scene {
         if !(cv.shifting.is_finite() && (0.0..=MAX_SHIFTING).contains(&cv.shifting)) {
             bad(
                 "numerics.converged.shifting",
-                format!("must be in [0, {MAX_SHIFTING}], got {}", cv.shifting),
+                format!("must be in [0, {MAX_SHIFTING}], got {}", num(cv.shifting)),
             );
         }
         if !(cv.density_blend.is_finite() && (0.0..=1.0).contains(&cv.density_blend)) {
             bad(
                 "numerics.converged.density_blend",
-                format!("must be in [0, 1], got {}", cv.density_blend),
+                format!("must be in [0, 1], got {}", num(cv.density_blend)),
             );
         }
         let (h, limits) = (self.smoothing_length(), self.step_limits());
@@ -1093,7 +1111,10 @@ impl Scene {
                 "numerics.dt",
                 format!(
                     "dt = {} s exceeds the viscous limit 0.125 (smoothing length)^2 / nu = 0.125 * ({:.4} m)^2 / {} m2/s = {:.3e} s",
-                    n.dt, h, self.liquid.nu, limit
+                    num(n.dt),
+                    num(h),
+                    num(self.liquid.nu),
+                    limit
                 ),
             ),
             _ => {}
@@ -1103,7 +1124,11 @@ impl Scene {
                 "numerics.dt",
                 format!(
                     "dt = {} s exceeds the stability limit cfl * (smoothing length) / sqrt(g * tank.depth) = {} * {:.4} m / {:.3} m/s = {:.3e} s",
-                    n.dt, n.cfl, h, limits.wave_speed, limit
+                    num(n.dt),
+                    num(n.cfl),
+                    num(h),
+                    num(limits.wave_speed),
+                    limit
                 ),
             ),
             _ => {}
@@ -1112,32 +1137,35 @@ impl Scene {
         if !(q.is_finite() && q > 0.0 && q <= 2.0) {
             bad(
                 "containment.wall_velocity_q",
-                format!("must be in (0, 2], got {q}"),
+                format!("must be in (0, 2], got {}", num(q)),
             );
         }
         for (i, s) in self.screens.iter().enumerate() {
             if !(s.x.is_finite() && s.x > 0.0 && s.x < 1.0) {
                 bad(
                     &format!("screens[{i}].x"),
-                    format!("screen at {} L is outside the tank (need 0 < x < 1)", s.x),
+                    format!(
+                        "screen at {} L is outside the tank (need 0 < x < 1)",
+                        num(s.x)
+                    ),
                 );
             }
             if !(s.cl.is_finite() && s.cl >= 0.0) {
                 bad(
                     &format!("screens[{i}].cl"),
-                    format!("must be finite and >= 0, got {}", s.cl),
+                    format!("must be finite and >= 0, got {}", num(s.cl)),
                 );
             }
             if !(s.cm.is_finite() && s.cm >= 0.0) {
                 bad(
                     &format!("screens[{i}].cm"),
-                    format!("must be finite and >= 0, got {}", s.cm),
+                    format!("must be finite and >= 0, got {}", num(s.cm)),
                 );
             }
             if !(s.area.is_finite() && s.area >= 0.0) {
                 bad(
                     &format!("screens[{i}].area"),
-                    format!("must be finite and >= 0, got {}", s.area),
+                    format!("must be finite and >= 0, got {}", num(s.area)),
                 );
             }
         }
@@ -1156,7 +1184,8 @@ impl Scene {
                         "screen at {} L is {distance:.3e} m from the {wall} wall, within one \
                          particle spacing dp = {} m: the particles cannot resolve the flow \
                          between the screen and the wall",
-                        s.x, self.numerics.dp
+                        num(s.x),
+                        num(self.numerics.dp)
                     ),
                 );
             }
@@ -1171,20 +1200,28 @@ impl Scene {
                          at {} L: the particles cannot resolve two screens there (a duplicate \
                          would silently double the loss); give one screen with the summed loss \
                          coefficient",
-                        s.x, self.numerics.dp, self.screens[j].x
+                        num(s.x),
+                        num(self.numerics.dp),
+                        num(self.screens[j].x)
                     ),
                 );
             }
         }
         let hf = self.screen_options.h_factor;
         if !(hf.is_finite() && hf >= 1.0) {
-            bad("screen_options.h_factor", format!("must be >= 1, got {hf}"));
+            bad(
+                "screen_options.h_factor",
+                format!("must be >= 1, got {}", num(hf)),
+            );
         }
         for (i, x) in self.probes.x.iter().enumerate() {
             if !(x.is_finite() && (0.0..=1.0).contains(x)) {
                 bad(
                     &format!("probes.x[{i}]"),
-                    format!("probe at {x} L is outside the tank (need 0 <= x <= 1)"),
+                    format!(
+                        "probe at {} L is outside the tank (need 0 <= x <= 1)",
+                        num(*x)
+                    ),
                 );
             }
         }
@@ -1192,12 +1229,16 @@ impl Scene {
             if !(c.is_finite() && c > 0.0 && c <= t.length) {
                 bad(
                     "initial.column_length",
-                    format!("must be in (0, tank.length = {}], got {c}", t.length),
+                    format!(
+                        "must be in (0, tank.length = {}], got {}",
+                        num(t.length),
+                        num(c)
+                    ),
                 );
             } else if positive(dp) && c < 2.0 * dp {
                 bad(
                     "initial.column_length",
-                    format!("column {c} m is narrower than two particle spacings"),
+                    format!("column {} m is narrower than two particle spacings", num(c)),
                 );
             }
         }
@@ -1205,13 +1246,19 @@ impl Scene {
         if !(settle.is_finite() && (0.0..=MAX_SETTLE).contains(&settle)) {
             bad(
                 "initial.settle",
-                format!("settling time must be in [0, {MAX_SETTLE}] s, got {settle}"),
+                format!(
+                    "settling time must be in [0, {MAX_SETTLE}] s, got {}",
+                    num(settle)
+                ),
             );
         }
         if !(self.excitation.duration.is_finite() && self.excitation.duration >= 0.0) {
             bad(
                 "excitation.duration",
-                format!("must be finite and >= 0, got {}", self.excitation.duration),
+                format!(
+                    "must be finite and >= 0, got {}",
+                    num(self.excitation.duration)
+                ),
             );
         }
         for (name, sig) in [

@@ -272,6 +272,19 @@ def test_every_problem_is_listed_at_once(make_slave, vr):
         assert needle in text, text
 
 
+@pytest.mark.parametrize("reals,step", [({}, 1e300), ({"L": 1e-300}, None), ({"dt": 5e-324}, None)], ids=["h=1e300", "L=1e-300", "dt=5e-324"])
+def test_log_lines_show_extreme_numbers_compactly(make_slave, vr, reals, step):
+    """A doStep of 1e300 s, a tank 1e-300 m long, dt = 5e-324 s: the numbers are logged in
+    exponent form, no line spells out hundreds of digits."""
+    s = make_slave(logging_on=True)
+    with pytest.raises(FMICallException):
+        init(s, vr, reals=reals)
+        s.doStep(currentCommunicationPoint=0.0, communicationStepSize=step)
+    longest = max(s.log.messages, key=lambda m: len(m[2]))[2]
+    assert all(len(line) < 400 for _, _, m in s.log.messages for line in m.splitlines()), longest
+    assert "e300" in s.log.text() or "e-300" in s.log.text() or "e-324" in s.log.text(), s.log.text()
+
+
 def test_nan_input_raises_naming_it(make_slave, vr):
     s = make_slave()
     init(s, vr)

@@ -26,6 +26,7 @@ use resources::Resources;
 use scalar::{lookup, BooleanVr, Causality, Kind, RealVr, StringVr, Var};
 use state_format::{Payload, SavedState};
 use std::ffi::CString;
+use tld_solver::num;
 use values::Values;
 
 /// Why a model's step did not complete.
@@ -224,12 +225,14 @@ impl<M: Model> Instance<M> {
     /// fmi2SetupExperiment.
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), String> {
         if !start.is_finite() {
-            return Err(format!("startTime must be finite, got {start}"));
+            return Err(format!("startTime must be finite, got {}", num(start)));
         }
         if let Some(s) = stop {
             if !(s.is_finite() && s >= start) {
                 return Err(format!(
-                    "stopTime {s} must be finite and >= startTime {start}"
+                    "stopTime {} must be finite and >= startTime {}",
+                    num(s),
+                    num(start)
                 ));
             }
         }
@@ -281,12 +284,15 @@ impl<M: Model> Instance<M> {
                 // 2^(e - 52) <= limit
                 let largest = 2f64.powi(limit.log2().floor() as i32 + 53);
                 return Err(format!(
-                    "{name} = {t} s (fmi2SetupExperiment) is too large for the internal step dt = {dt} s: \
+                    "{name} = {} s (fmi2SetupExperiment) is too large for the internal step dt = {} s: \
                      consecutive times near it are {} s apart, more than dt/{}, so the FMU time \
                      could not follow the internal steps; with this dt the experiment's times must \
-                     stay below {largest} s",
-                    spacing(t),
-                    1.0 / MAX_TIME_SPACING
+                     stay below {} s",
+                    num(t),
+                    num(dt),
+                    num(spacing(t)),
+                    num(1.0 / MAX_TIME_SPACING),
+                    num(largest)
                 ));
             }
         }
@@ -376,7 +382,7 @@ impl<M: Model> Instance<M> {
             let r: RealVr = lookup(M::variables(), vr)?;
             let v = self.settable(r.0 as usize)?;
             if !x.is_finite() {
-                return Err(format!("{} = {x} is not a finite number", v.name));
+                return Err(format!("{} = {} is not a finite number", v.name, num(x)));
             }
         }
         for (&vr, &x) in vrs.iter().zip(vals) {
@@ -429,28 +435,31 @@ impl<M: Model> Instance<M> {
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         if !(h.is_finite() && h > 0.0) {
             return Err(format!(
-                "communicationStepSize must be finite and > 0, got {h}"
+                "communicationStepSize must be finite and > 0, got {}",
+                num(h)
             ));
         }
         let tol = time_tolerance(self.time, t, h);
         if !(t.is_finite() && (t - self.time).abs() <= tol) {
             return Err(format!(
-                "currentCommunicationPoint = {t} s does not continue from the FMU time {} s",
-                self.time
+                "currentCommunicationPoint = {} s does not continue from the FMU time {} s",
+                num(t),
+                num(self.time)
             ));
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + tol {
                 return Err(format!(
-                    "step to {} s passes the stopTime {stop} s set in fmi2SetupExperiment",
-                    t + h
+                    "step to {} s passes the stopTime {} s set in fmi2SetupExperiment",
+                    num(t + h),
+                    num(stop)
                 ));
             }
         }
         for (r, v) in inputs(M::variables()) {
             let x = self.values.real(r);
             if !x.is_finite() {
-                return Err(format!("input {} = {x} is not finite", v.name));
+                return Err(format!("input {} = {} is not finite", v.name, num(x)));
             }
         }
         let model = self.model.as_mut().ok_or("no model (internal error)")?;
@@ -462,7 +471,7 @@ impl<M: Model> Instance<M> {
             Err(StepFailure::Refused(e)) => Err(e),
             Err(StepFailure::Failed(e)) => {
                 self.mode = Mode::StepFailed;
-                Err(format!("step from t = {t} s by {h} s failed ({e}); the instance needs fmi2Reset (or fmi2SetFMUstate)"))
+                Err(format!("step from t = {} s by {} s failed ({e}); the instance needs fmi2Reset (or fmi2SetFMUstate)", num(t), num(h)))
             }
         }
     }
@@ -538,7 +547,7 @@ impl<M: Model> Instance<M> {
         self.time = st.time;
         self.mode = st.mode;
         self.log
-            .event(&format!("state restored at t = {} s", st.time));
+            .event(&format!("state restored at t = {} s", num(st.time)));
         Ok(())
     }
 
