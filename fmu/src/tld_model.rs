@@ -88,11 +88,8 @@ impl Model for TldModel {
         if let Some(note) = added_mass_without_area(&scene) {
             log.warning(&note);
         }
-        if scene.probes.x.len() < 3 {
-            log.warning(&format!(
-                "the scene has {} probes: eta outputs beyond them read 0",
-                scene.probes.x.len()
-            ));
+        if let Some(note) = outputs_without_probes(scene.probes.x.len()) {
+            log.warning(&note);
         }
         Ok(TldModel {
             scene_hash: crate::checksum::fnv1a(scene.to_toml().as_bytes()),
@@ -347,19 +344,59 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
             continue;
         }
         let vr = i as u32;
-        match v.link {
-            SceneLink::Real(set, _, _) => set(&mut scene, values.real(RealVr(vr))),
-            SceneLink::Boolean(set, _, _) => set(&mut scene, values.boolean(BooleanVr(vr))),
-            SceneLink::ScreenReal(set, _, _) => {
-                let x = values.real(RealVr(vr));
-                scene.screens.iter_mut().for_each(|sc| set(sc, x));
+        // a host value that changes the scene's (with a scene only): one line, naming both
+        let overrides = |host: String, field: &str, was: String| {
+            if from_scene && host != was {
+                log.event(&format!(
+                    "host value {} = {host} overrides scene {field} = {was}",
+                    v.name
+                ));
             }
-            SceneLink::Screens(_) => match parse_screens(values.string(StringVr(vr))) {
-                Ok(xs) => scene.screens = xs.into_iter().map(|x| screen_at(x, values)).collect(),
+        };
+        let unit = match v.unit {
+            Some(u) if u != "1" => format!(" {u}"),
+            _ => String::new(),
+        };
+        match v.link {
+            SceneLink::Real(set, get, field) => {
+                let x = values.real(RealVr(vr));
+                let with = |x: f64| format!("{}{unit}", num(x));
+                overrides(with(x), field, with(get(&scene)));
+                set(&mut scene, x)
+            }
+            SceneLink::Boolean(set, get, field) => {
+                let b = values.boolean(BooleanVr(vr));
+                overrides(b.to_string(), field, get(&scene).to_string());
+                set(&mut scene, b)
+            }
+            SceneLink::ScreenReal(set, get, field) => {
+                let x = values.real(RealVr(vr));
+                for (k, sc) in scene.screens.iter_mut().enumerate() {
+                    let at = field.replace("[]", &format!("[{k}]"));
+                    overrides(num(x).to_string(), &at, num(get(sc)).to_string());
+                    set(sc, x);
+                }
+            }
+            SceneLink::Screens(field) => match parse_screens(values.string(StringVr(vr))) {
+                Ok(xs) => {
+                    let at = |xs: &mut dyn Iterator<Item = f64>| {
+                        let xs: Vec<String> = xs.map(|x| num(x).to_string()).collect();
+                        format!("[{}] L", xs.join(", "))
+                    };
+                    let was = at(&mut scene.screens.iter().map(|sc| sc.x));
+                    overrides(at(&mut xs.iter().copied()), field, was);
+                    scene.screens = xs.into_iter().map(|x| screen_at(x, values)).collect()
+                }
                 Err(e) => problems.push(format!("screens: {e}")),
             },
-            SceneLink::Preset(_) => {
+            SceneLink::Preset(field) => {
                 let p = values.string(StringVr(vr)).trim();
+                let quoted = |p: Option<&str>| format!("{:?}", p.unwrap_or(""));
+                overrides(
+                    quoted(Some(p)),
+                    field,
+                    quoted(scene.numerics.preset.as_deref()),
+                );
                 scene.numerics.preset = (!p.is_empty()).then(|| p.to_string());
             }
             SceneLink::Scene(_) | SceneLink::None => {}
@@ -395,6 +432,28 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
     } else {
         Err(invalid(problems))
     }
+}
+
+/// The warning for a scene with fewer probes than wave-height outputs (D14): the outputs
+/// beyond its probes read 0 for ever.
+fn outputs_without_probes(probes: usize) -> Option<String> {
+    let idle: Vec<&str> = ETA[probes.min(ETA.len())..]
+        .iter()
+        .map(|vr| VARIABLES[vr.index()].name)
+        .collect();
+    let has = match probes {
+        0 => "no probes".to_string(),
+        1 => "1 probe".to_string(),
+        n => format!("{n} probes"),
+    };
+    (!idle.is_empty()).then(|| {
+        format!(
+            "the scene has {has} (probes.x): the wave-height output{} {} read{} 0 at every step",
+            if idle.len() == 1 { "" } else { "s" },
+            idle.join(", "),
+            if idle.len() == 1 { "s" } else { "" }
+        )
+    })
 }
 
 /// The warning for screens whose added-mass coefficient has no effect: the added-mass force
@@ -564,6 +623,24 @@ mod tests {
         assert!(note.contains("area"), "{note}");
         sc.screens[1].area = 0.01;
         assert_eq!(added_mass_without_area(&sc), None);
+    }
+
+    /// A scene with fewer probes than wave-height outputs: the warning names the outputs that
+    /// read 0.
+    #[test]
+    fn outputs_beyond_the_probes_are_reported() {
+        assert_eq!(
+            outputs_without_probes(0).unwrap(),
+            "the scene has no probes (probes.x): the wave-height outputs eta_left, eta_center, \
+             eta_right read 0 at every step"
+        );
+        assert_eq!(
+            outputs_without_probes(2).unwrap(),
+            "the scene has 2 probes (probes.x): the wave-height output eta_right reads 0 at \
+             every step"
+        );
+        assert_eq!(outputs_without_probes(3), None);
+        assert_eq!(outputs_without_probes(5), None);
     }
 
     /// A doStep whose internal-step count saturates the counter says how many steps it needs

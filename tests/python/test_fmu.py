@@ -231,6 +231,34 @@ def test_bad_parameters_raise_at_exit_initialization(make_slave, vr, label, real
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
 
 
+def test_a_scene_without_probes_warns_that_the_wave_heights_read_0(make_slave, vr):
+    s = make_slave(logging_on=True)
+    init(s, vr, strings={"scene": "[probes]\nx = []\n"})
+    warnings = [m for _, cat, m in s.log.messages if cat == "logStatusWarning"]
+    assert any("no probes" in m and "eta_left, eta_center, eta_right read 0" in m for m in warnings), warnings
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    assert s.getReal([vr[n] for n in ("eta_left", "eta_center", "eta_right")]) == [0.0, 0.0, 0.0]
+
+
+def test_host_values_that_override_the_scene_are_logged(make_slave, vr):
+    """With a `scene`, every host-set parameter that changes the scene's value is logged
+    (logEvents), naming the host value and the scene field it overrides; one the host set to
+    the scene's own value is not."""
+    s = make_slave(logging_on=True)
+    scene = "[tank]\nlength = 0.6\n[numerics]\ndp = 0.02\ndt = 0.001\n[[screens]]\nx = 0.3\ncl = 1.0\n"
+    init(s, vr, reals={"L": 0.966, "dp": 0.02, "Cl": 2.16}, booleans={"ceiling": True}, strings={"scene": scene})
+    lines = [m for _, cat, m in s.log.messages if cat == "logEvents" and "overrides scene" in m]
+    assert lines == [
+        "host value L = 0.966 m overrides scene tank.length = 0.6 m",
+        "host value ceiling = true overrides scene tank.ceiling = false",
+        "host value Cl = 2.16 overrides scene screens[0].cl = 1",
+    ], lines
+    s = make_slave(logging_on=True)
+    init(s, vr, reals={"dp": 0.02}, strings={"scene": scene, "screens": "0.4,0.6"})
+    lines = [m for _, cat, m in s.log.messages if cat == "logEvents" and "overrides scene" in m]
+    assert lines == ["host value screens = [0.4, 0.6] L overrides scene screens[].x = [0.3] L"], lines
+
+
 def test_cm_without_a_screen_area_is_a_warning(make_slave, vr):
     """The added-mass force Cm rho A a vanishes with the screens' area (0 unless the scene sets
     it): a Cm != 0 on such screens is a warning naming them."""
