@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TunedLiquidDamper" guid="{d7903163-057b-e0dd-9cda-4bcfcc9a31b4}" description="Tuned liquid damper: 2-D explicit ISPH sloshing tank with damping screens (base acceleration in, liquid force and wave heights out)" generationTool="tld-fmu 0.1.0" version="0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TunedLiquidDamper" guid="{e6e145f3-d85e-cd89-3324-bd2a21c2ac5c}" description="Tuned liquid damper: 2-D explicit ISPH sloshing tank with damping screens (base acceleration in, liquid force and wave heights out)" generationTool="tld-fmu 0.1.0" version="0.1.0" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TunedLiquidDamper" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -86,7 +86,7 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="screens" valueReference="13" description="Screen positions as comma-separated fractions of L, e.g. &quot;0.4,0.6&quot;; empty = no screens" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="screens" valueReference="13" description="Screen positions as fractions of L separated by commas or semicolons (or, without either, by blanks), e.g. &quot;0.4,0.6&quot;; empty = no screens" causality="parameter" variability="fixed" initial="exact">
       <String start="0.4,0.6"/>
     </ScalarVariable>
     <!-- index 15 -->
@@ -94,7 +94,7 @@
       <Real unit="1" start="2.16"/>
     </ScalarVariable>
     <!-- index 16 -->
-    <ScalarVariable name="Cm" valueReference="15" description="Screen added-mass coefficient (all screens, D12)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="Cm" valueReference="15" description="Screen added-mass coefficient (all screens, D12); acts only on screens whose area (a scene field, 0 by default) is &gt; 0" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.0"/>
     </ScalarVariable>
     <!-- index 17 -->
@@ -122,7 +122,7 @@
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <!-- index 23 -->
-    <ScalarVariable name="scene" valueReference="22" description="Optional scene file (TOML): a name in the FMU&apos;s resources/ or an absolute path; scalars set by the host override it" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="scene" valueReference="22" description="Optional scene (TOML): inline TOML text (any text with a line break, [ or =), or a TOML file named in the FMU&apos;s resources/, by an absolute path or a file: URI; empty = the default T3 tank; scalars set by the host override it" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
     <!-- index 24 -->

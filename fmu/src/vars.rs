@@ -223,11 +223,11 @@ variables! {
         SceneLink::Real(|s, v| s.tank.height = v, |s| s.tank.height, "tank.height"));
     CEILING: BooleanVr = boolean("ceiling", "A lid at H (limited freeboard); false = open top",
         SceneLink::Boolean(|s, v| s.tank.ceiling = v, |s| s.tank.ceiling, "tank.ceiling"));
-    SCREENS: StringVr = string("screens", "Screen positions as comma-separated fractions of L, e.g. \"0.4,0.6\"; empty = no screens",
+    SCREENS: StringVr = string("screens", "Screen positions as fractions of L separated by commas or semicolons (or, without either, by blanks), e.g. \"0.4,0.6\"; empty = no screens",
         SceneLink::Screens("screens[].x"));
     CL: RealVr = real("Cl", "1", "Screen pressure-loss coefficient (all screens, D12)",
         SceneLink::ScreenReal(|sc, v| sc.cl = v, |sc| sc.cl, "screens[].cl"));
-    CM: RealVr = real("Cm", "1", "Screen added-mass coefficient (all screens, D12)",
+    CM: RealVr = real("Cm", "1", "Screen added-mass coefficient (all screens, D12); acts only on screens whose area (a scene field, 0 by default) is > 0",
         SceneLink::ScreenReal(|sc, v| sc.cm = v, |sc| sc.cm, "screens[].cm"));
     DP: RealVr = real("dp", "m", "Particle spacing (overridden by preset)",
         SceneLink::Real(|s, v| s.numerics.dp = v, |s| s.numerics.dp, "numerics.dp"));
@@ -241,7 +241,7 @@ variables! {
         SceneLink::Real(|s, v| s.liquid.nu = v, |s| s.liquid.nu, "liquid.nu"));
     G: RealVr = real("g", "m/s2", "Gravitational acceleration along -z",
         SceneLink::Real(|s, v| s.liquid.g = v, |s| s.liquid.g, "liquid.g"));
-    SCENE: StringVr = string("scene", "Optional scene file (TOML): a name in the FMU's resources/ or an absolute path; scalars set by the host override it",
+    SCENE: StringVr = string("scene", "Optional scene (TOML): inline TOML text (any text with a line break, [ or =), or a TOML file named in the FMU's resources/, by an absolute path or a file: URI; empty = the default T3 tank; scalars set by the host override it",
         SceneLink::Scene("scene"));
     PRESET: StringVr = string("preset", "Accuracy preset draft, standard, fine (explicit pressure) or accurate (converged pressure); overrides dp, dt and the pressure scheme; empty = use dp and dt",
         SceneLink::Preset("numerics.preset"));
