@@ -250,15 +250,16 @@ impl<M: Model> Instance<M> {
     }
 
     /// fmi2ExitInitializationMode: build the model from the parameters (every problem at once;
-    /// invalid parameters leave the instance in the error mode), report the effective
+    /// invalid parameters, and experiment times the model's step cannot follow
+    /// ([`Instance::check_times`]), leave the instance in the error mode), report the effective
     /// parameters, start at the experiment's start time.
     pub fn exit_initialization(&mut self) -> Result<(), String> {
         if let Err(e) = self.ensure_model() {
             self.mode = Mode::Error;
             return Err(e);
         }
-        let model = self.model.as_ref().ok_or("no model (internal error)")?;
-        if let Err(e) = self.check_times(model.time_step()) {
+        let dt = self.model.as_ref().map(M::time_step);
+        if let Err(e) = self.check_times(dt.ok_or("no model (internal error)")?) {
             self.mode = Mode::Error;
             return Err(e);
         }
