@@ -10,7 +10,7 @@ use crate::shell::state_format::Payload;
 use crate::shell::values::Values;
 use crate::shell::{Model, StepFailure};
 use crate::vars::{self, SceneLink, AX, AZ, DT, ETA, FLUID_INSIDE, FX, FZ, SCENE, VARIABLES};
-use tld_solver::{BaseAccel, Scene, Screen, Solver, SolverState, StepError};
+use tld_solver::{num, BaseAccel, Scene, Screen, Solver, SolverState, StepError};
 
 /// Bound on the work of one fmi2DoStep, in fluid-particle internal steps (particles x steps,
 /// before refinements at the time-step limit): a doStep needing more is refused with fmi2Error
@@ -85,11 +85,11 @@ impl Model for TldModel {
         let scene = scene_of(values, log, resources)?;
         let solver =
             crate::pool::run(|| Solver::new(&scene)).map_err(|e| invalid(problem_lines(&e.0)))?;
-        if scene.probes.x.len() < 3 {
-            log.warning(&format!(
-                "the scene has {} probes: eta outputs beyond them read 0",
-                scene.probes.x.len()
-            ));
+        if let Some(note) = added_mass_without_area(&scene) {
+            log.warning(&note);
+        }
+        if let Some(note) = outputs_without_probes(scene.probes.x.len()) {
+            log.warning(&note);
         }
         Ok(TldModel {
             scene_hash: crate::checksum::fnv1a(scene.to_toml().as_bytes()),
@@ -101,6 +101,10 @@ impl Model for TldModel {
         })
     }
 
+    fn time_step(&self) -> f64 {
+        self.solver.dt()
+    }
+
     fn report(&self, time: f64, log: &Logger) {
         let s = &self.solver;
         log.event(&format!(
@@ -108,20 +112,21 @@ impl Model for TldModel {
             s.n_fluid(),
             s.n_wall(),
             s.n_screen(),
-            self.scene.numerics.dp,
-            s.dt(),
-            time
+            num(self.scene.numerics.dp),
+            num(s.dt()),
+            num(time)
         ));
         let (n, dt) = (s.n_fluid(), s.dt());
         let bound = max_steps_per_do_step(n);
         let cost = format!(
-            "cost scale: {n} fluid particles, dt = {dt} s: {:.4e} internal steps ({:.3e} particle-steps) per simulated second; one doStep may take at most {bound} internal steps, i.e. communicationStepSize <= {:.4e} s",
+            "cost scale: {n} fluid particles, dt = {} s: {:.4e} internal steps ({:.3e} particle-steps) per simulated second; one doStep may take at most {bound} internal steps, i.e. communicationStepSize <= {:.4e} s",
+            num(dt),
             1.0 / dt,
             n as f64 / dt,
             bound as f64 * dt
         );
         if (bound as f64) * dt < DEFAULT_STEP_SIZE {
-            log.warning(&format!("{cost}: shorter than the default experiment's stepSize {DEFAULT_STEP_SIZE} s (is dt = {dt} s intended?)"));
+            log.warning(&format!("{cost}: shorter than the default experiment's stepSize {DEFAULT_STEP_SIZE} s (is dt = {} s intended?)", num(dt)));
         } else {
             log.event(&cost);
         }
@@ -187,10 +192,16 @@ impl Model for TldModel {
         let solver = &mut self.solver;
         let (steps, bound) = (solver.steps_for(h), max_steps_per_do_step(solver.n_fluid()));
         if steps > bound {
+            // beyond the counter's range (it saturates), the count as a float
+            let (count, steps) = match steps {
+                u64::MAX => (format!("{:.3e}", h / solver.dt()), h / solver.dt()),
+                n => (n.to_string(), n as f64),
+            };
             return Err(StepFailure::Refused(format!(
-                "communicationStepSize = {h} s needs {steps} internal steps of dt = {} s ({:.3e} particle-steps for {} fluid particles); one doStep may take at most {bound} internal steps ({MAX_PARTICLE_STEPS_PER_DO_STEP} particle-steps), i.e. communicationStepSize <= {:.4e} s: use shorter communication steps or a larger dt",
-                solver.dt(),
-                steps as f64 * solver.n_fluid() as f64,
+                "communicationStepSize = {} s needs {count} internal steps of dt = {} s ({:.3e} particle-steps for {} fluid particles); one doStep may take at most {bound} internal steps ({MAX_PARTICLE_STEPS_PER_DO_STEP} particle-steps), i.e. communicationStepSize <= {:.4e} s: use shorter communication steps or a larger dt",
+                num(h),
+                num(solver.dt()),
+                steps * solver.n_fluid() as f64,
                 solver.n_fluid(),
                 bound as f64 * solver.dt()
             )));
@@ -223,6 +234,8 @@ impl Model for TldModel {
                 }
                 Ok(())
             }
+            // `Solver::advance` put the solver back to the call's start: the outputs are
+            // evaluated again from it, i.e. they are those of fmi2LastSuccessfulTime
             Err(e) => {
                 self.outputs_dirty = [true; 3];
                 Err(StepFailure::Failed(e.to_string()))
@@ -330,19 +343,59 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
             continue;
         }
         let vr = i as u32;
-        match v.link {
-            SceneLink::Real(set, _, _) => set(&mut scene, values.real(RealVr(vr))),
-            SceneLink::Boolean(set, _, _) => set(&mut scene, values.boolean(BooleanVr(vr))),
-            SceneLink::ScreenReal(set, _, _) => {
-                let x = values.real(RealVr(vr));
-                scene.screens.iter_mut().for_each(|sc| set(sc, x));
+        // a host value that changes the scene's (with a scene only): one line, naming both
+        let overrides = |host: String, field: &str, was: String| {
+            if from_scene && host != was {
+                log.event(&format!(
+                    "host value {} = {host} overrides scene {field} = {was}",
+                    v.name
+                ));
             }
-            SceneLink::Screens(_) => match parse_screens(values.string(StringVr(vr))) {
-                Ok(xs) => scene.screens = xs.into_iter().map(|x| screen_at(x, values)).collect(),
+        };
+        let unit = match v.unit {
+            Some(u) if u != "1" => format!(" {u}"),
+            _ => String::new(),
+        };
+        match v.link {
+            SceneLink::Real(set, get, field) => {
+                let x = values.real(RealVr(vr));
+                let with = |x: f64| format!("{}{unit}", num(x));
+                overrides(with(x), field, with(get(&scene)));
+                set(&mut scene, x)
+            }
+            SceneLink::Boolean(set, get, field) => {
+                let b = values.boolean(BooleanVr(vr));
+                overrides(b.to_string(), field, get(&scene).to_string());
+                set(&mut scene, b)
+            }
+            SceneLink::ScreenReal(set, get, field) => {
+                let x = values.real(RealVr(vr));
+                for (k, sc) in scene.screens.iter_mut().enumerate() {
+                    let at = field.replace("[]", &format!("[{k}]"));
+                    overrides(num(x).to_string(), &at, num(get(sc)).to_string());
+                    set(sc, x);
+                }
+            }
+            SceneLink::Screens(field) => match parse_screens(values.string(StringVr(vr))) {
+                Ok(xs) => {
+                    let at = |xs: &mut dyn Iterator<Item = f64>| {
+                        let xs: Vec<String> = xs.map(|x| num(x).to_string()).collect();
+                        format!("[{}] L", xs.join(", "))
+                    };
+                    let was = at(&mut scene.screens.iter().map(|sc| sc.x));
+                    overrides(at(&mut xs.iter().copied()), field, was);
+                    scene.screens = xs.into_iter().map(|x| screen_at(x, values)).collect()
+                }
                 Err(e) => problems.push(format!("screens: {e}")),
             },
-            SceneLink::Preset(_) => {
+            SceneLink::Preset(field) => {
                 let p = values.string(StringVr(vr)).trim();
+                let quoted = |p: Option<&str>| format!("{:?}", p.unwrap_or(""));
+                overrides(
+                    quoted(Some(p)),
+                    field,
+                    quoted(scene.numerics.preset.as_deref()),
+                );
                 scene.numerics.preset = (!p.is_empty()).then(|| p.to_string());
             }
             SceneLink::Scene(_) | SceneLink::None => {}
@@ -378,6 +431,45 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
     } else {
         Err(invalid(problems))
     }
+}
+
+/// The warning for a scene with fewer probes than wave-height outputs (D14): the outputs
+/// beyond its probes read 0 for ever.
+fn outputs_without_probes(probes: usize) -> Option<String> {
+    let idle: Vec<&str> = ETA[probes.min(ETA.len())..]
+        .iter()
+        .map(|vr| VARIABLES[vr.index()].name)
+        .collect();
+    let has = match probes {
+        0 => "no probes".to_string(),
+        1 => "1 probe".to_string(),
+        n => format!("{n} probes"),
+    };
+    (!idle.is_empty()).then(|| {
+        format!(
+            "the scene has {has} (probes.x): the wave-height output{} {} read{} 0 at every step",
+            if idle.len() == 1 { "" } else { "s" },
+            idle.join(", "),
+            if idle.len() == 1 { "s" } else { "" }
+        )
+    })
+}
+
+/// The warning for screens whose added-mass coefficient has no effect: the added-mass force
+/// `Cm ρ0 A_s a_s` (docs/model.md, D12) vanishes with the area A_s (`area`, a scene field with no
+/// FMU parameter, 0 by default), so a Cm != 0 with area = 0 changes nothing.
+fn added_mass_without_area(scene: &Scene) -> Option<String> {
+    let idle: Vec<String> = (scene.screens.iter().enumerate())
+        .filter(|(_, s)| s.cm != 0.0 && s.area == 0.0)
+        .map(|(i, s)| format!("screens[{i}] (cm = {})", num(s.cm)))
+        .collect();
+    (!idle.is_empty()).then(|| {
+        format!(
+            "Cm has no effect on {}: the added-mass force Cm rho A a needs the screen's area > 0 \
+             (scene field screens[].area, 0 by default; set it in the scene)",
+            idle.join(", ")
+        )
+    })
 }
 
 /// A screen at `x` (fraction of L) with the current values of the per-screen parameters (Cl,
@@ -481,6 +573,113 @@ mod tests {
             "screens (screens[1].x)",
         ] {
             assert!(e.contains(needle), "{needle} missing in {e}");
+        }
+    }
+
+    /// A negative Cm, a dt below `MIN_DT` and screens within one dp of an end wall are refused,
+    /// all at once, each naming its variable and the reason; a dt at the floor is accepted.
+    #[test]
+    fn cm_dt_floor_and_screens_at_the_walls_are_checked() {
+        let e = scene(&values(|v| {
+            v.host_real(crate::vars::CM, -1.0);
+            v.host_real(DT, 5e-324);
+            v.host_string(SCREENS, "0.001,0.5,0.999");
+        }))
+        .unwrap_err();
+        for needle in [
+            "Cm (screens[0].cm): must be finite and >= 0, got -1",
+            "dt (numerics.dt): dt = ",
+            "below the smallest internal step 1e-9 s",
+            "screens (screens[0].x): screen at 0.001 L",
+            "from the left wall",
+            "screens (screens[2].x): screen at 0.999 L",
+            "from the right wall",
+        ] {
+            assert!(e.contains(needle), "{needle} missing in {e}");
+        }
+        assert!(!e.contains("screens[1].x"), "{e}");
+        let s = scene(&values(|v| {
+            v.host_real(DP, 0.02);
+            v.host_real(DT, tld_solver::MIN_DT);
+            v.host_string(SCREENS, "0.021,0.979");
+        }))
+        .unwrap();
+        assert_eq!(s.numerics.dt, 1e-9);
+    }
+
+    /// Cm != 0 on a screen of area 0 has no effect (the added-mass force is Cm rho A a): the
+    /// initialization warns, naming the screens; with an area, or with Cm = 0, it does not.
+    #[test]
+    fn cm_without_an_area_is_reported() {
+        let mut sc = Scene::t3_with_screens();
+        assert_eq!(added_mass_without_area(&sc), None);
+        sc.screens[1].cm = 1.5;
+        let note = added_mass_without_area(&sc).unwrap();
+        assert!(
+            note.contains("screens[1] (cm = 1.5)") && !note.contains("screens[0]"),
+            "{note}"
+        );
+        assert!(note.contains("area"), "{note}");
+        sc.screens[1].area = 0.01;
+        assert_eq!(added_mass_without_area(&sc), None);
+    }
+
+    /// A scene with fewer probes than wave-height outputs: the warning names the outputs that
+    /// read 0.
+    #[test]
+    fn outputs_beyond_the_probes_are_reported() {
+        assert_eq!(
+            outputs_without_probes(0).unwrap(),
+            "the scene has no probes (probes.x): the wave-height outputs eta_left, eta_center, \
+             eta_right read 0 at every step"
+        );
+        assert_eq!(
+            outputs_without_probes(2).unwrap(),
+            "the scene has 2 probes (probes.x): the wave-height output eta_right reads 0 at \
+             every step"
+        );
+        assert_eq!(outputs_without_probes(3), None);
+        assert_eq!(outputs_without_probes(5), None);
+    }
+
+    /// A doStep whose internal-step count saturates the counter says how many steps it needs
+    /// as a float, not as the counter's maximum.
+    #[test]
+    fn a_step_count_beyond_the_counter_is_reported_as_a_float() {
+        let mut i = coarse();
+        let e = i.do_step(0.0, 1e300).unwrap_err();
+        assert!(!e.contains(&u64::MAX.to_string()), "{e}");
+        assert!(e.contains("needs 2.000e303 internal steps"), "{e}");
+    }
+
+    /// Very large and very small numbers appear in messages in exponent form, so no message
+    /// spells out hundreds of digits: a doStep of 1e300 s, a tank 1e-300 m long, dt = 5e-324 s,
+    /// a startTime of 1e300 s.
+    #[test]
+    fn messages_show_extreme_numbers_compactly() {
+        let e = coarse().do_step(0.0, 1e300).unwrap_err();
+        assert!(e.contains("communicationStepSize = 1e300 s"), "{e}");
+        let e = coarse().do_step(0.0, -1e300).unwrap_err();
+        assert!(e.contains("got -1e300"), "{e}");
+        let mut messages = vec![e];
+        messages.push(
+            scene(&values(|v| {
+                v.host_real(L, 1e-300);
+            }))
+            .unwrap_err(),
+        );
+        let e = scene(&values(|v| {
+            v.host_real(DT, 5e-324);
+            v.host_real(L, 1e300);
+        }))
+        .unwrap_err();
+        assert!(e.contains("dt = 5e-324 s") && e.contains("1e300"), "{e}");
+        messages.push(e);
+        messages.push(started(1e300, None).err().unwrap_or_default());
+        for m in &messages {
+            for line in m.lines() {
+                assert!(line.len() < 400, "{} characters: {line}", line.len());
+            }
         }
     }
 
@@ -657,6 +856,74 @@ mod tests {
             .contains("GUID"));
     }
 
+    /// After a failed doStep (the time-step limit still broken, particles out of the simulated
+    /// domain) the outputs are those of fmi2LastSuccessfulTime, the state the instance gives is
+    /// that one, saved as stepComplete: it restores, into this instance and into a fresh one,
+    /// and the steps from it are those of an instance that never took the failed step.
+    #[test]
+    fn a_failed_step_leaves_the_outputs_and_the_state_of_the_last_successful_step() {
+        let all: Vec<u32> = [FX, FZ, FLUID_INSIDE]
+            .iter()
+            .chain(&ETA)
+            .map(|v| v.vr())
+            .collect();
+        let make = || {
+            let mut i = Instance::new("t", None, None, false);
+            i.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3]).unwrap();
+            i.set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])
+                .unwrap();
+            i.enter_initialization().unwrap();
+            i.exit_initialization().unwrap();
+            i.set_real(&[AX.vr()], &[0.5]).unwrap();
+            i.do_step(0.0, 0.0105).unwrap();
+            i
+        };
+        let read = |i: &mut Instance| {
+            let mut out = vec![0.0; all.len()];
+            i.get_real(&all, &mut out).unwrap();
+            out.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        let go_on = |i: &mut Instance| {
+            i.set_real(&[AX.vr()], &[0.5]).unwrap();
+            i.do_step(0.0105, 0.0095).unwrap();
+            read(i)
+        };
+        let straight = go_on(&mut make());
+        for (ax, needle) in [
+            (1e4, "time-step limit"),
+            (1e6, "outside the simulated domain"),
+        ] {
+            let mut i = make();
+            let before = read(&mut i);
+            i.set_real(&[AX.vr()], &[ax]).unwrap();
+            let e = i.do_step(0.0105, 0.01).unwrap_err();
+            assert!(e.contains(needle), "{e}");
+            assert_eq!(i.mode(), crate::shell::modes::Mode::StepFailed);
+            assert_eq!(i.time(), 0.0105);
+            assert_eq!(
+                read(&mut i),
+                before,
+                "ax = {ax}: the outputs of the last step"
+            );
+            let st = i.get_state().unwrap();
+            let bytes = st.to_bytes();
+            let mut fresh = Instance::new("t", None, None, false);
+            fresh.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3]).unwrap();
+            fresh
+                .set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])
+                .unwrap();
+            fresh
+                .set_state(&Instance::state_from_bytes(&bytes).unwrap())
+                .unwrap();
+            i.set_state(&st).unwrap();
+            for j in [&mut i, &mut fresh] {
+                assert_eq!(j.mode(), crate::shell::modes::Mode::StepComplete);
+                assert_eq!(j.time(), 0.0105);
+                assert_eq!(go_on(j), straight, "ax = {ax}");
+            }
+        }
+    }
+
     /// Recompute the checksum of a serialized state (its last 8 bytes).
     fn reseal(b: &mut [u8]) {
         let n = b.len() - 8;
@@ -701,6 +968,77 @@ mod tests {
             };
             assert!(e.contains(needle), "{needle}: {e}");
         }
+    }
+
+    /// A coarse instance (dp = 20 mm, dt = 1 ms, from the lattice) of the experiment `start`,
+    /// `stop`; the error of fmi2ExitInitializationMode if it refuses.
+    fn started(start: f64, stop: Option<f64>) -> Result<Instance, String> {
+        let mut i = Instance::new("t", None, None, false);
+        i.setup_experiment(start, stop)?;
+        i.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3])?;
+        i.set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])?;
+        i.enter_initialization()?;
+        i.exit_initialization()?;
+        Ok(i)
+    }
+
+    /// The communication point must continue from the FMU time within a few spacings of doubles
+    /// and 1e-9 of the step, whatever the magnitude of the time: at an epoch-like start (1.7e9 s)
+    /// a 1 s gap is refused (it was within the tolerance relative to |t|), and the host's own
+    /// rounding (`t0 + k h` against the FMU's `t + h`) is accepted.
+    #[test]
+    fn the_communication_point_tolerance_does_not_grow_with_the_time() {
+        let t0 = 1.7e9;
+        let mut i = started(t0, None).unwrap();
+        i.do_step(t0, 0.01).unwrap();
+        let e = i.do_step(t0 + 0.01 + 1.0, 0.01).unwrap_err();
+        assert!(e.contains("does not continue"), "{e}");
+        let e = i.do_step(t0 + 0.01 + 1e-5, 0.01).unwrap_err();
+        assert!(e.contains("does not continue"), "{e}");
+        for k in 1..200 {
+            // the host's time as t0 + k h, the FMU's as the sum of the steps
+            i.do_step(t0 + k as f64 * 0.01, 0.01).unwrap();
+        }
+        let mut i = started(0.0, None).unwrap();
+        let mut t = 0.0;
+        for k in 0..300 {
+            let h = [1e-3, 3.7e-4, 2.2e-3][k % 3];
+            i.do_step(t, h).unwrap();
+            t += h;
+        }
+        assert!(
+            i.do_step(t + 1e-9, 1e-3).is_err(),
+            "1e-9 s off at t = {t} s"
+        );
+        let k = 10_000;
+        let mut i = started(0.0, None).unwrap();
+        for j in 0..k {
+            i.do_step(j as f64 * 1e-4, 1e-4).unwrap();
+        }
+    }
+
+    /// A startTime (or stopTime) near which doubles are too far apart for the internal step is
+    /// refused at fmi2ExitInitializationMode naming it (at 1e308 s, t + h is t: the FMU time
+    /// would never advance); the instance is then in the error mode.
+    #[test]
+    fn a_start_time_the_internal_step_cannot_follow_is_refused() {
+        for (start, stop, name) in [
+            (1e308, None, "startTime = 1e308 s"),
+            (1e13, None, "startTime = 1e13 s"),
+            (0.0, Some(1e15), "stopTime = 1e15 s"),
+        ] {
+            let e = started(start, stop).err().unwrap_or_default();
+            assert!(e.contains(name) && e.contains("too large"), "{name}: {e}");
+        }
+        let mut i = Instance::new("t", None, None, false);
+        i.setup_experiment(1e308, None).unwrap();
+        i.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3]).unwrap();
+        i.enter_initialization().unwrap();
+        assert!(i.exit_initialization().is_err());
+        assert_eq!(i.mode(), crate::shell::modes::Mode::Error);
+        // an epoch-like start resolves dt = 1 ms (doubles 2.4e-7 s apart there)
+        let mut i = started(1.7e9, Some(1.7e9 + 10.0)).unwrap();
+        i.do_step(1.7e9, 0.01).unwrap();
     }
 
     /// Inputs and parameters refused by the shell, each naming the variable, and communication

@@ -181,6 +181,24 @@ def test_debug_logging_off_silences_events(make_slave, vr):
     assert "noSuchCategory" in s.log.text()
 
 
+@pytest.mark.parametrize("logging_on", [False, True])
+def test_debug_logging_with_categories_enables_only_those(make_slave, vr, logging_on):
+    """fmi2SetDebugLogging(fmi2True, 1, ["logStatusWarning"]) (FMI 2.0 §2.1.5): only warnings
+    reach the logger afterwards, whatever loggingOn was at fmi2Instantiate; with no categories
+    every one is on again."""
+    s = make_slave(logging_on=logging_on)
+    s.setDebugLogging(True, ["logStatusWarning"])
+    s.log.messages.clear()  # fmi2Instantiate's own events
+    # a scene without probes: the initialization warns about the wave heights
+    init(s, vr, strings={"scene": "[probes]\nx = []\n"})
+    cats = {cat for _, cat, _ in s.log.messages}
+    assert cats == {"logStatusWarning"}, s.log.messages
+    s.log.messages.clear()
+    s.setDebugLogging(True, [])
+    s.terminate()
+    assert any(cat == "logEvents" for _, cat, _ in s.log.messages), s.log.messages
+
+
 BAD_PARAMETERS = [
     ("dp <= 0", {"dp": 0.0}, {}, {}, "dp (numerics.dp)"),
     ("depth above the lid", {"h": 0.5}, {"ceiling": True}, {}, "h (tank.depth)"),
@@ -193,6 +211,10 @@ BAD_PARAMETERS = [
     ("scene file that is a device", {}, {}, {"scene": "/dev/zero"}, "not a regular file"),
     ("bad TOML text", {}, {}, {"scene": "[tank]\nlenght = 1.2"}, "unknown field `lenght`"),
     ("too many particles", {"L": 1.0e4}, {}, {}, "more than the bound of 1e6"),
+    ("negative Cm", {"Cm": -1.0}, {}, {}, "Cm (screens[0].cm): must be finite and >= 0"),
+    ("dt below the floor", {"dt": 5e-324}, {}, {}, "below the smallest internal step"),
+    ("screen at the left wall", {}, {}, {"screens": "0.001,0.5"}, "from the left wall"),
+    ("screen at the right wall", {}, {}, {"screens": "0.5,0.999"}, "from the right wall"),
 ]
 
 
@@ -207,6 +229,43 @@ def test_bad_parameters_raise_at_exit_initialization(make_slave, vr, label, real
     s.reset()
     init(s, vr)
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+
+
+def test_a_scene_without_probes_warns_that_the_wave_heights_read_0(make_slave, vr):
+    s = make_slave(logging_on=True)
+    init(s, vr, strings={"scene": "[probes]\nx = []\n"})
+    warnings = [m for _, cat, m in s.log.messages if cat == "logStatusWarning"]
+    assert any("no probes" in m and "eta_left, eta_center, eta_right read 0" in m for m in warnings), warnings
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    assert s.getReal([vr[n] for n in ("eta_left", "eta_center", "eta_right")]) == [0.0, 0.0, 0.0]
+
+
+def test_host_values_that_override_the_scene_are_logged(make_slave, vr):
+    """With a `scene`, every host-set parameter that changes the scene's value is logged
+    (logEvents), naming the host value and the scene field it overrides; one the host set to
+    the scene's own value is not."""
+    s = make_slave(logging_on=True)
+    scene = "[tank]\nlength = 0.6\n[numerics]\ndp = 0.02\ndt = 0.001\n[[screens]]\nx = 0.3\ncl = 1.0\n"
+    init(s, vr, reals={"L": 0.966, "dp": 0.02, "Cl": 2.16}, booleans={"ceiling": True}, strings={"scene": scene})
+    lines = [m for _, cat, m in s.log.messages if cat == "logEvents" and "overrides scene" in m]
+    assert lines == [
+        "host value L = 0.966 m overrides scene tank.length = 0.6 m",
+        "host value ceiling = true overrides scene tank.ceiling = false",
+        "host value Cl = 2.16 overrides scene screens[0].cl = 1",
+    ], lines
+    s = make_slave(logging_on=True)
+    init(s, vr, reals={"dp": 0.02}, strings={"scene": scene, "screens": "0.4,0.6"})
+    lines = [m for _, cat, m in s.log.messages if cat == "logEvents" and "overrides scene" in m]
+    assert lines == ["host value screens = [0.4, 0.6] L overrides scene screens[].x = [0.3] L"], lines
+
+
+def test_cm_without_a_screen_area_is_a_warning(make_slave, vr):
+    """The added-mass force Cm rho A a vanishes with the screens' area (0 unless the scene sets
+    it): a Cm != 0 on such screens is a warning naming them."""
+    s = make_slave(logging_on=True)
+    init(s, vr, reals={"Cm": 1.0})
+    warnings = [m for _, cat, m in s.log.messages if cat == "logStatusWarning"]
+    assert any("Cm has no effect" in m and "screens[0]" in m and "screens[1]" in m for m in warnings), warnings
 
 
 def test_default_dt_is_capped_at_the_stable_step_of_a_deep_tank(make_slave, vr):
@@ -239,6 +298,19 @@ def test_every_problem_is_listed_at_once(make_slave, vr):
     text = s.log.text()
     for needle in ["dp (numerics.dp)", "h (tank.depth)", "screens (screens[0].x)"]:
         assert needle in text, text
+
+
+@pytest.mark.parametrize("reals,step", [({}, 1e300), ({"L": 1e-300}, None), ({"dt": 5e-324}, None)], ids=["h=1e300", "L=1e-300", "dt=5e-324"])
+def test_log_lines_show_extreme_numbers_compactly(make_slave, vr, reals, step):
+    """A doStep of 1e300 s, a tank 1e-300 m long, dt = 5e-324 s: the numbers are logged in
+    exponent form, no line spells out hundreds of digits."""
+    s = make_slave(logging_on=True)
+    with pytest.raises(FMICallException):
+        init(s, vr, reals=reals)
+        s.doStep(currentCommunicationPoint=0.0, communicationStepSize=step)
+    longest = max(s.log.messages, key=lambda m: len(m[2]))[2]
+    assert all(len(line) < 400 for _, _, m in s.log.messages for line in m.splitlines()), longest
+    assert "e300" in s.log.text() or "e-300" in s.log.text() or "e-324" in s.log.text(), s.log.text()
 
 
 def test_nan_input_raises_naming_it(make_slave, vr):
@@ -304,6 +376,62 @@ def test_failed_step_reports_and_rolls_back(make_slave, vr):
     s.reset()
     init(s, vr)
     s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+
+
+@pytest.mark.parametrize("ax", [1.0e4, 1.0e6], ids=["time-step limit", "domain exit"])
+def test_the_state_after_a_failed_step_is_the_last_successful_one(make_slave, vr, ax):
+    """After a doStep that failed (the time-step limit still broken; particles thrown out of
+    the simulated domain) the outputs read those of fmi2LastSuccessfulTime and the state the
+    instance gives restores, serialized into a fresh instance too, and continues from there."""
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
+
+    scene = {"scene": "[initial]\nsettle = 0.0\n"}
+    fine = {"dp": 0.02, "dt": 1e-3}
+    s = make_slave("failing")
+    init(s, vr, reals=fine, strings=scene)
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    before = outputs(s, vr)
+    s.setReal([vr["ax"]], [ax])
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+    assert s.getRealStatus(fmi2LastSuccessfulTime) == 0.01
+    assert outputs(s, vr) == before
+    blob = s.serializeFMUstate(s.getFMUstate())
+    fresh = make_slave("fresh")
+    init(fresh, vr, reals=fine, strings=scene)
+    fresh.setFMUstate(fresh.deSerializeFMUstate(blob))
+    s.setFMUstate(s.deSerializeFMUstate(blob))
+    ends = []
+    for inst in (s, fresh):
+        assert outputs(inst, vr) == before
+        inst.setReal([vr["ax"]], [0.5])
+        inst.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+        ends.append(outputs(inst, vr))
+    assert ends[0] == ends[1]
+
+
+def test_communication_points_at_an_epoch_like_start_time(make_slave, vr):
+    """At startTime = 1.7e9 s a communication point 1 s past the FMU time is refused (the
+    tolerance does not grow with |t|), and so is a startTime so large that t + h is t."""
+    t0 = 1.7e9
+    s = make_slave("epoch", logging_on=True)
+    s.setupExperiment(startTime=t0)
+    s.enterInitializationMode()
+    s.setReal([vr[k] for k in COARSE], list(COARSE.values()))
+    s.exitInitializationMode()
+    s.doStep(currentCommunicationPoint=t0, communicationStepSize=0.01)
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=t0 + 0.01 + 1.0, communicationStepSize=0.01)
+    assert "does not continue" in s.log.text()
+    for k in range(1, 5):
+        s.doStep(currentCommunicationPoint=t0 + k * 0.01, communicationStepSize=0.01)
+    huge = make_slave("huge")
+    huge.setupExperiment(startTime=1e308)
+    huge.enterInitializationMode()
+    huge.setReal([vr[k] for k in COARSE], list(COARSE.values()))
+    with pytest.raises(FMICallException):
+        huge.exitInitializationMode()
+    assert "startTime = " in huge.log.text() and "too large" in huge.log.text(), huge.log.text()
 
 
 def test_default_start_is_the_equilibrium_with_the_probes_at_zero(make_slave, vr, tmp_path):

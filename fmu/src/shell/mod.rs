@@ -26,6 +26,7 @@ use resources::Resources;
 use scalar::{lookup, BooleanVr, Causality, Kind, RealVr, StringVr, Var};
 use state_format::{Payload, SavedState};
 use std::ffi::CString;
+use tld_solver::num;
 use values::Values;
 
 /// Why a model's step did not complete.
@@ -34,7 +35,9 @@ pub enum StepFailure {
     /// Refused before any work (e.g. beyond the model's bound of one step): the instance stays
     /// where it was.
     Refused(String),
-    /// The step failed on the way: the instance goes to stepFailed.
+    /// The step failed on the way: the model is back at the step's start (its outputs and its
+    /// saved state are those of the communication point the step started from); the instance
+    /// goes to stepFailed.
     Failed(String),
 }
 
@@ -52,6 +55,11 @@ pub trait Model: Sized {
     /// output is read in initialization mode); invalid parameters give one error listing every
     /// problem.
     fn build(values: &Values, log: &Logger, resources: &Resources) -> Result<Self, String>;
+
+    /// The model's internal time step (s): the FMU time must resolve it, so
+    /// fmi2ExitInitializationMode refuses a startTime or stopTime near which consecutive doubles
+    /// are more than [`MAX_TIME_SPACING`] of it apart.
+    fn time_step(&self) -> f64;
 
     /// Log what initialization built (once, at fmi2ExitInitializationMode, at `time`).
     fn report(&self, time: f64, log: &Logger);
@@ -84,6 +92,32 @@ pub trait Model: Sized {
 
     /// Restore a saved state (checked by [`Payload::check`]).
     fn restore(&mut self, state: &Self::State) -> Result<(), String>;
+}
+
+/// The largest spacing of consecutive doubles near the experiment's times, as a fraction of the
+/// model's time step ([`Model::time_step`]): beyond it a time near startTime cannot follow the
+/// internal steps (at startTime = 1e308 s, t + h is t: the FMU time never advances).
+pub const MAX_TIME_SPACING: f64 = 1e-3;
+
+/// Communication points within this many spacings of doubles ([`spacing`]) of the FMU time, plus
+/// [`STEP_TOLERANCE`] of the step, continue from it: they absorb the rounding of a host's
+/// `t + h` sums and of its `t0 + k h` products, whatever the magnitude of t.
+pub const TIME_ULPS: f64 = 8.0;
+
+/// The part of a communication step by which a communication point may miss the FMU time
+/// ([`TIME_ULPS`]).
+pub const STEP_TOLERANCE: f64 = 1e-9;
+
+/// The spacing of doubles at `t` (its unit in the last place; infinite beyond the largest).
+pub fn spacing(t: f64) -> f64 {
+    let a = t.abs();
+    a.next_up() - a
+}
+
+/// How far a communication point may be from the FMU time `time` for a step of `h`
+/// ([`TIME_ULPS`], [`STEP_TOLERANCE`]).
+fn time_tolerance(time: f64, t: f64, h: f64) -> f64 {
+    TIME_ULPS * spacing(time.abs().max(t.abs())) + STEP_TOLERANCE * h
 }
 
 /// Value of the cookie field of a live [`Instance`] (catches some stale or foreign pointers).
@@ -191,12 +225,14 @@ impl<M: Model> Instance<M> {
     /// fmi2SetupExperiment.
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), String> {
         if !start.is_finite() {
-            return Err(format!("startTime must be finite, got {start}"));
+            return Err(format!("startTime must be finite, got {}", num(start)));
         }
         if let Some(s) = stop {
             if !(s.is_finite() && s >= start) {
                 return Err(format!(
-                    "stopTime {s} must be finite and >= startTime {start}"
+                    "stopTime {} must be finite and >= startTime {}",
+                    num(s),
+                    num(start)
                 ));
             }
         }
@@ -214,10 +250,16 @@ impl<M: Model> Instance<M> {
     }
 
     /// fmi2ExitInitializationMode: build the model from the parameters (every problem at once;
-    /// invalid parameters leave the instance in the error mode), report the effective
+    /// invalid parameters, and experiment times the model's step cannot follow
+    /// ([`Instance::check_times`]), leave the instance in the error mode), report the effective
     /// parameters, start at the experiment's start time.
     pub fn exit_initialization(&mut self) -> Result<(), String> {
         if let Err(e) = self.ensure_model() {
+            self.mode = Mode::Error;
+            return Err(e);
+        }
+        let dt = self.model.as_ref().map(M::time_step);
+        if let Err(e) = self.check_times(dt.ok_or("no model (internal error)")?) {
             self.mode = Mode::Error;
             return Err(e);
         }
@@ -226,6 +268,35 @@ impl<M: Model> Instance<M> {
         self.time = self.start_time;
         self.mode = Mode::StepComplete;
         model.report(self.time, &self.log);
+        Ok(())
+    }
+
+    /// The experiment's times resolve the model's time step `dt`: near startTime and stopTime
+    /// consecutive doubles are at most [`MAX_TIME_SPACING`] dt apart.
+    fn check_times(&self, dt: f64) -> Result<(), String> {
+        let limit = MAX_TIME_SPACING * dt;
+        for (name, t) in [
+            ("startTime", Some(self.start_time)),
+            ("stopTime", self.stop_time),
+        ] {
+            let Some(t) = t else { continue };
+            if spacing(t) > limit {
+                // the largest magnitude whose spacing is within the limit: 2^(e + 1) with
+                // 2^(e - 52) <= limit
+                let largest = 2f64.powi(limit.log2().floor() as i32 + 53);
+                return Err(format!(
+                    "{name} = {} s (fmi2SetupExperiment) is too large for the internal step dt = {} s: \
+                     consecutive times near it are {} s apart, more than dt/{}, so the FMU time \
+                     could not follow the internal steps; with this dt the experiment's times must \
+                     stay below {} s",
+                    num(t),
+                    num(dt),
+                    num(spacing(t)),
+                    num(1.0 / MAX_TIME_SPACING),
+                    num(largest)
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -312,7 +383,7 @@ impl<M: Model> Instance<M> {
             let r: RealVr = lookup(M::variables(), vr)?;
             let v = self.settable(r.0 as usize)?;
             if !x.is_finite() {
-                return Err(format!("{} = {x} is not a finite number", v.name));
+                return Err(format!("{} = {} is not a finite number", v.name, num(x)));
             }
         }
         for (&vr, &x) in vrs.iter().zip(vals) {
@@ -365,28 +436,31 @@ impl<M: Model> Instance<M> {
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         if !(h.is_finite() && h > 0.0) {
             return Err(format!(
-                "communicationStepSize must be finite and > 0, got {h}"
+                "communicationStepSize must be finite and > 0, got {}",
+                num(h)
             ));
         }
-        let tol = 1e-9 * (1.0 + self.time.abs().max(h));
+        let tol = time_tolerance(self.time, t, h);
         if !(t.is_finite() && (t - self.time).abs() <= tol) {
             return Err(format!(
-                "currentCommunicationPoint = {t} s does not continue from the FMU time {} s",
-                self.time
+                "currentCommunicationPoint = {} s does not continue from the FMU time {} s",
+                num(t),
+                num(self.time)
             ));
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + tol {
                 return Err(format!(
-                    "step to {} s passes the stopTime {stop} s set in fmi2SetupExperiment",
-                    t + h
+                    "step to {} s passes the stopTime {} s set in fmi2SetupExperiment",
+                    num(t + h),
+                    num(stop)
                 ));
             }
         }
         for (r, v) in inputs(M::variables()) {
             let x = self.values.real(r);
             if !x.is_finite() {
-                return Err(format!("input {} = {x} is not finite", v.name));
+                return Err(format!("input {} = {} is not finite", v.name, num(x)));
             }
         }
         let model = self.model.as_mut().ok_or("no model (internal error)")?;
@@ -398,7 +472,7 @@ impl<M: Model> Instance<M> {
             Err(StepFailure::Refused(e)) => Err(e),
             Err(StepFailure::Failed(e)) => {
                 self.mode = Mode::StepFailed;
-                Err(format!("step from t = {t} s by {h} s failed ({e}); the instance needs fmi2Reset (or fmi2SetFMUstate)"))
+                Err(format!("step from t = {} s by {} s failed ({e}); the instance needs fmi2Reset (or fmi2SetFMUstate)", num(t), num(h)))
             }
         }
     }
@@ -433,11 +507,17 @@ impl<M: Model> Instance<M> {
         inputs(M::variables()).count()
     }
 
-    /// fmi2GetFMUstate.
+    /// fmi2GetFMUstate. After a failed step the model is at fmi2LastSuccessfulTime
+    /// ([`StepFailure::Failed`]): the state is that of the last successful step, saved as
+    /// stepComplete, so that restoring it continues from there.
     pub fn get_state(&mut self) -> Result<SavedState<M::State>, String> {
         let model = self.model.as_ref().ok_or("no model (internal error)")?;
+        let mode = match self.mode {
+            Mode::StepFailed => Mode::StepComplete,
+            m => m,
+        };
         Ok(SavedState {
-            mode: self.mode,
+            mode,
             time: self.time,
             inputs: inputs(M::variables())
                 .map(|(r, _)| self.values.real(r))
@@ -468,7 +548,7 @@ impl<M: Model> Instance<M> {
         self.time = st.time;
         self.mode = st.mode;
         self.log
-            .event(&format!("state restored at t = {} s", st.time));
+            .event(&format!("state restored at t = {} s", num(st.time)));
         Ok(())
     }
 
