@@ -567,11 +567,19 @@ mod tests {
             v.host_string(SCREENS, "0.4,1.3");
         }))
         .unwrap_err();
-        for needle in [
-            "dp (numerics.dp)",
-            "h (tank.depth)",
-            "screens (screens[1].x)",
-        ] {
+        assert_names(
+            &e,
+            &[
+                "dp (numerics.dp)",
+                "h (tank.depth)",
+                "screens (screens[1].x)",
+            ],
+        );
+    }
+
+    /// Every one of `needles` is in the error `e`.
+    fn assert_names(e: &str, needles: &[&str]) {
+        for needle in needles {
             assert!(e.contains(needle), "{needle} missing in {e}");
         }
     }
@@ -586,7 +594,7 @@ mod tests {
             v.host_string(SCREENS, "0.001,0.5,0.999");
         }))
         .unwrap_err();
-        for needle in [
+        let needles = [
             "Cm (screens[0].cm): must be finite and >= 0, got -1",
             "dt (numerics.dt): dt = ",
             "below the smallest internal step 1e-9 s",
@@ -594,9 +602,8 @@ mod tests {
             "from the left wall",
             "screens (screens[2].x): screen at 0.999 L",
             "from the right wall",
-        ] {
-            assert!(e.contains(needle), "{needle} missing in {e}");
-        }
+        ];
+        assert_names(&e, &needles);
         assert!(!e.contains("screens[1].x"), "{e}");
         let s = scene(&values(|v| {
             v.host_real(DP, 0.02);
