@@ -6,6 +6,7 @@
 use crate::exports::*;
 use crate::ffi::*;
 use crate::shell::modes::Function;
+use crate::shell::scalar::{RealVr, StringVr, TypedVr};
 use crate::vars::VARIABLES;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
@@ -188,4 +189,25 @@ pub fn vr_of(name: &str) -> Fmi2ValueReference {
 /// The value references of `names`.
 pub fn vrs(names: &[&str]) -> Vec<Fmi2ValueReference> {
     names.iter().map(|n| vr_of(n)).collect()
+}
+
+/// A [`crate::Component`] (the safe Rust side of the FMI calls, no logger) named `name`, with
+/// the Real parameters `reals` and the String parameters `strings` set, initialised at t = 0.
+pub fn initialised_component(
+    name: &str,
+    reals: &[(RealVr, f64)],
+    strings: &[(StringVr, &str)],
+) -> crate::Component {
+    let mut i = crate::Component::new(name, None, None, false);
+    let (vrs, values): (Vec<_>, Vec<f64>) = reals.iter().map(|&(v, x)| (v.vr(), x)).unzip();
+    i.set_real(&vrs, &values).expect("fmi2SetReal");
+    let (vrs, texts): (Vec<_>, Vec<String>) = strings
+        .iter()
+        .map(|&(v, s)| (v.vr(), s.to_string()))
+        .unzip();
+    i.set_string(&vrs, &texts).expect("fmi2SetString");
+    i.enter_initialization()
+        .expect("fmi2EnterInitializationMode");
+    i.exit_initialization().expect("fmi2ExitInitializationMode");
+    i
 }

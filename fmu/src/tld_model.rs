@@ -343,9 +343,14 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
             continue;
         }
         let vr = i as u32;
-        // a host value that changes the scene's (with a scene only): one line, naming both
-        let overrides = |host: String, field: &str, was: String| {
-            if from_scene && host != was {
+        // a host value that changes the scene's (with a scene only): one line, naming both; the
+        // values are formatted only when there is a scene to override
+        let overrides = |host: &dyn Fn() -> String, field: &str, was: &dyn Fn() -> String| {
+            if !from_scene {
+                return;
+            }
+            let (host, was) = (host(), was());
+            if host != was {
                 log.event(&format!(
                     "host value {} = {host} overrides scene {field} = {was}",
                     v.name
@@ -360,19 +365,19 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
             SceneLink::Real(set, get, field) => {
                 let x = values.real(RealVr(vr));
                 let with = |x: f64| format!("{}{unit}", num(x));
-                overrides(with(x), field, with(get(&scene)));
+                overrides(&|| with(x), field, &|| with(get(&scene)));
                 set(&mut scene, x)
             }
             SceneLink::Boolean(set, get, field) => {
                 let b = values.boolean(BooleanVr(vr));
-                overrides(b.to_string(), field, get(&scene).to_string());
+                overrides(&|| b.to_string(), field, &|| get(&scene).to_string());
                 set(&mut scene, b)
             }
             SceneLink::ScreenReal(set, get, field) => {
                 let x = values.real(RealVr(vr));
                 for (k, sc) in scene.screens.iter_mut().enumerate() {
                     let at = field.replace("[]", &format!("[{k}]"));
-                    overrides(num(x).to_string(), &at, num(get(sc)).to_string());
+                    overrides(&|| num(x).to_string(), &at, &|| num(get(sc)).to_string());
                     set(sc, x);
                 }
             }
@@ -382,8 +387,9 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
                         let xs: Vec<String> = xs.map(|x| num(x).to_string()).collect();
                         format!("[{}] L", xs.join(", "))
                     };
-                    let was = at(&mut scene.screens.iter().map(|sc| sc.x));
-                    overrides(at(&mut xs.iter().copied()), field, was);
+                    overrides(&|| at(&mut xs.iter().copied()), field, &|| {
+                        at(&mut scene.screens.iter().map(|sc| sc.x))
+                    });
                     scene.screens = xs.into_iter().map(|x| screen_at(x, values)).collect()
                 }
                 Err(e) => problems.push(format!("screens: {e}")),
@@ -391,11 +397,9 @@ pub fn scene_of(values: &Values, log: &Logger, resources: &Resources) -> Result<
             SceneLink::Preset(field) => {
                 let p = values.string(StringVr(vr)).trim();
                 let quoted = |p: Option<&str>| format!("{:?}", p.unwrap_or(""));
-                overrides(
-                    quoted(Some(p)),
-                    field,
-                    quoted(scene.numerics.preset.as_deref()),
-                );
+                overrides(&|| quoted(Some(p)), field, &|| {
+                    quoted(scene.numerics.preset.as_deref())
+                });
                 scene.numerics.preset = (!p.is_empty()).then(|| p.to_string());
             }
             SceneLink::Scene(_) | SceneLink::None => {}
@@ -512,6 +516,7 @@ mod tests {
     use super::*;
     use crate::checksum::checksum;
     use crate::model_description::guid;
+    use crate::testing::initialised_component;
     use crate::vars::{CEILING, DP, H_DEPTH, H_TANK, L, PRESET, SCREENS};
     use crate::Component as Instance;
 
@@ -783,12 +788,11 @@ mod tests {
     #[test]
     fn per_screen_parameters_read_back_the_first_screen_or_their_start() {
         let run = |screens: &str| {
-            let mut i = Instance::new("t", None, None, false);
-            i.set_string(&[SCREENS.vr()], &[screens.into()]).unwrap();
-            i.set_real(&[DP.vr(), crate::vars::CL.vr()], &[0.014, 3.5])
-                .unwrap();
-            i.enter_initialization().unwrap();
-            i.exit_initialization().unwrap();
+            let mut i = initialised_component(
+                "t",
+                &[(DP, 0.014), (crate::vars::CL, 3.5)],
+                &[(SCREENS, screens)],
+            );
             let mut cl = [0.0];
             i.get_real(&[crate::vars::CL.vr()], &mut cl).unwrap();
             cl[0]
@@ -804,10 +808,7 @@ mod tests {
     fn eta_read_every_step_equals_eta_read_once() {
         let eta = ETA.map(|v| v.vr());
         let run = |read_every_step: bool, steps: &[f64]| {
-            let mut i = Instance::new("t", None, None, false);
-            i.set_real(&[DP.vr(), DT.vr()], &[0.014, 1e-3]).unwrap();
-            i.enter_initialization().unwrap();
-            i.exit_initialization().unwrap();
+            let mut i = initialised_component("t", &[(DP, 0.014), (DT, 1e-3)], &[]);
             let mut out = [0.0; 3];
             let mut t = 0.0f64;
             for k in 0..200 {
@@ -832,11 +833,7 @@ mod tests {
 
     /// A coarse instance (dp = 14 mm) after initialization.
     fn coarse() -> Instance {
-        let mut i = Instance::new("t", None, None, false);
-        i.set_real(&[DP.vr()], &[0.014]).unwrap();
-        i.enter_initialization().unwrap();
-        i.exit_initialization().unwrap();
-        i
+        initialised_component("t", &[(DP, 0.014)], &[])
     }
 
     #[test]
@@ -875,12 +872,11 @@ mod tests {
             .map(|v| v.vr())
             .collect();
         let make = || {
-            let mut i = Instance::new("t", None, None, false);
-            i.set_real(&[DP.vr(), DT.vr()], &[0.02, 1e-3]).unwrap();
-            i.set_string(&[SCENE.vr()], &["[initial]\nsettle = 0.0\n".into()])
-                .unwrap();
-            i.enter_initialization().unwrap();
-            i.exit_initialization().unwrap();
+            let mut i = initialised_component(
+                "t",
+                &[(DP, 0.02), (DT, 1e-3)],
+                &[(SCENE, "[initial]\nsettle = 0.0\n")],
+            );
             i.set_real(&[AX.vr()], &[0.5]).unwrap();
             i.do_step(0.0, 0.0105).unwrap();
             i

@@ -6,6 +6,7 @@
 
 use std::f64::consts::PI;
 use TunedLiquidDamper::shell::scalar::TypedVr;
+use TunedLiquidDamper::testing::initialised_component;
 use TunedLiquidDamper::vars::{
     AX, AZ, DP, DT, ETA_CENTER, ETA_LEFT, ETA_RIGHT, FX, FZ, PRESET, SCENE,
 };
@@ -13,11 +14,7 @@ use TunedLiquidDamper::Component as Instance;
 
 /// A draft-preset T3 instance (dp = 10 mm, dt = 1 ms), initialised at t = 0.
 fn draft() -> Instance {
-    let mut i = Instance::new("steps", None, None, false);
-    i.set_string(&[PRESET.vr()], &["draft".into()]).unwrap();
-    i.enter_initialization().unwrap();
-    i.exit_initialization().unwrap();
-    i
+    initialised_component("steps", &[], &[(PRESET, "draft")])
 }
 
 /// Fx, Fz, eta_left, eta_center, eta_right.

@@ -117,7 +117,7 @@ pub fn spacing(t: f64) -> f64 {
 /// How far a communication point may be from the FMU time `time` for a step of `h`
 /// ([`TIME_ULPS`], [`STEP_TOLERANCE`]).
 fn time_tolerance(time: f64, t: f64, h: f64) -> f64 {
-    TIME_ULPS * spacing(time.abs().max(t.abs())) + STEP_TOLERANCE * h
+    TIME_ULPS * spacing(time).max(spacing(t)) + STEP_TOLERANCE * h
 }
 
 /// Value of the cookie field of a live [`Instance`] (catches some stale or foreign pointers).
@@ -254,12 +254,11 @@ impl<M: Model> Instance<M> {
     /// ([`Instance::check_times`]), leave the instance in the error mode), report the effective
     /// parameters, start at the experiment's start time.
     pub fn exit_initialization(&mut self) -> Result<(), String> {
-        if let Err(e) = self.ensure_model() {
-            self.mode = Mode::Error;
-            return Err(e);
-        }
-        let dt = self.model.as_ref().map(M::time_step);
-        if let Err(e) = self.check_times(dt.ok_or("no model (internal error)")?) {
+        let checked = self
+            .ensure_model()
+            .map(|m| m.time_step())
+            .and_then(|dt| self.check_times(dt));
+        if let Err(e) = checked {
             self.mode = Mode::Error;
             return Err(e);
         }
