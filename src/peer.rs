@@ -7,8 +7,12 @@
 //! simulated seconds. Each round runs, one after the other, the project through the packaged FMU
 //! (`tld bench --fmu`), the peer and the project's solver directly (`tld bench`), each in a child
 //! process with the same thread count (`RAYON_NUM_THREADS` for the project, `OMP_NUM_THREADS` for
-//! the peer): A B A B, so that each ratio compares two runs taken seconds apart. Each child times
-//! its own steps after the warm-up, so start-up and set-up are not in the figures.
+//! the peer): A B A B, so that each ratio compares two runs taken seconds apart. The order turns
+//! by one from round to round ([`order`]), so over three rounds each code runs once first, once
+//! second and once third, and none always follows another. Each child times its own steps after
+//! the warm-up, so start-up and set-up are not in the figures. Besides the median of the rounds'
+//! ratios, the summary gives the ratio of each code's fastest run ([`fastest`]): on a machine
+//! shared with other tenants a run is slowed, never sped up, by what else runs.
 //!
 //! The peer has no damping screens: the project runs its FMU default (T3 with two screens, which
 //! cost it ~0.2 wall-s per simulated s), so the ratio is the project's handicap, not its gain.
@@ -308,6 +312,13 @@ pub fn load_average() -> Option<f64> {
         .ok()
 }
 
+/// The order of the runs in round `round` (from 0): FMU, peer, direct, turned by one each round.
+pub fn order(round: usize) -> [Side; 3] {
+    let mut o = [Side::Fmu, Side::Peer, Side::Direct];
+    o.rotate_left(round % 3);
+    o
+}
+
 /// One round at one thread count: the FMU, the peer and the direct solver, with the load average
 /// at its start.
 #[derive(Clone, Debug)]
@@ -316,11 +327,13 @@ pub struct Round {
     pub threads: usize,
     /// 1-minute load average before the round.
     pub load: Option<f64>,
-    /// The project through the FMU (run first).
+    /// The order the three ran in ([`order`]).
+    pub order: [Side; 3],
+    /// The project through the FMU.
     pub fmu: Timing,
-    /// The peer (run second).
+    /// The peer.
     pub peer: Timing,
-    /// The project's solver directly (run third).
+    /// The project's solver directly.
     pub direct: Timing,
 }
 
@@ -333,10 +346,34 @@ impl Round {
             self.peer.wall_per_sim / self.direct.wall_per_sim,
         )
     }
+
+    /// The order as letters, e.g. "F P D".
+    pub fn order_letters(&self) -> String {
+        let letter = |s: &Side| match s {
+            Side::Fmu => "F",
+            Side::Peer => "P",
+            Side::Direct => "D",
+        };
+        self.order.iter().map(letter).collect::<Vec<_>>().join(" ")
+    }
 }
 
-/// Run the plan: for each thread count, `rounds` rounds of FMU, peer, direct; `each` sees every
-/// finished round (to print it as it comes).
+/// The fastest run of each code over `rounds` (smallest wall-s per simulated s): FMU, peer,
+/// direct; NaN when `rounds` is empty.
+pub fn fastest<'a>(rounds: impl IntoIterator<Item = &'a Round>) -> (f64, f64, f64) {
+    rounds
+        .into_iter()
+        .fold((f64::NAN, f64::NAN, f64::NAN), |(f, p, d), r| {
+            (
+                f.min(r.fmu.wall_per_sim),
+                p.min(r.peer.wall_per_sim),
+                d.min(r.direct.wall_per_sim),
+            )
+        })
+}
+
+/// Run the plan: for each thread count, `rounds` rounds of FMU, peer and direct in the [`order`]
+/// of the round; `each` sees every finished round (to print it as it comes).
 pub fn run(plan: &Plan, mut each: impl FnMut(&Round)) -> Result<Vec<Round>, String> {
     let script = peer_script(
         plan.python
@@ -346,18 +383,22 @@ pub fn run(plan: &Plan, mut each: impl FnMut(&Round)) -> Result<Vec<Round>, Stri
     )?;
     let mut rounds = Vec::new();
     for &threads in &plan.threads {
-        for _ in 0..plan.rounds {
+        for k in 0..plan.rounds {
             let load = load_average();
-            let t = |side| {
-                timed(&mut command(plan, side, threads, &script))
-                    .map_err(|e| format!("{} run: {e}", side.name()))
+            let order = order(k);
+            let mut timing = [None; 3];
+            for side in order {
+                let t = timed(&mut command(plan, side, threads, &script))
+                    .map_err(|e| format!("{} run: {e}", side.name()))?;
+                timing[side as usize] = Some(t);
+            }
+            let [Some(fmu), Some(peer), Some(direct)] = timing else {
+                unreachable!("every side runs once in a round");
             };
-            let fmu = t(Side::Fmu)?;
-            let peer = t(Side::Peer)?;
-            let direct = t(Side::Direct)?;
             let r = Round {
                 threads,
                 load,
+                order,
                 fmu,
                 peer,
                 direct,
@@ -433,5 +474,31 @@ mod tests {
         assert!("lammps".parse::<Peer>().unwrap_err().contains("--peer"));
         assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
+
+    #[test]
+    fn over_three_rounds_each_code_runs_once_in_each_place() {
+        for place in 0..3 {
+            let mut sides: Vec<usize> = (0..3).map(|k| order(k)[place] as usize).collect();
+            sides.sort();
+            assert_eq!(sides, [0, 1, 2], "place {place}");
+        }
+        assert_eq!(order(3), order(0));
+        let t = |w| Timing {
+            wall_per_sim: w,
+            particle_steps_per_s: 1.0,
+        };
+        let round = |f, p, d| Round {
+            threads: 1,
+            load: None,
+            order: order(0),
+            fmu: t(f),
+            peer: t(p),
+            direct: t(d),
+        };
+        let rounds = [round(0.9, 8.0, 0.6), round(0.6, 9.0, 0.7)];
+        assert_eq!(fastest(&rounds), (0.6, 8.0, 0.6));
+        assert_eq!(rounds[1].order_letters(), "F P D");
+        assert!(fastest(&[]).0.is_nan());
     }
 }

@@ -12,3 +12,14 @@ pub fn bar(total: f64, what: &str) -> ProgressBar {
     pb.set_message(what.to_string());
     pb
 }
+
+/// Print `line` above the bar: through the bar while it is drawn (so the two do not garble each
+/// other), to standard output when it is hidden (not a terminal, where the bar's own `println`
+/// prints nothing).
+pub fn say(pb: &ProgressBar, line: impl AsRef<str>) {
+    if pb.is_hidden() {
+        println!("{}", line.as_ref());
+    } else {
+        pb.println(line.as_ref());
+    }
+}

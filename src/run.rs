@@ -100,7 +100,10 @@ pub fn run(scene: &Scene, o: &RunOptions, pb: &ProgressBar) -> Result<RunSummary
     let out = &o.out;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     if let Ok((_, Some(note))) = scene.resolved_noting() {
-        pb.println(format!("note: {note}"));
+        crate::progress::say(pb, format!("note: {note}"));
+    }
+    if let Some(w) = scene.added_mass_without_area() {
+        crate::progress::say(pb, format!("warning: {w}"));
     }
     let mut solver = Solver::new(scene).map_err(|e| e.to_string())?;
     let ax = scene_signal(&scene.excitation.ax)?;

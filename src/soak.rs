@@ -198,14 +198,6 @@ impl MethodResult {
     }
 }
 
-fn say(pb: &ProgressBar, msg: &str) {
-    if pb.is_hidden() {
-        println!("{msg}");
-    } else {
-        pb.println(msg);
-    }
-}
-
 /// Wall seconds between checkpoints of a running method (partial outputs and a progress line).
 pub const CHECKPOINT_WALL: f64 = 120.0;
 
@@ -276,9 +268,9 @@ pub fn run_method(
             next_checkpoint = wall + o.checkpoint;
             let r = result_of(o, m, &sim, &samples, wall, None, false);
             if o.progress {
-                say(
+                crate::progress::say(
                     pb,
-                    &format!(
+                    format!(
                         "{}: t = {t:.0} s, fluid_inside = {inside:.5}, reflections = {}, step refinements = {}, wall {wall:.0} s ({:.2} wall-s per simulated s)",
                         m.name(),
                         r.reflections,
@@ -293,10 +285,12 @@ pub fn run_method(
     let wall = clock.elapsed().as_secs_f64();
     if o.progress {
         match &failure {
-            Some((t, e)) => say(pb, &format!("{}: FAILED at t = {t:.3} s: {e}", m.name())),
-            None => say(
+            Some((t, e)) => {
+                crate::progress::say(pb, format!("{}: FAILED at t = {t:.3} s: {e}", m.name()))
+            }
+            None => crate::progress::say(
                 pb,
-                &format!(
+                format!(
                     "{}: done, fluid_inside = {:.5}, wall {wall:.0} s",
                     m.name(),
                     samples.last().map_or(1.0, |s| s.1)

@@ -85,7 +85,7 @@ impl Model for TldModel {
         let scene = scene_of(values, log, resources)?;
         let solver =
             crate::pool::run(|| Solver::new(&scene)).map_err(|e| invalid(problem_lines(&e.0)))?;
-        if let Some(note) = added_mass_without_area(&scene) {
+        if let Some(note) = scene.added_mass_without_area() {
             log.warning(&note);
         }
         if let Some(note) = outputs_without_probes(scene.probes.x.len()) {
@@ -459,23 +459,6 @@ fn outputs_without_probes(probes: usize) -> Option<String> {
     })
 }
 
-/// The warning for screens whose added-mass coefficient has no effect: the added-mass force
-/// `Cm ρ0 A_s a_s` (docs/model.md, D12) vanishes with the area A_s (`area`, a scene field with no
-/// FMU parameter, 0 by default), so a Cm != 0 with area = 0 changes nothing.
-fn added_mass_without_area(scene: &Scene) -> Option<String> {
-    let idle: Vec<String> = (scene.screens.iter().enumerate())
-        .filter(|(_, s)| s.cm != 0.0 && s.area == 0.0)
-        .map(|(i, s)| format!("screens[{i}] (cm = {})", num(s.cm)))
-        .collect();
-    (!idle.is_empty()).then(|| {
-        format!(
-            "Cm has no effect on {}: the added-mass force Cm rho A a needs the screen's area > 0 \
-             (scene field screens[].area, 0 by default; set it in the scene)",
-            idle.join(", ")
-        )
-    })
-}
-
 /// A screen at `x` (fraction of L) with the current values of the per-screen parameters (Cl,
 /// Cm), whether or not the host set them.
 fn screen_at(x: f64, values: &Values) -> Screen {
@@ -617,23 +600,6 @@ mod tests {
         }))
         .unwrap();
         assert_eq!(s.numerics.dt, 1e-9);
-    }
-
-    /// Cm != 0 on a screen of area 0 has no effect (the added-mass force is Cm rho A a): the
-    /// initialization warns, naming the screens; with an area, or with Cm = 0, it does not.
-    #[test]
-    fn cm_without_an_area_is_reported() {
-        let mut sc = Scene::t3_with_screens();
-        assert_eq!(added_mass_without_area(&sc), None);
-        sc.screens[1].cm = 1.5;
-        let note = added_mass_without_area(&sc).unwrap();
-        assert!(
-            note.contains("screens[1] (cm = 1.5)") && !note.contains("screens[0]"),
-            "{note}"
-        );
-        assert!(note.contains("area"), "{note}");
-        sc.screens[1].area = 0.01;
-        assert_eq!(added_mass_without_area(&sc), None);
     }
 
     /// A scene with fewer probes than wave-height outputs: the warning names the outputs that

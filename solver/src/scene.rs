@@ -674,6 +674,23 @@ impl Scene {
         }
     }
 
+    /// The warning for screens whose added-mass coefficient has no effect: the added-mass force
+    /// `Cm ρ0 A_s a_s` (docs/model.md, D12) vanishes with the area A_s (`screens[].area`, 0 by
+    /// default), so a Cm != 0 with area = 0 changes nothing. `None` when every Cm acts.
+    pub fn added_mass_without_area(&self) -> Option<String> {
+        let idle: Vec<String> = (self.screens.iter().enumerate())
+            .filter(|(_, s)| s.cm != 0.0 && s.area == 0.0)
+            .map(|(i, s)| format!("screens[{i}] (cm = {})", num(s.cm)))
+            .collect();
+        (!idle.is_empty()).then(|| {
+            format!(
+                "Cm has no effect on {}: the added-mass force Cm rho A a needs the screen's area \
+                 > 0 (scene field screens[].area, 0 by default; set it in the scene)",
+                idle.join(", ")
+            )
+        })
+    }
+
     /// Apply `numerics.preset` (if any) to dp, dt and the pressure scheme; a preset's dt is the
     /// largest step it takes, capped at the tank's stable step ([`Scene::cap_dt`]).
     pub fn resolved(&self) -> Result<Scene, SceneErrors> {
@@ -1396,6 +1413,23 @@ impl Signal {
 
 #[cfg(test)]
 mod tests {
+    /// Cm != 0 on a screen of area 0 has no effect (the added-mass force is Cm rho A a): the
+    /// warning names the screens; with an area, or with Cm = 0, there is none.
+    #[test]
+    fn cm_without_an_area_is_reported() {
+        let mut sc = super::Scene::t3_with_screens();
+        assert_eq!(sc.added_mass_without_area(), None);
+        sc.screens[1].cm = 1.5;
+        let note = sc.added_mass_without_area().unwrap();
+        assert!(
+            note.contains("screens[1] (cm = 1.5)") && !note.contains("screens[0]"),
+            "{note}"
+        );
+        assert!(note.contains("area"), "{note}");
+        sc.screens[1].area = 0.01;
+        assert_eq!(sc.added_mass_without_area(), None);
+    }
+
     use super::*;
 
     #[test]

@@ -37,7 +37,8 @@ pub struct BenchArgs {
     /// splishsplash (SPlisHSPlasH 2.19 DFSPH from PyPI, installed into --peer-venv on first use).
     #[arg(long, conflicts_with_all = ["effects", "scene", "fmu", "json"])]
     peer: Option<Peer>,
-    /// With --peer: rounds per thread count (each round: FMU, peer, direct).
+    /// With --peer: rounds per thread count (each round: FMU, peer and direct, the order turning
+    /// by one each round; 3 rounds put each code once in each place).
     #[arg(long, default_value_t = 3, requires = "peer")]
     rounds: usize,
     /// With --peer: the Python environment that has (or gets) the peer; default
@@ -173,16 +174,17 @@ fn side_by_side(a: &BenchArgs, p: Peer) -> Result<(), String> {
     println!(
         "T3 ({n} fluid particles, dp = {} m, dt = {} s, resonant X0/L = 0.005, {} simulated s \
          timed after 0.2 s): the project (FMU default: 2 screens) beside {} (no screens), \
-         runs in the order FMU, peer, direct",
+         the order of the runs turning by one each round (F FMU, P peer, D direct)",
         plan.tank.dp,
         plan.tank.dt,
         plan.duration,
         peer::SPLISHSPLASH_PACKAGE
     );
     println!(
-        "{:>7} {:>5} | {:>27} | {:>27} | {:>27} | {:>8} {:>11}",
+        "{:>7} {:>5} {:>5} | {:>27} | {:>27} | {:>27} | {:>8} {:>11}",
         "threads",
         "load",
+        "order",
         "FMU wall-s/s, p-steps/s",
         "peer wall-s/s, p-steps/s",
         "direct wall-s/s, p-steps/s",
@@ -194,9 +196,10 @@ fn side_by_side(a: &BenchArgs, p: Peer) -> Result<(), String> {
     let rounds = peer::run(&plan, |r| {
         let (rf, rd) = r.ratios();
         println!(
-            "{:>7} {:>5} | {:>27} | {:>27} | {:>27} | {:>7.2}x {:>10.2}x",
+            "{:>7} {:>5} {:>5} | {:>27} | {:>27} | {:>27} | {:>7.2}x {:>10.2}x",
             r.threads,
             r.load.map_or("-".into(), |l| format!("{l:.1}")),
+            r.order_letters(),
             cell(&r.fmu),
             cell(&r.peer),
             cell(&r.direct),
@@ -215,6 +218,13 @@ fn side_by_side(a: &BenchArgs, p: Peer) -> Result<(), String> {
             med(&|r| r.direct.wall_per_sim),
             med(&|r| r.ratios().0),
             med(&|r| r.ratios().1)
+        );
+        let (f, p, d) = peer::fastest(of.iter().copied());
+        println!(
+            "fastest, {t} thread(s): FMU {f:.3}, peer {p:.3}, direct {d:.3} wall-s per simulated \
+             s; the project is {:.2}x (FMU) and {:.2}x (direct) as fast as the peer",
+            p / f,
+            p / d
         );
     }
     Ok(())
