@@ -12,7 +12,7 @@
 //!
 //! # The step's width
 //!
-//! A step has six or seven parallel regions (seven with screens or viscosity), so when another
+//! An explicit step has five or six parallel regions (six with screens or viscosity), so when another
 //! process holds the second core each join waits for a descheduled thread, and two threads can be
 //! slower than one. The *width* of a step is how many of the pool's threads its loops are split for
 //! ([`with_width`]); at width 1 no loop splits, so the step runs on the calling thread alone

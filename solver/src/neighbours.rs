@@ -445,7 +445,7 @@ fn gather_all(
 /// (W, (1/r) dW/dr and the Laplacian factor are symmetric in i, j: r_ij = r_ji exactly).
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(16))]
-struct PairVal {
+pub(crate) struct PairVal {
     w: f32,
     f: f32,
     c: f32,
@@ -473,6 +473,13 @@ impl Pairs {
             .div_ceil(EVAL_BLOCK)
             .max(1)
             * EVAL_BLOCK
+    }
+
+    /// Evaluate every pair into its record at the positions P (points a) and Q (points b).
+    fn eval_all(&mut self, p: &[[f64; 2]], q: &[[f64; 2]], pk: PairKernel) {
+        let mut val = std::mem::take(&mut self.val);
+        self.eval_run(0, &mut val, p, q, pk);
+        self.val = val;
     }
 
     /// Evaluate the pairs `p0..p0 + vals.len()` into `vals` at the positions P = [x, z]
@@ -550,7 +557,7 @@ fn eval_pairs(
 
 /// The kernel's constants in f32, for the pair evaluation (D1, D2, D4 geometry).
 #[derive(Clone, Copy)]
-struct PairKernel {
+pub(crate) struct PairKernel {
     inv_h: f32,
     alpha: f32,
     /// -5 alpha / h^2: (1/r) dW/dr = grad * (1 - q/2)^3.
@@ -559,7 +566,7 @@ struct PairKernel {
 }
 
 impl PairKernel {
-    fn new(kernel: &Wendland, eta2: f64) -> PairKernel {
+    pub(crate) fn new(kernel: &Wendland, eta2: f64) -> PairKernel {
         let (w0, f0) = kernel.w_and_grad(0.0);
         PairKernel {
             inv_h: (1.0 / kernel.h) as f32,
@@ -975,6 +982,32 @@ impl Neighbours {
         kernel: &Wendland,
         eta2: f64,
     ) -> Result<(), BuildError> {
+        self.build_lists(packed, x, z, wx, wz, kernel)?;
+        // both families in one loop, split into the step's thread blocks (`crate::blocks`);
+        // the lists are filled by the first pass that reads them (`Neighbours::fused`)
+        let positions = (&self.pf[..], &self.pw[..]);
+        eval_pairs(
+            &mut self.ff_pairs,
+            &mut self.fw_pairs,
+            positions,
+            kernel,
+            eta2,
+        );
+        Ok(())
+    }
+
+    /// [`Neighbours::build`] without the pair evaluation: the candidates are current, the pair
+    /// records are not until [`Neighbours::scatter_ff_evaluating_beside`] evaluates them (the
+    /// explicit step's first pass over the pairs).
+    pub fn build_lists(
+        &mut self,
+        packed: Option<bool>,
+        x: &[f64],
+        z: &[f64],
+        wx: &[f64],
+        wz: &[f64],
+        kernel: &Wendland,
+    ) -> Result<(), BuildError> {
         let moved = packed.unwrap_or_else(|| {
             let (_, (pf, moves)) = self.for_prediction(kernel);
             let moved = AtomicBool::new(false);
@@ -992,16 +1025,6 @@ impl Neighbours {
         if moved || self.stale {
             self.rebuild_candidates(x, z, wx, wz, kernel)?;
         }
-        // both families in one loop, split into the step's thread blocks (`crate::blocks`);
-        // the lists are filled by the first pass that reads them (`Neighbours::fused`)
-        let positions = (&self.pf[..], &self.pw[..]);
-        eval_pairs(
-            &mut self.ff_pairs,
-            &mut self.fw_pairs,
-            positions,
-            kernel,
-            eta2,
-        );
         Ok(())
     }
 

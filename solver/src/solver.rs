@@ -792,8 +792,20 @@ impl Solver {
         self.stage_screens_and_viscous(dt)
             .map_err(|e| fail(e.into()))?;
         let moved = self.predict(dt, body);
-        self.refresh_neighbours(Some(moved))
-            .map_err(|e| fail(e.to_string()))?;
+        if self.converged.is_some() {
+            self.refresh_neighbours(Some(moved))
+        } else {
+            // the pair records are evaluated by the pressure pass (`explicit_pressure`)
+            self.nl.build_lists(
+                Some(moved),
+                &self.fluid.predicted_x,
+                &self.fluid.predicted_z,
+                &self.walls.x,
+                &self.walls.z,
+                &self.params.kernel,
+            )
+        }
+        .map_err(|e| fail(e.to_string()))?;
         if self.converged.is_some() {
             self.walls_from_prediction(dt, body);
             self.converged_pressure(dt, body).map_err(fail)?;
@@ -908,7 +920,8 @@ impl Solver {
             let pressure = &self.fluid.pressure;
             let pairs = step::pressure::PressurePairs::new(p, predicted, pressure);
             let walls = &mut self.walls;
-            self.nl.scatter_ff_beside(&pairs, |wf| {
+            let kernel = (&p.kernel, p.laplacian_eta2);
+            self.nl.scatter_ff_evaluating_beside(&pairs, kernel, |wf| {
                 let wf = wf.fused();
                 step::walls::velocity_and_pressure(p, dt, body, predicted, pressure, walls, &wf);
             });

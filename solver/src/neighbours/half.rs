@@ -15,8 +15,9 @@
 //! Pairs beyond the support carry exact zeros (W, the gradient and the Laplacian factor), so
 //! visiting every candidate pair, branch-free, gives the sums over the neighbours.
 
-use super::{at, fused, Cand, Fused, List, Neighbours, PairVal, Pairs, SharedMut};
+use super::{at, fused, Cand, Fused, List, Neighbours, PairKernel, PairVal, Pairs, SharedMut};
 use crate::blocks::{self, CHUNK};
+use crate::kernel::Wendland;
 use crate::memory::{self, OutOfMemory};
 use rayon::prelude::*;
 
@@ -207,7 +208,41 @@ impl Neighbours {
     /// particles' sums updated (read them with [`Neighbours::ff_sums`]); one parallel loop over
     /// the chunks, split into the step's thread blocks.
     pub fn scatter_ff<const K: usize, T: PairTerm<K>>(&mut self, term: &T) {
-        scatter(&mut self.half, &self.ff_pairs, term);
+        scatter(&mut self.half, &mut self.ff_pairs, term, None);
+    }
+
+    /// [`Neighbours::scatter_ff_beside`] after [`Neighbours::build_lists`]: each chunk first
+    /// evaluates its pairs' records (as [`Neighbours::build`] would, the same bits) and the work
+    /// beside first evaluates the fluid–wall pairs, so that the evaluation needs no parallel
+    /// region of its own and a chunk's records are in its cache when its sums read them.
+    pub fn scatter_ff_evaluating_beside<const K: usize, T: PairTerm<K>, R: Send>(
+        &mut self,
+        term: &T,
+        (kernel, eta2): (&Wendland, f64),
+        beside: impl FnOnce(WallFluid<'_>) -> R + Send,
+    ) -> R {
+        let pk = PairKernel::new(kernel, eta2);
+        let (pf, pw) = (&self.pf[..], &self.pw[..]);
+        let (half, ff) = (&mut self.half, &mut self.ff_pairs);
+        let (fw, list, cand, src) = (
+            &mut self.fw_pairs,
+            &mut self.wf,
+            &self.cand_wf,
+            &self.wf_src,
+        );
+        blocks::join(
+            || scatter(half, ff, term, Some((pf, pk))),
+            || {
+                fw.eval_all(pf, pw, pk);
+                beside(WallFluid {
+                    list,
+                    cand,
+                    src,
+                    pairs: fw,
+                })
+            },
+        )
+        .1
     }
 
     /// [`Neighbours::scatter_ff`] and `beside`, which reads none of its sums, in one parallel
@@ -224,8 +259,8 @@ impl Neighbours {
             src: &self.wf_src,
             pairs: &self.fw_pairs,
         };
-        let (half, pairs) = (&mut self.half, &self.ff_pairs);
-        blocks::join(|| scatter(half, pairs, term), || beside(wf)).1
+        let (half, pairs) = (&mut self.half, &mut self.ff_pairs);
+        blocks::join(|| scatter(half, pairs, term, None), || beside(wf)).1
     }
 
     /// The sums of the last [`Neighbours::scatter_ff`] with `K` sums.
@@ -256,19 +291,28 @@ impl<'a> WallFluid<'a> {
 }
 
 /// One pass of `term` over the half pairs `pairs` of the layout `half`
-/// ([`Neighbours::scatter_ff`]).
-fn scatter<const K: usize, T: PairTerm<K>>(half: &mut Half, pairs: &Pairs, term: &T) {
+/// ([`Neighbours::scatter_ff`]); with `eval`, the fluid positions and the kernel, each chunk
+/// evaluates its pairs' records first.
+fn scatter<const K: usize, T: PairTerm<K>>(
+    half: &mut Half,
+    pairs: &mut Pairs,
+    term: &T,
+    eval: Option<(&[[f64; 2]], PairKernel)>,
+) {
     const { assert!(K <= MAX_SUMS) };
     let n = half.off.len().saturating_sub(1);
     let nchunks = n.div_ceil(CHUNK);
     let nfar = half.far.len() / MAX_SUMS;
+    let val = SharedMut(pairs.val.as_mut_ptr());
+    let pairs = &*pairs;
     let job = Chunks {
         term,
         n,
         off: &half.off,
         far_off: &half.far_off,
         b: &pairs.b,
-        val: &pairs.val,
+        val,
+        eval: eval.map(|(pf, pk)| (pairs, pf, pk)),
         far: SharedMut(half.far.as_mut_ptr().cast::<[f64; K]>()),
         nfar,
     };
@@ -295,7 +339,10 @@ struct Chunks<'a, const K: usize, T> {
     off: &'a [u32],
     far_off: &'a [u32],
     b: &'a [u32],
-    val: &'a [PairVal],
+    /// The pair records: chunk k reads (and with `eval` first writes) only those of its pairs.
+    val: SharedMut<PairVal>,
+    /// The pairs, the fluid positions and the kernel, when the chunks evaluate their records.
+    eval: Option<(&'a Pairs, &'a [[f64; 2]], PairKernel)>,
     far: SharedMut<[f64; K]>,
     nfar: usize,
 }
@@ -327,25 +374,35 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
             off,
             far_off,
             b,
-            val,
+            ref val,
+            eval,
             far,
             nfar,
         } = self;
         win.fill([0.0; K]);
         let base = k * CHUNK;
+        let (p0, p1) = (off[base] as usize, off[(base + CHUNK).min(n)] as usize);
+        // SAFETY: the chunks' pair ranges are disjoint and within the records (the layout is
+        // checked at the rebuild, `Half::consistent`); while the pass runs, only chunk k
+        // touches its own range.
+        let own = unsafe { std::slice::from_raw_parts_mut(val.get().add(p0), p1 - p0) };
+        if let Some((pairs, pf, pk)) = eval {
+            pairs.eval_run(p0, own, pf, pf, pk);
+        }
+        let val: &[PairVal] = own;
         let (mut next, end) = (far_off[k] as usize, (far_off[k + 1] as usize).min(nfar));
         // most chunks have every partner in their window: no slot check per pair there
         let all_near = far_off[k] == far_off[k + 1];
         for i in base..(base + CHUNK).min(n) {
             let pairs = off[i] as usize..off[i + 1] as usize;
             let acc = if all_near {
-                pair_sums(&term, i, pairs, b, val, |j, tj| {
+                pair_sums(&term, i, pairs, b, (p0, val), |j, tj| {
                     // SAFETY: a chunk without far slots has every partner j in its window,
                     // base <= j < base + span (`Half::consistent`), and `win` has span slots.
                     add(unsafe { win.get_unchecked_mut(j - base) }, tj)
                 })
             } else {
-                pair_sums(&term, i, pairs, b, val, |j, tj| {
+                pair_sums(&term, i, pairs, b, (p0, val), |j, tj| {
                     // the partner's slot in the window (None beyond it: a far slot)
                     match win.get_mut(j.wrapping_sub(base)) {
                         Some(s) => add(s, tj),
@@ -364,14 +421,15 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
     }
 }
 
-/// The sums of particle i over its pairs `pairs`, each partner's terms given to `partner`.
+/// The sums of particle i over its pairs `pairs`, each partner's terms given to `partner`;
+/// `val` holds the records of the pairs from `p0` on.
 #[inline(always)]
 fn pair_sums<const K: usize, T: PairTerm<K>>(
     term: &T,
     i: usize,
     pairs: std::ops::Range<usize>,
     b: &[u32],
-    val: &[PairVal],
+    (p0, val): (usize, &[PairVal]),
     mut partner: impl FnMut(usize, &[f64; K]),
 ) -> [f64; K] {
     let own = term.own(i);
@@ -379,7 +437,7 @@ fn pair_sums<const K: usize, T: PairTerm<K>>(
     for p in pairs {
         // SAFETY: pair indices are checked at the rebuild (`Neighbours::check_indices`,
         // `Half::consistent`).
-        let (j, v) = unsafe { (at(b, p) as usize, at(val, p)) };
+        let (j, v) = unsafe { (at(b, p) as usize, at(val, p - p0)) };
         let (ti, tj) = term.pair(&own, j, v.w as f64, v.f as f64, v.c as f64);
         add(&mut acc, &ti);
         partner(j, &tj);
@@ -428,6 +486,58 @@ mod tests {
     fn half_pair_sums_match_the_directed_sums_for_any_order_and_thread_count() {
         check_half_pair_sums(false);
         check_half_pair_sums(true);
+    }
+
+    /// The explicit step's form, the lists built without the pair records and each chunk of
+    /// the first pass evaluating its own ([`Neighbours::scatter_ff_evaluating_beside`]), gives
+    /// the records and the sums of the build's evaluation followed by the pass, bit for bit, in
+    /// lattice order and shuffled (far slots), at 1 and 3 threads; the records are poisoned
+    /// with NaN before, so a chunk that did not evaluate its pairs shows.
+    #[test]
+    fn evaluating_in_the_pass_gives_the_bits_of_the_build() {
+        for shuffled in [false, true] {
+            let mut rnd = Rnd::new();
+            let (mut nl, mut x, z) = jittered_lists(shuffled, &mut rnd);
+            let n = x.len();
+            let (h, eta2) = (0.013, 0.01 * 0.013 * 0.013);
+            let kernel = Wendland::new(h);
+            let v: Vec<f64> = (0..n).map(|_| rnd.next() - 0.5).collect();
+            // moved by less than half the skin: the records change, the candidates stay
+            for x in x.iter_mut() {
+                *x += 0.02 * h * (rnd.next() - 0.5);
+            }
+            nl.build(None, &x, &z, &[], &[], &kernel, eta2)
+                .expect("build");
+            nl.scatter_ff(&Probe(&v));
+            let bits = |nl: &Neighbours| {
+                let sums = nl.ff_sums::<3>();
+                let s: Vec<u64> = (0..n).flat_map(|i| sums.of(i)).map(f64::to_bits).collect();
+                let r: Vec<[u32; 4]> = (nl.ff_pairs.val.iter())
+                    .map(|v| [v.w.to_bits(), v.f.to_bits(), v.c.to_bits(), v.inside])
+                    .collect();
+                (s, r)
+            };
+            let want = bits(&nl);
+            for threads in [1, 3] {
+                let poison = PairVal {
+                    w: f32::NAN,
+                    f: f32::NAN,
+                    c: f32::NAN,
+                    inside: 7,
+                };
+                nl.ff_pairs.val.fill(poison);
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("pool");
+                pool.install(|| {
+                    nl.build_lists(None, &x, &z, &[], &[], &kernel)
+                        .expect("lists");
+                    nl.scatter_ff_evaluating_beside(&Probe(&v), (&kernel, eta2), |_| ())
+                });
+                assert!(bits(&nl) == want, "shuffled {shuffled}, {threads} threads");
+            }
+        }
     }
 
     /// A deterministic generator of uniform numbers in [0, 1) (xorshift).
