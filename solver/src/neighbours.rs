@@ -292,6 +292,19 @@ impl Grid {
     }
 }
 
+/// When [`Neighbours::build`] evaluates the pair records (W, (1/r) dW/dr, the Laplacian factor).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Records {
+    /// In the build, with the Laplacian's η² (m²).
+    Now {
+        /// η² of the Laplacian factor (m²).
+        eta2: f64,
+    },
+    /// In the step's first pass over the pairs ([`Neighbours::scatter_ff_evaluating_beside`]),
+    /// which must follow before anything reads them.
+    InFirstPass,
+}
+
 /// All neighbour lists of one step, plus the grids they were found with.
 pub(crate) struct Neighbours {
     fluid_grid: Grid,
@@ -970,7 +983,8 @@ impl Neighbours {
     /// Lists at fluid positions (x, z); walls (wx, wz) are fixed. Candidates are rebuilt only when
     /// a particle has moved more than skin/2 since their build. `packed`: the positions were
     /// packed by [`Moves::record`] already, with `Some(moved)` any of its results; `None`: they
-    /// are packed and checked here.
+    /// are packed and checked here. `records`: whether the pair records are evaluated here or
+    /// by the step's first pass over the pairs.
     #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
@@ -980,33 +994,7 @@ impl Neighbours {
         wx: &[f64],
         wz: &[f64],
         kernel: &Wendland,
-        eta2: f64,
-    ) -> Result<(), BuildError> {
-        self.build_lists(packed, x, z, wx, wz, kernel)?;
-        // both families in one loop, split into the step's thread blocks (`crate::blocks`);
-        // the lists are filled by the first pass that reads them (`Neighbours::fused`)
-        let positions = (&self.pf[..], &self.pw[..]);
-        eval_pairs(
-            &mut self.ff_pairs,
-            &mut self.fw_pairs,
-            positions,
-            kernel,
-            eta2,
-        );
-        Ok(())
-    }
-
-    /// [`Neighbours::build`] without the pair evaluation: the candidates are current, the pair
-    /// records are not until [`Neighbours::scatter_ff_evaluating_beside`] evaluates them (the
-    /// explicit step's first pass over the pairs).
-    pub fn build_lists(
-        &mut self,
-        packed: Option<bool>,
-        x: &[f64],
-        z: &[f64],
-        wx: &[f64],
-        wz: &[f64],
-        kernel: &Wendland,
+        records: Records,
     ) -> Result<(), BuildError> {
         let moved = packed.unwrap_or_else(|| {
             let (_, (pf, moves)) = self.for_prediction(kernel);
@@ -1024,6 +1012,18 @@ impl Neighbours {
         });
         if moved || self.stale {
             self.rebuild_candidates(x, z, wx, wz, kernel)?;
+        }
+        if let Records::Now { eta2 } = records {
+            // both families in one loop, split into the step's thread blocks (`crate::blocks`);
+            // the lists are filled by the first pass that reads them (`Neighbours::fused`)
+            let positions = (&self.pf[..], &self.pw[..]);
+            eval_pairs(
+                &mut self.ff_pairs,
+                &mut self.fw_pairs,
+                positions,
+                kernel,
+                eta2,
+            );
         }
         Ok(())
     }

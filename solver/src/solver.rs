@@ -9,7 +9,7 @@ use crate::containment::Containment;
 use crate::fluid::{FluidState, StepScratch, WallParticles};
 use crate::lattice::Lattice;
 use crate::memory::{self, OutOfMemory, BYTES_PER_FLUID, BYTES_PER_WALL};
-use crate::neighbours::{BuildError, Neighbours};
+use crate::neighbours::{BuildError, Neighbours, Records};
 use crate::params::Parameters;
 use crate::ppe::{self, Converged, PpeStats};
 use crate::probes::{self, StillLevel};
@@ -280,15 +280,20 @@ impl Solver {
         let k = &self.params.kernel;
         self.nl
             .rebuild_candidates(xc, zc, &self.walls.x, &self.walls.z, k)?;
-        self.refresh_neighbours(None)?;
+        let eta2 = self.params.laplacian_eta2;
+        self.refresh_neighbours(None, Records::Now { eta2 })?;
         self.nl.compact_all();
         Ok(())
     }
 
     /// Neighbour lists and pair quantities at the predicted positions x* (candidate lists
-    /// rebuilt only when a particle moved more than half the skin); `packed` as in
-    /// [`Neighbours::build`].
-    fn refresh_neighbours(&mut self, packed: Option<bool>) -> Result<(), BuildError> {
+    /// rebuilt only when a particle moved more than half the skin); `packed` and `records` as
+    /// in [`Neighbours::build`].
+    fn refresh_neighbours(
+        &mut self,
+        packed: Option<bool>,
+        records: Records,
+    ) -> Result<(), BuildError> {
         self.nl.build(
             packed,
             &self.fluid.predicted_x,
@@ -296,7 +301,7 @@ impl Solver {
             &self.walls.x,
             &self.walls.z,
             &self.params.kernel,
-            self.params.laplacian_eta2,
+            records,
         )
     }
 
@@ -792,20 +797,15 @@ impl Solver {
         self.stage_screens_and_viscous(dt)
             .map_err(|e| fail(e.into()))?;
         let moved = self.predict(dt, body);
-        if self.converged.is_some() {
-            self.refresh_neighbours(Some(moved))
-        } else {
-            // the pair records are evaluated by the pressure pass (`explicit_pressure`)
-            self.nl.build_lists(
-                Some(moved),
-                &self.fluid.predicted_x,
-                &self.fluid.predicted_z,
-                &self.walls.x,
-                &self.walls.z,
-                &self.params.kernel,
-            )
-        }
-        .map_err(|e| fail(e.to_string()))?;
+        // the explicit step's pressure pass evaluates the pair records (`explicit_pressure`)
+        let records = match self.converged {
+            Some(_) => Records::Now {
+                eta2: self.params.laplacian_eta2,
+            },
+            None => Records::InFirstPass,
+        };
+        self.refresh_neighbours(Some(moved), records)
+            .map_err(|e| fail(e.to_string()))?;
         if self.converged.is_some() {
             self.walls_from_prediction(dt, body);
             self.converged_pressure(dt, body).map_err(fail)?;

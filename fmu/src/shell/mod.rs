@@ -251,7 +251,7 @@ impl<M: Model> Instance<M> {
 
     /// fmi2ExitInitializationMode: build the model from the parameters (every problem at once;
     /// invalid parameters, and experiment times the model's step cannot follow
-    /// ([`Instance::check_times`]), leave the instance in the error mode), report the effective
+    /// (`Instance::check_times`), leave the instance in the error mode), report the effective
     /// parameters, start at the experiment's start time.
     pub fn exit_initialization(&mut self) -> Result<(), String> {
         let checked = self

@@ -211,7 +211,8 @@ impl Neighbours {
         scatter(&mut self.half, &mut self.ff_pairs, term, None);
     }
 
-    /// [`Neighbours::scatter_ff_beside`] after [`Neighbours::build_lists`]: each chunk first
+    /// [`Neighbours::scatter_ff_beside`] after a build with
+    /// [`Records::InFirstPass`](super::Records::InFirstPass): each chunk first
     /// evaluates its pairs' records (as [`Neighbours::build`] would, the same bits) and the work
     /// beside first evaluates the fluid–wall pairs, so that the evaluation needs no parallel
     /// region of its own and a chunk's records are in its cache when its sums read them.
@@ -506,8 +507,16 @@ mod tests {
             for x in x.iter_mut() {
                 *x += 0.02 * h * (rnd.next() - 0.5);
             }
-            nl.build(None, &x, &z, &[], &[], &kernel, eta2)
-                .expect("build");
+            nl.build(
+                None,
+                &x,
+                &z,
+                &[],
+                &[],
+                &kernel,
+                crate::neighbours::Records::Now { eta2 },
+            )
+            .expect("build");
             nl.scatter_ff(&Probe(&v));
             let bits = |nl: &Neighbours| {
                 let sums = nl.ff_sums::<3>();
@@ -531,8 +540,16 @@ mod tests {
                     .build()
                     .expect("pool");
                 pool.install(|| {
-                    nl.build_lists(None, &x, &z, &[], &[], &kernel)
-                        .expect("lists");
+                    nl.build(
+                        None,
+                        &x,
+                        &z,
+                        &[],
+                        &[],
+                        &kernel,
+                        crate::neighbours::Records::InFirstPass,
+                    )
+                    .expect("lists");
                     nl.scatter_ff_evaluating_beside(&Probe(&v), (&kernel, eta2), |_| ())
                 });
                 assert!(bits(&nl) == want, "shuffled {shuffled}, {threads} threads");
@@ -583,8 +600,16 @@ mod tests {
             z1: 2.0,
         };
         let mut nl = Neighbours::new(n, (&[], &[]), &kernel, &domain).expect("lists");
-        nl.build(None, &x, &z, &[], &[], &kernel, 0.01 * h * h)
-            .expect("build");
+        nl.build(
+            None,
+            &x,
+            &z,
+            &[],
+            &[],
+            &kernel,
+            crate::neighbours::Records::Now { eta2: 0.01 * h * h },
+        )
+        .expect("build");
         nl.compact_all();
         if shuffled {
             assert!(nl.half.far_in.len() > 100, "far slots used");
