@@ -507,16 +507,12 @@ mod tests {
             for x in x.iter_mut() {
                 *x += 0.02 * h * (rnd.next() - 0.5);
             }
-            nl.build(
-                None,
-                &x,
-                &z,
-                &[],
-                &[],
-                &kernel,
-                crate::neighbours::Records::Now { eta2 },
-            )
-            .expect("build");
+            use crate::neighbours::Records;
+            let build = |nl: &mut Neighbours, records| {
+                nl.build(None, &x, &z, &[], &[], &kernel, records)
+                    .expect("build")
+            };
+            build(&mut nl, Records::Now { eta2 });
             nl.scatter_ff(&Probe(&v));
             let bits = |nl: &Neighbours| {
                 let sums = nl.ff_sums::<3>();
@@ -540,16 +536,7 @@ mod tests {
                     .build()
                     .expect("pool");
                 pool.install(|| {
-                    nl.build(
-                        None,
-                        &x,
-                        &z,
-                        &[],
-                        &[],
-                        &kernel,
-                        crate::neighbours::Records::InFirstPass,
-                    )
-                    .expect("lists");
+                    build(&mut nl, Records::InFirstPass);
                     nl.scatter_ff_evaluating_beside(&Probe(&v), (&kernel, eta2), |_| ())
                 });
                 assert!(bits(&nl) == want, "shuffled {shuffled}, {threads} threads");
