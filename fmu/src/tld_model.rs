@@ -207,7 +207,7 @@ impl Model for TldModel {
             )));
         }
         // The whole doStep runs inside the calling thread's pool, on the calling thread itself
-        // (`crate::pool`), so the ~10 parallel loops of every SPH step fork from the host's thread
+        // (`crate::pool`), so the parallel regions of every SPH step fork from the host's thread
         // with no hand-over to a pool thread and back (docs/fmu.md, "Threads").
         let (probes, eta) = (self.probes_read, &mut self.eta);
         let stepped: Result<(u64, bool), StepError> = crate::pool::run(|| {
