@@ -133,6 +133,15 @@ impl Side {
             Side::Direct => "direct",
         }
     }
+
+    /// Its letter in the order column.
+    fn letter(self) -> &'static str {
+        match self {
+            Side::Fmu => "F",
+            Side::Peer => "P",
+            Side::Direct => "D",
+        }
+    }
 }
 
 /// The default Python environment of the peer: `<target>/bench-venv`.
@@ -349,12 +358,7 @@ impl Round {
 
     /// The order as letters, e.g. "F P D".
     pub fn order_letters(&self) -> String {
-        let letter = |s: &Side| match s {
-            Side::Fmu => "F",
-            Side::Peer => "P",
-            Side::Direct => "D",
-        };
-        self.order.iter().map(letter).collect::<Vec<_>>().join(" ")
+        self.order.map(Side::letter).join(" ")
     }
 }
 

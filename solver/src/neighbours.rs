@@ -458,7 +458,7 @@ fn gather_all(
 /// (W, (1/r) dW/dr and the Laplacian factor are symmetric in i, j: r_ij = r_ji exactly).
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(16))]
-pub(crate) struct PairVal {
+struct PairVal {
     w: f32,
     f: f32,
     c: f32,
@@ -570,7 +570,7 @@ fn eval_pairs(
 
 /// The kernel's constants in f32, for the pair evaluation (D1, D2, D4 geometry).
 #[derive(Clone, Copy)]
-pub(crate) struct PairKernel {
+struct PairKernel {
     inv_h: f32,
     alpha: f32,
     /// -5 alpha / h^2: (1/r) dW/dr = grad * (1 - q/2)^3.
@@ -579,7 +579,7 @@ pub(crate) struct PairKernel {
 }
 
 impl PairKernel {
-    pub(crate) fn new(kernel: &Wendland, eta2: f64) -> PairKernel {
+    fn new(kernel: &Wendland, eta2: f64) -> PairKernel {
         let (w0, f0) = kernel.w_and_grad(0.0);
         PairKernel {
             inv_h: (1.0 / kernel.h) as f32,

@@ -1413,11 +1413,13 @@ impl Signal {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     /// Cm != 0 on a screen of area 0 has no effect (the added-mass force is Cm rho A a): the
     /// warning names the screens; with an area, or with Cm = 0, there is none.
     #[test]
     fn cm_without_an_area_is_reported() {
-        let mut sc = super::Scene::t3_with_screens();
+        let mut sc = Scene::t3_with_screens();
         assert_eq!(sc.added_mass_without_area(), None);
         sc.screens[1].cm = 1.5;
         let note = sc.added_mass_without_area().unwrap();
@@ -1429,8 +1431,6 @@ mod tests {
         sc.screens[1].area = 0.01;
         assert_eq!(sc.added_mass_without_area(), None);
     }
-
-    use super::*;
 
     #[test]
     fn empty_toml_is_t3() {
