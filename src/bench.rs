@@ -7,7 +7,7 @@ use crate::mechanical::omega1;
 use std::time::Instant;
 use tld_cosim::excitation::{Harmonic, Signal};
 use tld_cosim::TldModel;
-use tld_solver::{BaseAccel, Scene, Solver};
+use tld_solver::{BaseAccel, Scene, Solver, ThreadPolicy};
 
 /// Result of one benchmark case.
 pub struct BenchResult {
@@ -161,13 +161,104 @@ pub struct EffectCase {
     pub read_probes: bool,
 }
 
-impl EffectCase {
-    /// Wall-s per simulated s of this case at resonance X0/L = 0.005, 2 threads.
-    pub fn measure(&self, duration: f64) -> Result<BenchResult, String> {
-        with_threads(2, || {
-            measure_with(&self.scene, duration, 0.005, self.az, self.read_probes)
-        })
+/// Steps of one case in a row in the effect benchmark before the next case takes its turn.
+const EFFECT_BLOCK: usize = 50;
+
+/// What the effect benchmark measured for one case: wall-s per simulated s of its median and of
+/// its mean step (the mean counts the candidate rebuilds and the steps that stalled).
+#[derive(Clone, Copy, Debug)]
+pub struct EffectCost {
+    /// Median step over dt.
+    pub median: f64,
+    /// Mean step over dt.
+    pub mean: f64,
+}
+
+/// One case of the effect benchmark while it runs: its solver, its base motion and its step
+/// times (s).
+struct EffectRun<'a> {
+    case: &'a EffectCase,
+    solver: Solver,
+    ax: Harmonic,
+    az: Harmonic,
+    times: Vec<f64>,
+    sink: f64,
+}
+
+impl EffectRun<'_> {
+    /// `steps` steps at resonance, each timed (with the probes read after it if the case asks).
+    fn steps(&mut self, steps: usize) -> Result<(), String> {
+        let dt = self.solver.dt();
+        for _ in 0..steps {
+            let time = self.solver.time();
+            let a = BaseAccel {
+                ax: self.ax.value(time),
+                az: self.az.value(time),
+            };
+            let t0 = Instant::now();
+            self.solver.step(dt, a).map_err(|e| e.to_string())?;
+            if self.case.read_probes {
+                self.sink += self.solver.probe_elevations().iter().sum::<f64>();
+            }
+            self.times.push(t0.elapsed().as_secs_f64());
+        }
+        Ok(())
     }
+}
+
+/// The cost of every case at resonance X0/L = 0.005 on `threads` threads (`ThreadPolicy::All`):
+/// `duration` simulated seconds of each after a 0.2 s warm-up, the cases stepped in turn in
+/// blocks of 50 steps in one process, so that the machine's drifting speed falls
+/// on all of them alike and their ratios mean something where single runs spread by ±20 %.
+pub fn measure_effects(
+    cases: &[EffectCase],
+    duration: f64,
+    threads: usize,
+) -> Result<Vec<EffectCost>, String> {
+    with_threads(threads, || {
+        let mut runs = Vec::with_capacity(cases.len());
+        for case in cases {
+            let mut solver = Solver::new(&case.scene).map_err(|e| e.to_string())?;
+            solver.set_thread_policy(ThreadPolicy::All);
+            let w1 = omega1(&case.scene);
+            let mut run = EffectRun {
+                case,
+                ax: Harmonic::base_displacement(0.005 * case.scene.tank.length, w1),
+                az: Harmonic {
+                    amplitude: case.az,
+                    omega: 2.0 * w1,
+                    phase: 0.0,
+                },
+                times: Vec::new(),
+                sink: 0.0,
+                solver,
+            };
+            let warm = (0.2 / run.solver.dt()).ceil() as usize;
+            run.steps(warm)?;
+            run.times.clear();
+            runs.push(run);
+        }
+        let dt_max = runs.iter().map(|r| r.solver.dt()).fold(0.0, f64::max);
+        let blocks = ((duration / dt_max).ceil() as usize).div_ceil(EFFECT_BLOCK);
+        for _ in 0..blocks {
+            for run in &mut runs {
+                run.steps(EFFECT_BLOCK)?;
+            }
+        }
+        Ok(runs
+            .iter_mut()
+            .map(|r| {
+                std::hint::black_box(r.sink);
+                let dt = r.solver.dt();
+                let mean = r.times.iter().sum::<f64>() / r.times.len() as f64;
+                r.times.sort_by(f64::total_cmp);
+                EffectCost {
+                    median: r.times[r.times.len() / 2] / dt,
+                    mean: mean / dt,
+                }
+            })
+            .collect())
+    })
 }
 
 /// The cases of the effect benchmark (docs/performance.md): T3 with each effect on and off. An

@@ -133,7 +133,7 @@ impl SolverState {
     /// hold the length): the fluid and the positions at which its candidate lists were built.
     ///
     /// On the calling thread: a parallel copy cost the doStep of two threads twice as much as
-    /// this one (docs/performance.md#t3-at-defaults).
+    /// this one (docs/performance.md#alternatives-measured-and-not-used).
     pub(crate) fn capture_particles(&mut self, fluid: &FluidState, (xc, zc): (&[f64], &[f64])) {
         let src = particle_arrays(fluid, xc, zc);
         for (d, s) in self.particle_arrays_mut().into_iter().zip(src) {

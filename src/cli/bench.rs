@@ -13,8 +13,9 @@ pub struct BenchArgs {
     duration: f64,
     /// Scene file (default: T3 with screens at 0.4 L and 0.6 L, the FMU default).
     scene: Option<PathBuf>,
-    /// Instead: the cost of each effect on/off (docs/performance.md), wall-s per simulated s, 2
-    /// threads.
+    /// Instead: the cost of each effect on/off (docs/performance.md): wall-s per simulated s of
+    /// each case's median and mean step and its mean against the clean tank's, at each of
+    /// --threads, the cases stepped in turn in blocks of 50 steps in one process.
     #[arg(long)]
     effects: bool,
     /// Instead: through the packaged FMU at its defaults (rebuilt if stale), one fmi2DoStep per
@@ -25,7 +26,7 @@ pub struct BenchArgs {
     /// it only when missing.
     #[arg(long, requires = "fmu")]
     no_rebuild: bool,
-    /// Thread counts of the direct benchmark (and of --peer), comma-separated.
+    /// Thread counts of the direct benchmark (and of --peer and --effects), comma-separated.
     #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
     threads: Vec<usize>,
     /// Print one JSON line per case (wall_per_sim, particle_steps_per_s, fluid, threads, path,
@@ -72,13 +73,26 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
         return Err("--threads: give thread counts >= 1, e.g. --threads 1,2".into());
     }
     if a.effects {
-        println!(
-            "{:<80} {:>8}",
-            "T3 effect (resonant X0/L = 0.005, 2 threads)", "wall-s/s"
-        );
-        for case in bench::effect_cases() {
-            let r = case.measure(a.duration)?;
-            println!("{:<80} {:>8.3}", case.name, r.wall_per_sim);
+        let cases = bench::effect_cases();
+        for &threads in &a.threads {
+            let costs = bench::measure_effects(&cases, a.duration, threads)?;
+            println!(
+                "T3 effects at resonance X0/L = 0.005, {threads} thread(s), {} simulated s of each case, the cases in turn in blocks of 50 steps",
+                a.duration
+            );
+            println!(
+                "{:<80} {:>18} {:>16} {:>18}",
+                "case", "wall-s/s, median", "wall-s/s, mean", "mean / first's"
+            );
+            for (case, c) in cases.iter().zip(&costs) {
+                println!(
+                    "{:<80} {:>18.3} {:>16.3} {:>17.3}x",
+                    case.name,
+                    c.median,
+                    c.mean,
+                    c.mean / costs[0].mean
+                );
+            }
         }
         return Ok(());
     }
