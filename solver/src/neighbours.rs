@@ -37,8 +37,13 @@ pub(crate) enum BuildError {
         z: f64,
         domain: Domain,
     },
-    /// A particle has more candidates than any liquid packs into a kernel support.
-    Crowded { index: usize, cap: usize },
+    /// A particle has more candidates than any liquid packs into a kernel support (`after`: in
+    /// a list of the candidates with a higher index only).
+    Crowded {
+        index: usize,
+        cap: usize,
+        after: bool,
+    },
     /// The lists' memory was refused.
     Memory(OutOfMemory),
     /// An invariant of the lists failed (a defect, reported instead of a panic).
@@ -58,11 +63,13 @@ impl fmt::Display for BuildError {
                 "fluid particle {index} at (x, z) = ({x}, {z}) m is outside the simulated domain \
                  ({domain}): the liquid left the tank or the step diverged"
             ),
-            BuildError::Crowded { index, cap } => write!(
+            BuildError::Crowded { index, cap, after } => write!(
                 f,
-                "fluid particle {index} has more than {cap} neighbour candidates (the liquid \
-                 at rest has about 30): the particles are packed far denser than any liquid, \
-                 the step diverged"
+                "fluid particle {index} has more than {cap} neighbour candidates{} (the liquid \
+                 at rest has about {}): the particles are packed far denser than any liquid, \
+                 the step diverged",
+                if *after { " of a higher index" } else { "" },
+                if *after { 15 } else { 30 }
             ),
             BuildError::Memory(e) => write!(f, "neighbour lists: {e}"),
             BuildError::Internal(what) => write!(f, "neighbour lists: internal error: {what}"),
@@ -126,6 +133,13 @@ pub(crate) struct List {
 }
 
 impl List {
+    /// Empty, its memory kept: the list of a family the candidate rebuild does not fill.
+    fn clear(&mut self) {
+        self.off.clear();
+        self.count.clear();
+        self.nb.clear();
+    }
+
     /// Neighbours of particle i.
     #[inline]
     pub fn of(&self, i: usize) -> &[Nb] {
@@ -309,10 +323,13 @@ pub(crate) enum Records {
 pub(crate) struct Neighbours {
     fluid_grid: Grid,
     wall_grid: Grid,
+    /// Fluid–fluid candidates: every other fluid particle while the directed list is kept,
+    /// else only those of a higher index ([`Neighbours::keep_directed_ff`]).
     cand_ff: Cand,
     cand_fw: Cand,
     cand_wf: Cand,
-    /// Distinct fluid–fluid candidate pairs (i < j) and, per ff candidate slot, its pair.
+    /// Distinct fluid–fluid candidate pairs (i < j) and, per ff candidate slot of the directed
+    /// list (when it is kept; else empty), its pair.
     ff_pairs: Pairs,
     ff_src: Vec<u32>,
     /// The fluid–fluid pairs as the half-pair passes visit them, with their sums.
@@ -331,6 +348,9 @@ pub(crate) struct Neighbours {
     domain: Domain,
     /// A rebuild failed: the lists are unusable and the next build rebuilds them.
     stale: bool,
+    /// Whether the rebuilds keep the directed fluid–fluid list [`Neighbours::ff`]
+    /// ([`Neighbours::keep_directed_ff`]).
+    directed_ff: bool,
     /// Fluid particle → fluid neighbours (self excluded).
     pub ff: List,
     /// Fluid particle → wall neighbours.
@@ -380,15 +400,40 @@ impl Cand {
     }
 }
 
-/// Fill candidate lists of the points (px, pz) from `grid` within radius `rc`: `Ok(None)`, or
-/// `Ok(Some(i))` when particle i (the first) has more candidates than the lists' capacity.
+/// Which points of the grid a candidate list keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scan {
+    /// Every point within the radius (lists of one point set against another).
+    All,
+    /// Every other point of the same set (the directed fluid–fluid lists).
+    Others,
+    /// The points of the same set with a higher index: each fluid–fluid pair i < j once, in
+    /// i's list, in the order the directed list has them.
+    After,
+}
+
+impl Scan {
+    /// Whether point j of the grid is kept in the list of point i (before the distance check).
+    #[inline(always)]
+    fn keeps(self, i: usize, j: usize) -> bool {
+        match self {
+            Scan::All => true,
+            Scan::Others => j != i,
+            Scan::After => j > i,
+        }
+    }
+}
+
+/// Fill candidate lists of the points (px, pz) from `grid` within radius `rc`, the points `scan`
+/// keeps: `Ok(None)`, or `Ok(Some(i))` when particle i (the first) has more candidates than the
+/// lists' capacity.
 fn gather(
     cand: &mut Cand,
     px: &[f64],
     pz: &[f64],
     grid: &Grid,
     rc: f64,
-    skip_self: bool,
+    scan: Scan,
 ) -> Result<Option<usize>, OutOfMemory> {
     let rc2 = rc * rc;
     let cap = cand.cap;
@@ -402,9 +447,12 @@ fn gather(
             let (xi, zi) = (px[i], pz[i]);
             let mut n = 0usize;
             grid.for_near(xi, zi, |j, xj, zj| {
+                if !scan.keeps(i, j) {
+                    return;
+                }
                 let dx = xi - xj;
                 let dz = zi - zj;
-                if dx * dx + dz * dz < rc2 && !(skip_self && j == i) {
+                if dx * dx + dz * dz < rc2 {
                     if n < cap {
                         slots[n] = j as u32;
                     }
@@ -425,26 +473,27 @@ fn gather(
     }
 }
 
-/// Candidate lists of (px, pz) from `grid`, grown by half until every particle's candidates
-/// fit (up to [`MAX_CANDIDATES`]); lists left empty by an earlier failure start again at
-/// `initial_cap`.
+/// Candidate lists of (px, pz) from `grid` (the points `scan` keeps), grown by half until every
+/// particle's candidates fit (up to [`MAX_CANDIDATES`]); lists left empty by an earlier failure
+/// start again at `initial_cap`.
 fn gather_all(
     cand: &mut Cand,
     initial_cap: usize,
     (px, pz): (&[f64], &[f64]),
     grid: &Grid,
     rc: f64,
-    skip_self: bool,
+    scan: Scan,
 ) -> Result<(), BuildError> {
     if cand.cap == 0 || cand.count.len() != px.len() {
         *cand = Cand::new(px.len(), initial_cap)?;
     }
-    while let Some(worst) = gather(cand, px, pz, grid, rc, skip_self)? {
+    while let Some(worst) = gather(cand, px, pz, grid, rc, scan)? {
         let (n, cap) = (cand.count.len(), cand.cap * 3 / 2);
         if cap > MAX_CANDIDATES {
             return Err(BuildError::Crowded {
                 index: worst,
                 cap: cand.cap,
+                after: scan == Scan::After,
             });
         }
         // the old lists go first: both at once would double the peak of memory
@@ -452,6 +501,21 @@ fn gather_all(
         *cand = Cand::new(n, cap)?;
     }
     Ok(())
+}
+
+/// One pair per candidate slot of `cand`, in slot order: (i, j) for each candidate j of point i.
+fn pairs_of_lists(pairs: &mut Pairs, cand: &Cand) -> Result<(), OutOfMemory> {
+    let what = "the neighbour pairs";
+    pairs.a.clear();
+    pairs.b.clear();
+    memory::reserve(&mut pairs.a, cand.j.len(), what)?;
+    memory::reserve(&mut pairs.b, cand.j.len(), what)?;
+    for i in 0..cand.count.len() {
+        let n = cand.of(i).len();
+        pairs.a.extend(std::iter::repeat_n(i as u32, n));
+    }
+    pairs.b.extend_from_slice(&cand.j);
+    memory::resize(&mut pairs.val, pairs.a.len(), PairVal::default(), what)
 }
 
 /// Pair quantities of one candidate pair, evaluated once per step for both directions
@@ -794,7 +858,22 @@ impl Neighbours {
             zc: memory::filled(nf, f64::NAN, what)?,
             domain: *domain,
             stale: true,
+            directed_ff: true,
         })
+    }
+
+    /// Whether the candidate rebuilds keep the directed fluid–fluid list [`Neighbours::ff`]
+    /// (each particle's fluid neighbours, which the converged pressure step's solver and its
+    /// shifting read; the default) or only the pairs i < j that the passes over the half pairs
+    /// visit: then a rebuild gathers each particle's candidates of a higher index only, half
+    /// the distance checks, and finds no partner's slot for each pair (the same pairs, in the
+    /// same order, so the same bits). Takes effect at the next rebuild; asking for the
+    /// directed list again marks the lists for a rebuild.
+    pub fn keep_directed_ff(&mut self, keep: bool) {
+        if keep && !self.directed_ff {
+            self.stale = true;
+        }
+        self.directed_ff = keep;
     }
 
     /// Positions at which the candidate lists were last built (part of the solver state).
@@ -818,13 +897,36 @@ impl Neighbours {
         self.stale = true;
         let rc = kernel.support() * (1.0 + 0.5 * SKIN_H);
         self.fluid_grid.build(xc, zc, rc, &self.domain)?;
-        gather_all(&mut self.cand_ff, 48, (xc, zc), &self.fluid_grid, rc, true)?;
-        self.pair_ff()?;
+        let grid = &self.fluid_grid;
+        if self.directed_ff {
+            gather_all(&mut self.cand_ff, 48, (xc, zc), grid, rc, Scan::Others)?;
+            self.pair_ff()?;
+            size_list(&mut self.ff, &self.cand_ff)?;
+        } else {
+            gather_all(&mut self.cand_ff, 48, (xc, zc), grid, rc, Scan::After)?;
+            // each list holds its particle's pairs i < j, in the order of the directed list
+            pairs_of_lists(&mut self.ff_pairs, &self.cand_ff)?;
+            self.ff_src.clear();
+            self.ff.clear();
+        }
         self.half.layout(&self.ff_pairs, xc.len())?;
-        size_list(&mut self.ff, &self.cand_ff)?;
         if !wx.is_empty() {
-            gather_all(&mut self.cand_fw, 32, (xc, zc), &self.wall_grid, rc, false)?;
-            gather_all(&mut self.cand_wf, 32, (wx, wz), &self.fluid_grid, rc, false)?;
+            gather_all(
+                &mut self.cand_fw,
+                32,
+                (xc, zc),
+                &self.wall_grid,
+                rc,
+                Scan::All,
+            )?;
+            gather_all(
+                &mut self.cand_wf,
+                32,
+                (wx, wz),
+                &self.fluid_grid,
+                rc,
+                Scan::All,
+            )?;
             self.pair_fw()?;
         }
         size_list(&mut self.fw, &self.cand_fw)?;
@@ -919,18 +1021,7 @@ impl Neighbours {
     fn pair_fw(&mut self) -> Result<(), BuildError> {
         let what = "the neighbour pairs";
         let (fw, wf) = (&self.cand_fw, &self.cand_wf);
-        let pairs = &mut self.fw_pairs;
-        pairs.a.clear();
-        pairs.b.clear();
-        memory::reserve(&mut pairs.a, fw.j.len(), what)?;
-        memory::reserve(&mut pairs.b, fw.j.len(), what)?;
-        for i in 0..fw.count.len() {
-            pairs
-                .a
-                .extend(std::iter::repeat_n(i as u32, fw.of(i).len()));
-        }
-        pairs.b.extend_from_slice(&fw.j);
-        memory::resize(&mut pairs.val, pairs.a.len(), PairVal::default(), what)?;
+        pairs_of_lists(&mut self.fw_pairs, fw)?;
         self.fw_src.clear();
         memory::reserve(&mut self.fw_src, fw.j.len(), what)?;
         self.fw_src.extend(0..fw.j.len() as u32);
@@ -1028,15 +1119,36 @@ impl Neighbours {
         Ok(())
     }
 
-    /// Fill every list now (after a restore, when no pass of a step follows the build).
+    /// Fill every list now (after a restore, when no pass of a step follows the build): the
+    /// fluid–wall and wall–fluid lists, and the directed fluid–fluid list when it is kept.
     pub fn compact_all(&mut self) {
-        for list in self.fused() {
+        let fill = |list: Fused<'_>| {
             let n = list.cand.count.len();
             (0..n)
                 .into_par_iter()
                 .with_min_len(crate::blocks::min_len(n))
                 // SAFETY: each particle is visited once.
                 .for_each(|i| unsafe { list.visit(i, |_, _, _, _| {}) });
+        };
+        fill(fused(
+            &mut self.fw,
+            &self.cand_fw,
+            &self.fw_src,
+            &self.fw_pairs,
+        ));
+        fill(fused(
+            &mut self.wf,
+            &self.cand_wf,
+            &self.wf_src,
+            &self.fw_pairs,
+        ));
+        if self.directed_ff {
+            fill(fused(
+                &mut self.ff,
+                &self.cand_ff,
+                &self.ff_src,
+                &self.ff_pairs,
+            ));
         }
     }
 
@@ -1050,8 +1162,13 @@ impl Neighbours {
     }
 
     /// The step's fluid–fluid, fluid–wall and wall–fluid lists, to be filled by the first pass
-    /// that reads each (after [`Neighbours::build`]).
+    /// that reads each (after [`Neighbours::build`]); the directed fluid–fluid list must be
+    /// kept ([`Neighbours::keep_directed_ff`]).
     pub fn fused(&mut self) -> [Fused<'_>; 3] {
+        assert!(
+            self.directed_ff,
+            "the directed fluid-fluid list is kept (Neighbours::keep_directed_ff)"
+        );
         [
             fused(&mut self.ff, &self.cand_ff, &self.ff_src, &self.ff_pairs),
             fused(&mut self.fw, &self.cand_fw, &self.fw_src, &self.fw_pairs),

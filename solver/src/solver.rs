@@ -155,6 +155,8 @@ impl Solver {
             let (ff, fw) = (&s.nl.ff, &s.nl.fw);
             s.interior_reference = step::pressure::interior_density_mean(p, ff, fw, f.len());
         }
+        // only the converged pressure step reads the directed fluid–fluid list from here on
+        s.nl.keep_directed_ff(s.converged.is_some());
         Ok(s)
     }
 

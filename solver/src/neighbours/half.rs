@@ -544,6 +544,55 @@ mod tests {
         }
     }
 
+    /// A rebuild without the directed fluid–fluid list ([`Neighbours::keep_directed_ff`]`(false)`:
+    /// each particle's candidates of a higher index only) gives the pairs, in the same order,
+    /// and so the sums of a pass of the rebuild with it, bit for bit, in lattice order and
+    /// shuffled; asking for the directed list again rebuilds it.
+    #[test]
+    fn the_rebuild_of_the_half_pairs_alone_gives_the_pairs_of_the_directed_one() {
+        for shuffled in [false, true] {
+            let mut rnd = Rnd::new();
+            let (mut nl, x, z) = jittered_lists(shuffled, &mut rnd);
+            let n = x.len();
+            let kernel = Wendland::new(0.013);
+            let v: Vec<f64> = (0..n).map(|_| rnd.next() - 0.5).collect();
+            let pass = |nl: &mut Neighbours| {
+                nl.scatter_ff(&Probe(&v));
+                let sums = nl.ff_sums::<3>();
+                let bits: Vec<u64> = (0..n).flat_map(|i| sums.of(i)).map(f64::to_bits).collect();
+                (nl.ff_pairs.a.clone(), nl.ff_pairs.b.clone(), bits)
+            };
+            let directed = pass(&mut nl);
+            let directed_list: Vec<usize> = (0..n).map(|i| nl.ff.of(i).len()).collect();
+            nl.keep_directed_ff(false);
+            nl.rebuild_candidates(&x, &z, &[], &[], &kernel)
+                .expect("rebuild");
+            nl.compact_all();
+            assert!(
+                nl.ff_src.is_empty() && nl.ff.off.is_empty(),
+                "no directed list"
+            );
+            let half_only = pass(&mut nl);
+            assert!(half_only == directed, "shuffled {shuffled}");
+            nl.keep_directed_ff(true);
+            let eta2 = 0.01 * 0.013 * 0.013;
+            use crate::neighbours::Records;
+            nl.build(
+                Some(false),
+                &x,
+                &z,
+                &[],
+                &[],
+                &kernel,
+                Records::Now { eta2 },
+            )
+            .expect("build");
+            nl.compact_all();
+            let again: Vec<usize> = (0..n).map(|i| nl.ff.of(i).len()).collect();
+            assert!(again == directed_list, "the directed list again");
+        }
+    }
+
     /// A deterministic generator of uniform numbers in [0, 1) (xorshift).
     pub(super) struct Rnd(u64);
 
