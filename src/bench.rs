@@ -28,31 +28,13 @@ pub struct BenchResult {
 
 /// Time `duration` simulated seconds of `scene` at resonance (X0/L = `x0_l`) after a 0.2 s warm-up.
 pub fn measure(scene: &Scene, duration: f64, x0_l: f64) -> Result<BenchResult, String> {
-    measure_with(scene, duration, x0_l, 0.0, false)
-}
-
-/// As [`measure`], with a vertical acceleration `az_amp` sin(2 w1 t) (m/s2) and, if
-/// `read_probes`, the wave heights read after every step (an FMU host reading eta each step).
-pub fn measure_with(
-    scene: &Scene,
-    duration: f64,
-    x0_l: f64,
-    az_amp: f64,
-    read_probes: bool,
-) -> Result<BenchResult, String> {
     let started = Instant::now();
     let mut s = Solver::new(scene).map_err(|e| e.to_string())?;
     let start_s = started.elapsed().as_secs_f64();
-    let w1 = omega1(scene);
-    let ax = Harmonic::base_displacement(x0_l * scene.tank.length, w1);
-    let az = Harmonic {
-        amplitude: az_amp,
-        omega: 2.0 * w1,
-        phase: 0.0,
-    };
+    let ax = Harmonic::base_displacement(x0_l * scene.tank.length, omega1(scene));
     let accel = |time: f64| BaseAccel {
         ax: ax.value(time),
-        az: az.value(time),
+        az: 0.0,
     };
     let dt = s.dt();
     while s.time() < 0.2 {
@@ -61,17 +43,12 @@ pub fn measure_with(
     }
     let (t0, n0) = (Instant::now(), s.steps());
     let tsim0 = s.time();
-    let mut sink = 0.0;
     let mut one_thread = 0u64;
     while s.time() < tsim0 + duration {
         let a = accel(s.time());
         s.step(dt, a).map_err(|e| e.to_string())?;
         one_thread += (s.step_threads() == 1) as u64;
-        if read_probes {
-            sink += s.probe_elevations().iter().sum::<f64>();
-        }
     }
-    std::hint::black_box(sink);
     let wall = t0.elapsed().as_secs_f64();
     let steps = (s.steps() - n0) as f64;
     Ok(BenchResult {
