@@ -31,7 +31,7 @@ pub struct BenchArgs {
     threads: Vec<usize>,
     /// Print one JSON line per case (wall_per_sim, particle_steps_per_s, fluid, threads, path,
     /// start_s).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "effects")]
     json: bool,
     /// Instead: the project (through the FMU and directly) beside a registry peer on the same
     /// tank, dp, dt and simulated time, alternating, with the ratio of every pair. Known peer:
