@@ -139,7 +139,7 @@ pub struct EffectCase {
 }
 
 /// Steps of one case in a row in the effect benchmark before the next case takes its turn.
-const EFFECT_BLOCK: usize = 50;
+pub const EFFECT_BLOCK: usize = 50;
 
 /// What the effect benchmark measured for one case: wall-s per simulated s of its median and of
 /// its mean step (the mean counts the candidate rebuilds and the steps that stalled).
@@ -185,7 +185,7 @@ impl EffectRun<'_> {
 
 /// The cost of every case at resonance X0/L = 0.005 on `threads` threads (`ThreadPolicy::All`):
 /// `duration` simulated seconds of each after a 0.2 s warm-up, the cases stepped in turn in
-/// blocks of 50 steps in one process, so that the machine's drifting speed falls
+/// blocks of [`EFFECT_BLOCK`] steps in one process, so that the machine's drifting speed falls
 /// on all of them alike and their ratios mean something where single runs spread by ±20 %.
 pub fn measure_effects(
     cases: &[EffectCase],

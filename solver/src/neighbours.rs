@@ -897,13 +897,16 @@ impl Neighbours {
         self.stale = true;
         let rc = kernel.support() * (1.0 + 0.5 * SKIN_H);
         self.fluid_grid.build(xc, zc, rc, &self.domain)?;
-        let grid = &self.fluid_grid;
+        let scan = if self.directed_ff {
+            Scan::Others
+        } else {
+            Scan::After
+        };
+        gather_all(&mut self.cand_ff, 48, (xc, zc), &self.fluid_grid, rc, scan)?;
         if self.directed_ff {
-            gather_all(&mut self.cand_ff, 48, (xc, zc), grid, rc, Scan::Others)?;
             self.pair_ff()?;
             size_list(&mut self.ff, &self.cand_ff)?;
         } else {
-            gather_all(&mut self.cand_ff, 48, (xc, zc), grid, rc, Scan::After)?;
             // each list holds its particle's pairs i < j, in the order of the directed list
             pairs_of_lists(&mut self.ff_pairs, &self.cand_ff)?;
             self.ff_src.clear();
@@ -911,22 +914,9 @@ impl Neighbours {
         }
         self.half.layout(&self.ff_pairs, xc.len())?;
         if !wx.is_empty() {
-            gather_all(
-                &mut self.cand_fw,
-                32,
-                (xc, zc),
-                &self.wall_grid,
-                rc,
-                Scan::All,
-            )?;
-            gather_all(
-                &mut self.cand_wf,
-                32,
-                (wx, wz),
-                &self.fluid_grid,
-                rc,
-                Scan::All,
-            )?;
+            let (fluid, walls) = (&self.fluid_grid, &self.wall_grid);
+            gather_all(&mut self.cand_fw, 32, (xc, zc), walls, rc, Scan::All)?;
+            gather_all(&mut self.cand_wf, 32, (wx, wz), fluid, rc, Scan::All)?;
             self.pair_fw()?;
         }
         size_list(&mut self.fw, &self.cand_fw)?;

@@ -77,8 +77,9 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
         for &threads in &a.threads {
             let costs = bench::measure_effects(&cases, a.duration, threads)?;
             println!(
-                "T3 effects at resonance X0/L = 0.005, {threads} thread(s), {} simulated s of each case, the cases in turn in blocks of 50 steps",
-                a.duration
+                "T3 effects at resonance X0/L = 0.005, {threads} thread(s), {} simulated s of each case, the cases in turn in blocks of {} steps",
+                a.duration,
+                bench::EFFECT_BLOCK
             );
             println!(
                 "{:<80} {:>18} {:>16} {:>18}",
