@@ -11,8 +11,13 @@ use tld_solver::{BaseAccel, Scene, Solver, ThreadPolicy};
 
 /// Result of one benchmark case.
 pub struct BenchResult {
-    /// Wall seconds per simulated second.
+    /// Wall seconds per simulated second: the whole timed run (every step, the candidate
+    /// rebuilds and the steps that stalled on a descheduled thread among them).
     pub wall_per_sim: f64,
+    /// Wall seconds per simulated second of the median step: the steady figure of a machine
+    /// whose other tenants stall some steps (on a shared machine a run's mean moves by ±25 %
+    /// from minute to minute, its median step much less).
+    pub median_step_wall_per_sim: f64,
     /// Fluid particle-steps per wall second.
     pub particle_steps_per_s: f64,
     /// Share of the timed steps that ran on one thread (the solver's automatic thread choice,
@@ -24,6 +29,31 @@ pub struct BenchResult {
     /// solver (`Solver::new`, including the equilibrium start's settling, cached per process and
     /// scene) or, through the FMU, unpacking, loading and initialising the instance.
     pub start_s: f64,
+}
+
+/// The wall time of each timed step (s).
+#[derive(Default)]
+struct StepTimes(Vec<f64>);
+
+impl StepTimes {
+    /// Run `step`, keeping its wall time.
+    fn time<T>(&mut self, step: impl FnOnce() -> T) -> T {
+        let t0 = Instant::now();
+        let out = step();
+        self.0.push(t0.elapsed().as_secs_f64());
+        out
+    }
+
+    /// The median step and the mean step, each over `dt` (wall-s per simulated s).
+    fn per_simulated_second(&mut self, dt: f64) -> StepCost {
+        let mean = self.0.iter().sum::<f64>() / self.0.len().max(1) as f64;
+        self.0.sort_by(f64::total_cmp);
+        let median = self.0.get(self.0.len() / 2).copied().unwrap_or(f64::NAN);
+        StepCost {
+            median: median / dt,
+            mean: mean / dt,
+        }
+    }
 }
 
 /// Time `duration` simulated seconds of `scene` at resonance (X0/L = `x0_l`) after a 0.2 s warm-up.
@@ -44,15 +74,19 @@ pub fn measure(scene: &Scene, duration: f64, x0_l: f64) -> Result<BenchResult, S
     let (t0, n0) = (Instant::now(), s.steps());
     let tsim0 = s.time();
     let mut one_thread = 0u64;
+    let mut times = StepTimes::default();
     while s.time() < tsim0 + duration {
         let a = accel(s.time());
-        s.step(dt, a).map_err(|e| e.to_string())?;
+        times
+            .time(|| s.step(dt, a))
+            .map_err(|e| e.to_string())?;
         one_thread += (s.step_threads() == 1) as u64;
     }
     let wall = t0.elapsed().as_secs_f64();
     let steps = (s.steps() - n0) as f64;
     Ok(BenchResult {
         wall_per_sim: wall / (s.time() - tsim0),
+        median_step_wall_per_sim: times.per_simulated_second(dt).median,
         particle_steps_per_s: steps * s.n_fluid() as f64 / wall,
         one_thread_share: Some(one_thread as f64 / steps),
         thread_notes: Vec::new(),
@@ -87,14 +121,16 @@ pub fn measure_fmu(
         sink += tld.step(dt, accel(k as f64 * dt), 0.0)?.fx;
     }
     let t0 = Instant::now();
+    let mut times = StepTimes::default();
     for k in warm..warm + n {
-        sink += tld.step(dt, accel(k as f64 * dt), 0.0)?.fx;
+        sink += times.time(|| tld.step(dt, accel(k as f64 * dt), 0.0))?.fx;
     }
     let wall = t0.elapsed().as_secs_f64();
     std::hint::black_box(sink);
     Ok((
         BenchResult {
             wall_per_sim: wall / (n as f64 * dt),
+            median_step_wall_per_sim: times.per_simulated_second(dt).median,
             particle_steps_per_s: (n * n_fluid) as f64 / wall,
             one_thread_share: None,
             thread_notes: tld
@@ -141,10 +177,11 @@ pub struct EffectCase {
 /// Steps of one case in a row in the effect benchmark before the next case takes its turn.
 pub const EFFECT_BLOCK: usize = 50;
 
-/// What the effect benchmark measured for one case: wall-s per simulated s of its median and of
-/// its mean step (the mean counts the candidate rebuilds and the steps that stalled).
+/// Wall-s per simulated s of the median and of the mean step of a run (the mean counts the
+/// candidate rebuilds and the steps that stalled): what the effect benchmark measured for one
+/// case.
 #[derive(Clone, Copy, Debug)]
-pub struct EffectCost {
+pub struct StepCost {
     /// Median step over dt.
     pub median: f64,
     /// Mean step over dt.
@@ -158,7 +195,7 @@ struct EffectRun<'a> {
     solver: Solver,
     ax: Harmonic,
     az: Harmonic,
-    times: Vec<f64>,
+    times: StepTimes,
     sink: f64,
 }
 
@@ -172,12 +209,15 @@ impl EffectRun<'_> {
                 ax: self.ax.value(time),
                 az: self.az.value(time),
             };
-            let t0 = Instant::now();
-            self.solver.step(dt, a).map_err(|e| e.to_string())?;
-            if self.case.read_probes {
-                self.sink += self.solver.probe_elevations().iter().sum::<f64>();
-            }
-            self.times.push(t0.elapsed().as_secs_f64());
+            let (solver, read) = (&mut self.solver, self.case.read_probes);
+            self.sink += self.times.time(|| {
+                solver.step(dt, a).map_err(|e| e.to_string())?;
+                Ok::<f64, String>(if read {
+                    solver.probe_elevations().iter().sum::<f64>()
+                } else {
+                    0.0
+                })
+            })?;
         }
         Ok(())
     }
@@ -191,7 +231,7 @@ pub fn measure_effects(
     cases: &[EffectCase],
     duration: f64,
     threads: usize,
-) -> Result<Vec<EffectCost>, String> {
+) -> Result<Vec<StepCost>, String> {
     with_threads(threads, || {
         let mut runs = Vec::with_capacity(cases.len());
         for case in cases {
@@ -206,13 +246,13 @@ pub fn measure_effects(
                     omega: 2.0 * w1,
                     phase: 0.0,
                 },
-                times: Vec::new(),
+                times: StepTimes::default(),
                 sink: 0.0,
                 solver,
             };
             let warm = (0.2 / run.solver.dt()).ceil() as usize;
             run.steps(warm)?;
-            run.times.clear();
+            run.times = StepTimes::default();
             runs.push(run);
         }
         let dt_max = runs.iter().map(|r| r.solver.dt()).fold(0.0, f64::max);
@@ -226,13 +266,7 @@ pub fn measure_effects(
             .iter_mut()
             .map(|r| {
                 std::hint::black_box(r.sink);
-                let dt = r.solver.dt();
-                let mean = r.times.iter().sum::<f64>() / r.times.len() as f64;
-                r.times.sort_by(f64::total_cmp);
-                EffectCost {
-                    median: r.times[r.times.len() / 2] / dt,
-                    mean: mean / dt,
-                }
+                r.times.per_simulated_second(r.solver.dt())
             })
             .collect())
     })

@@ -29,8 +29,8 @@ pub struct BenchArgs {
     /// Thread counts of the direct benchmark (and of --peer and --effects), comma-separated.
     #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
     threads: Vec<usize>,
-    /// Print one JSON line per case (wall_per_sim, particle_steps_per_s, fluid, threads, path,
-    /// start_s).
+    /// Print one JSON line per case (wall_per_sim, median_step_wall_per_sim,
+    /// particle_steps_per_s, fluid, threads, path, one_thread_share, start_s).
     #[arg(long, conflicts_with = "effects")]
     json: bool,
     /// Instead: the project (through the FMU and directly) beside a registry peer on the same
@@ -58,6 +58,7 @@ fn json_line(path: &str, threads: &str, fluid: usize, r: &bench::BenchResult) ->
         "threads": threads,
         "fluid": fluid,
         "wall_per_sim": r.wall_per_sim,
+        "median_step_wall_per_sim": r.median_step_wall_per_sim,
         "particle_steps_per_s": r.particle_steps_per_s,
         "one_thread_share": r.one_thread_share,
         "start_s": r.start_s,
@@ -114,8 +115,8 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
             "T3 through the FMU: {n} fluid particles, dt = 5e-4 s, one doStep per SPH step, resonant X0/L = 0.005, threads = {threads}"
         );
         println!(
-            "wall-s per simulated s {:.3}, particle-steps/s {:.3e}; start (load, instantiate, equilibrium start) {:.2} wall-s, not timed above",
-            r.wall_per_sim, r.particle_steps_per_s, r.start_s
+            "wall-s per simulated s {:.3} (median doStep {:.3}), particle-steps/s {:.3e}; start (load, instantiate, equilibrium start) {:.2} wall-s, not timed above",
+            r.wall_per_sim, r.median_step_wall_per_sim, r.particle_steps_per_s, r.start_s
         );
         return Ok(());
     }
@@ -132,8 +133,12 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
             "start (Solver::new with the scene's equilibrium start, once per process and scene; not in the figures below): {start_s:.2} wall-s"
         );
         println!(
-            "{:>8} {:>22} {:>20} {:>26}",
-            "threads", "wall-s per simulated s", "particle-steps/s", "steps on 1 thread (auto)"
+            "{:>8} {:>22} {:>14} {:>20} {:>26}",
+            "threads",
+            "wall-s per simulated s",
+            "median step",
+            "particle-steps/s",
+            "steps on 1 thread (auto)"
         );
     }
     for &threads in &a.threads {
@@ -144,8 +149,9 @@ pub fn main(a: BenchArgs) -> Result<(), String> {
             println!("{}", json_line("solver", &threads.to_string(), n, &r));
         } else {
             println!(
-                "{threads:>8} {:>22.3} {:>20.3e} {:>25.0}%",
+                "{threads:>8} {:>22.3} {:>14.3} {:>20.3e} {:>25.0}%",
                 r.wall_per_sim,
+                r.median_step_wall_per_sim,
                 r.particle_steps_per_s,
                 100.0 * r.one_thread_share.unwrap_or(f64::NAN)
             );
