@@ -77,9 +77,7 @@ pub fn measure(scene: &Scene, duration: f64, x0_l: f64) -> Result<BenchResult, S
     let mut times = StepTimes::default();
     while s.time() < tsim0 + duration {
         let a = accel(s.time());
-        times
-            .time(|| s.step(dt, a))
-            .map_err(|e| e.to_string())?;
+        times.time(|| s.step(dt, a)).map_err(|e| e.to_string())?;
         one_thread += (s.step_threads() == 1) as u64;
     }
     let wall = t0.elapsed().as_secs_f64();

@@ -3,7 +3,7 @@
 //! the spread of a figure over such draws is the spread a reordering of sums would give it.
 //!
 //! ```text
-//! cargo run --release -p tld-solver --example rest_noise -- t3 [PRESET] [ULPS] [dt=S] [nu=M2/S] [free_surface=F]
+//! cargo run --release -p tld-solver --example rest_noise -- t3 [PRESET] [ULPS] [dt=S] [nu=M2/S] [free_surface=F] [settle=S]
 //! cargo run --release -p tld-solver --example rest_noise -- v1 [H/DP] [ULPS] [settle=S]
 //! ```
 //!
@@ -12,8 +12,8 @@
 //! the largest |eta| sampled every 0.05 s (dp), the largest time-mean |eta| over the probes
 //! (the gauges' zero, dp), the RMS particle speed (mean over the samples
 //! after 1 s) and the fastest particle (mm/s), and at 10 s the RMS speed by depth row (mm/s,
-//! row k = k..k+1 dp below the still depth). `dt`, `nu` and `free_surface` replace the scene's
-//! step (the preset's dp kept), viscosity and free-surface threshold.
+//! row k = k..k+1 dp below the still depth). `dt`, `nu`, `free_surface` and `settle` replace the
+//! scene's step (the preset's dp kept), viscosity, free-surface threshold and settling time.
 //!
 //! `v1`: the hydrostatic tank of V1 at H/DP (1.2 by default) from the default start, 10 s at rest,
 //! as the `v1_hydrostatic_tank_default_start_*` tests: per draw the largest particle displacement over
@@ -77,7 +77,8 @@ fn t3(preset: &str, options: &[&String], k: i64) -> Scene {
             }
             "nu" => sc.liquid.nu = v,
             "free_surface" => sc.numerics.free_surface = v,
-            _ => panic!("unknown option {key}: dt, nu or free_surface"),
+            "settle" => sc.initial.settle = Some(v),
+            _ => panic!("unknown option {key}: dt, nu, free_surface or settle"),
         }
     }
     sc

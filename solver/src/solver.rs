@@ -235,9 +235,8 @@ impl Solver {
             message: e.to_string(),
             time_step_limit: false,
         })?;
-        // no volume hold while settling: the hold keeps the volume of the arrangement the probes
-        // are zeroed at, the settled one (docs/model.md#volume-hold-of-the-explicit-scheme)
-        s.interior_reference = None;
+        // the explicit scheme settles with its volume hold to the lattice's interior density, so
+        // the settled liquid keeps the scene's depth (docs/model.md#settled-start-initialsettle)
         let dt = s.params.time_step;
         let keep = (-dt / SETTLE_DAMPING).exp();
         for _ in 0..(duration / dt).round() as u64 {

@@ -79,8 +79,9 @@ fn v1_hydrostatic_tank_default_start_h12() {
 }
 
 /// The target for h/dp = 1.2: no particle moves more than 0.5 dp over 10 s in any draw.
+/// Measured over eight draws: 0.009–0.132 dp (from a 3 s settle 0.13–0.88 dp, 5 above 0.5 dp;
+/// docs/investigations/rest-noise.md).
 #[test]
-#[ignore = "not met: at h/dp = 1.2 the settled arrangement sometimes rearranges during the 10 s; over eight draws the largest displacement is 0.13-0.88 dp, above 0.5 dp in 5 (docs/investigations/rest-noise.md)"]
 fn v1_hydrostatic_tank_default_start_h12_holds() {
     for k in DRAWS {
         let max = v1_hydrostatic_tank_drawn(1.2, None, PressureScheme::Explicit, k);
@@ -913,28 +914,16 @@ fn probes_read_zero_at_rest_accurate() {
     assert!(largest < 0.05, "a probe read {largest} dp at rest");
 }
 
-/// The gauges' zero at the standard preset (explicit pressure, with the volume hold of
-/// docs/model.md#volume-hold-of-the-explicit-scheme), in every draw: each probe's mean reading
-/// over 10 s at rest is within 0.05 dp of 0. Measured: 0.008–0.019 dp over seven draws.
+/// The gauges at rest at the standard preset (explicit pressure, with the volume hold of
+/// docs/model.md#volume-hold-of-the-explicit-scheme), in every draw: every reading over 10 s
+/// within 0.05 dp of 0, and so each probe's mean reading. Measured over five draws: largest
+/// 0.014–0.041 dp, mean 0.005–0.007 dp (from a 3 s settle the largest 0.043–0.073 dp over seven
+/// draws, the liquid still rearranging: docs/investigations/rest-noise.md).
 #[test]
-fn probes_zeroed_at_rest_standard() {
-    for k in DRAWS {
-        let (_, mean) = probes_at_rest("standard", k);
-        assert!(
-            mean < 0.05,
-            "draw {k}: a probe's mean reading was {mean} dp at rest"
-        );
-    }
-}
-
-/// The target at the standard preset: every reading within 0.05 dp, in every draw. The explicit
-/// scheme's surface never stops moving (RMS particle speed 2.5–3.2 mm/s), and the largest
-/// reading is an extreme of that motion.
-#[test]
-#[ignore = "not met: the largest reading over 10 s is 0.043-0.073 dp over seven draws (median 0.052 dp) at the standard preset (docs/investigations/rest-noise.md)"]
 fn probes_read_zero_at_rest_standard() {
     for k in DRAWS {
-        let (largest, _) = probes_at_rest("standard", k);
+        let (largest, mean) = probes_at_rest("standard", k);
+        println!("probes at rest, standard, draw {k}: largest {largest:.4} dp, largest mean {mean:.4} dp");
         assert!(
             largest < 0.05,
             "draw {k}: a probe read {largest} dp at rest"
