@@ -279,8 +279,8 @@ fn a_do_step_beyond_the_step_bound_is_refused_at_once() {
     assert!((fz + weight()).abs() < 0.02 * weight(), "Fz = {fz} N");
 }
 
-/// A host's tiny dt with the default equilibrium start: settling 5 s at dt = 5e-6 s would be
-/// 1e6 steps of 2 346 particles, 2.3e9 particle steps, beyond the start's cost bound, so the
+/// A host's tiny dt with the default equilibrium start: settling 8 s at dt = 5e-6 s would be
+/// 1.6e6 steps of 2 346 particles, 3.8e9 particle steps, beyond the start's cost bound, so the
 /// liquid at rest settles at the tank's stable step instead; the run then steps at 5e-6 s from
 /// that arrangement and stays at rest: every probe within 0.05 dp of 0 (the gauge
 /// criterion), Fz within 1 % of the weight, over 10 ms (2 000 internal steps).

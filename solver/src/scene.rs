@@ -344,19 +344,20 @@ pub const MAX_SETTLE: f64 = 60.0;
 
 /// Settling time of the equilibrium start of the explicit scheme when `initial.settle` is not
 /// given (s). The arrangement keeps rearranging for seconds (T3: particles still move 0.6 dp per
-/// 0.5 s of settling at 3 s); the shortest settle measured, with the volume hold during it, to
+/// 0.5 s of settling at 3 s); with the volume hold during the settle, the shortest measured to
 /// leave the liquid at rest afterwards in every rounding of each scene: the V1 tank at
 /// h/dp = 1.2 (no particle moves more than 0.5 dp over 10 s: after 3 s 0.09–1.0 dp, after 5 s
-/// 0.012–0.074 dp over eight roundings) and the probes of T3 with screens within 0.05 dp at rest
-/// (after 3 s 0.049–0.063 dp, after 5 s 0.026–0.033 dp over five)
+/// 0.012–0.074 dp, after 8 s 0.006–0.024 dp over eight roundings) and the probes of T3 with
+/// screens within 0.05 dp at rest at dp 7 and 14 mm (after 5 s 0.026–0.033 dp at 7 mm but
+/// 0.024–0.065 dp at 14 mm, after 8 s 0.014–0.029 dp at 14 mm over five roundings)
 /// (docs/investigations/rest-noise.md).
-pub const DEFAULT_SETTLE: f64 = 5.0;
+pub const DEFAULT_SETTLE: f64 = 8.0;
 
 /// Settling time of the equilibrium start of the converged pressure scheme when `initial.settle`
 /// is not given (s). Measured on T3 with screens at the `accurate` preset: after 3 s the
 /// arrangement still relaxes (kinetic energy 2.7e-4 J at rest, single probes jitter to 0.053 dp
-/// over the next 10 s); after 6 s 2e-5 J and 0.007 dp. At its 4x step that is 3/10 of the
-/// steps of the explicit scheme's 5 s.
+/// over the next 10 s); after 6 s 2e-5 J and 0.007 dp. At its 4x step that is 3/16 of the
+/// steps of the explicit scheme's 8 s.
 pub const DEFAULT_SETTLE_CONVERGED: f64 = 6.0;
 
 /// Resource bounds of a scene, checked by [`Scene::validate`] before anything is allocated, so
@@ -1513,7 +1514,7 @@ mod tests {
     fn a_tiny_dt_settles_at_the_stable_step_unless_the_settle_is_given() {
         let mut s = Scene::t3_with_screens();
         assert_eq!(s.settle_dt(), s.numerics.dt, "the default dt settles at dt");
-        // 5 s at 5e-6 s is 1e6 steps of 2 346 particles = 2.3e9 particle steps: beyond the bound
+        // 8 s at 5e-6 s is 1.6e6 steps of 2 346 particles = 3.8e9 particle steps: beyond the bound
         s.numerics.dt = 5.0e-6;
         let stable = s.stable_dt().unwrap();
         let dt = s.settle_dt();
@@ -1527,10 +1528,10 @@ mod tests {
             e.contains("initial.settle") && e.contains("particle steps"),
             "{e}"
         );
-        // within the bound a small dt settles at dt (2.5e5 steps: 5.9e8 particle steps)
+        // within the bound a small dt settles at dt (2e5 steps: 4.7e8 particle steps)
         s.initial.settle = None;
-        s.numerics.dt = 2.0e-5;
-        assert_eq!(s.settle_dt(), 2.0e-5);
+        s.numerics.dt = 4.0e-5;
+        assert_eq!(s.settle_dt(), 4.0e-5);
     }
 
     #[test]
