@@ -14,9 +14,9 @@ pub struct BenchResult {
     /// Wall seconds per simulated second: the whole timed run (every step, the candidate
     /// rebuilds and the steps that stalled on a descheduled thread among them).
     pub wall_per_sim: f64,
-    /// Wall seconds per simulated second of the median step: the steady figure of a machine
-    /// whose other tenants stall some steps (on a shared machine a run's mean moves by ±25 %
-    /// from minute to minute, its median step much less).
+    /// Wall seconds per simulated second of the median step: leaves out the candidate rebuilds
+    /// and the steps that stalled on a descheduled thread, not a core another tenant holds
+    /// through the run (docs/performance.md#t3-at-defaults).
     pub median_step_wall_per_sim: f64,
     /// Fluid particle-steps per wall second.
     pub particle_steps_per_s: f64,

@@ -58,8 +58,9 @@ const DRAWS: [i64; 5] = tld_solver::scene::ROUNDING_DRAWS;
 
 /// V1 from the default start (the equilibrium start: the lattice settled at rest for
 /// `DEFAULT_SETTLE` s with damped velocities, then the clock reset) at h/dp = 1.4, in every
-/// draw: no particle moves more than 0.5 dp over 10 s, pressures within 3 %. Measured (explicit,
-/// with the volume hold) over eight draws: 0.32–0.38 dp. (From the square lattice itself the
+/// draw: no particle moves more than 0.5 dp over 10 s, pressures within 3 %. Measured over five
+/// draws: 0.013–0.063 dp, pressures 1.73–1.80 % (from a 3 s settle without the volume hold
+/// 0.32–0.38 dp over eight draws). (From the square lattice itself the
 /// surface row and the near-wall columns relax by up to 2.5 dp: docs/investigations/v1-max-drift.md.)
 #[test]
 fn v1_hydrostatic_tank_default_start_holds() {
@@ -70,7 +71,7 @@ fn v1_hydrostatic_tank_default_start_holds() {
 }
 
 /// V1 from the default start at h/dp = 1.2 (the thesis's base case), in every draw: pressures
-/// within 3 % and the mean displacement below 0.5 dp (measured 1.62 % and 0.07 dp at k = 0).
+/// within 3 % and the mean displacement below 0.5 dp (measured 2.15 % and 0.002 dp at k = 0).
 #[test]
 fn v1_hydrostatic_tank_default_start_h12() {
     for k in DRAWS {
@@ -79,8 +80,8 @@ fn v1_hydrostatic_tank_default_start_h12() {
 }
 
 /// The target for h/dp = 1.2: no particle moves more than 0.5 dp over 10 s in any draw.
-/// Measured over eight draws: 0.009–0.132 dp (from a 3 s settle 0.13–0.88 dp, 5 above 0.5 dp;
-/// docs/investigations/rest-noise.md).
+/// Measured over eight draws: 0.006–0.024 dp (from a 3 s settle without the volume hold
+/// 0.13–0.88 dp, 5 above 0.5 dp; docs/investigations/rest-noise.md).
 #[test]
 fn v1_hydrostatic_tank_default_start_h12_holds() {
     for k in DRAWS {
@@ -917,8 +918,9 @@ fn probes_read_zero_at_rest_accurate() {
 /// The gauges at rest at the standard preset (explicit pressure, with the volume hold of
 /// docs/model.md#volume-hold-of-the-explicit-scheme), in every draw: every reading over 10 s
 /// within 0.05 dp of 0, and so each probe's mean reading. Measured over five draws: largest
-/// 0.014–0.041 dp, mean 0.005–0.007 dp (from a 3 s settle the largest 0.043–0.073 dp over seven
-/// draws, the liquid still rearranging: docs/investigations/rest-noise.md).
+/// 0.013–0.019 dp, mean 0.008–0.011 dp (from a 3 s settle without the volume hold the largest
+/// 0.043–0.073 dp over seven draws, the liquid still rearranging:
+/// docs/investigations/rest-noise.md).
 #[test]
 fn probes_read_zero_at_rest_standard() {
     for k in DRAWS {

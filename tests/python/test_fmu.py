@@ -438,8 +438,8 @@ def test_default_start_is_the_equilibrium_with_the_probes_at_zero(make_slave, vr
     """The default start is the equilibrium start (docs/scene.md): the instance starts at t = 0 at
     rest (Fx = 0, Fz = -rho g h L b, all liquid inside) with every probe at 0 (eta is measured from
     the still level of the settled arrangement) and stays within 0.1 dp over 2 s at rest
-    (measured 0.014 dp); a square-lattice start (`[initial] settle = 0` through the `scene`
-    parameter) relaxes instead: its probes move about five times as far in 2 s (0.07 dp; the
+    (measured 0.005 dp); a square-lattice start (`[initial] settle = 0` through the `scene`
+    parameter) relaxes instead: its probes move about six times as far in 2 s (0.029 dp; the
     explicit scheme's volume hold, docs/model.md, keeps its mean level, so the relaxation is the
     rearrangement of the surface row)."""
     s = make_slave(name="default")
