@@ -14,7 +14,8 @@
 //!   of truth for names, value references, get/set dispatch, parameter mapping onto the scene
 //!   and the generated `modelDescription.xml`;
 //! * [`model_description`] — the XML and its content-hash GUID;
-//! * [`checksum`] — the checksum that seals serialized FMU states, the FNV-1a content hash;
+//! * [`checksum`] — the checksum that seals serialized FMU states, the FNV-1a content hash
+//!   (`tld_solver::checksum`, which also seals the stored starts);
 //! * `exports` — the thin `extern "C"` layer (catch_unwind around every entry point, the mode
 //!   table checked first);
 //! * [`handles`] — the registries of live instances and FMU states;
@@ -29,7 +30,7 @@
 #![warn(missing_docs)]
 #![allow(non_snake_case)] // the crate name is the FMI model identifier
 
-pub mod checksum;
+pub use tld_solver::checksum;
 pub mod exports;
 pub mod ffi;
 pub mod handles;

@@ -10,6 +10,7 @@ use crate::shell::state_format::Payload;
 use crate::shell::values::Values;
 use crate::shell::{Model, StepFailure};
 use crate::vars::{self, SceneLink, AX, AZ, DT, ETA, FLUID_INSIDE, FX, FZ, SCENE, VARIABLES};
+use tld_solver::start::Loaded;
 use tld_solver::{num, BaseAccel, Scene, Screen, Solver, SolverState, StepError};
 
 /// Bound on the work of one fmi2DoStep, in fluid-particle internal steps (particles x steps,
@@ -83,6 +84,7 @@ impl Model for TldModel {
     /// each naming the variable), build the solver at rest.
     fn build(values: &Values, log: &Logger, resources: &Resources) -> Result<Self, String> {
         let scene = scene_of(values, log, resources)?;
+        load_stored_start(&scene, log, resources);
         let solver =
             crate::pool::run(|| Solver::new(&scene)).map_err(|e| invalid(problem_lines(&e.0)))?;
         if let Some(note) = scene.added_mass_without_area() {
@@ -461,6 +463,41 @@ fn outputs_without_probes(probes: usize) -> Option<String> {
 
 /// A screen at `x` (fraction of L) with the current values of the per-screen parameters (Cl,
 /// Cm), whether or not the host set them.
+/// The scenes of the FMU's start values with the `preset` parameter empty and at every preset:
+/// the scenes whose equilibrium starts the package stores (docs/fmu.md#stored-starts).
+pub fn default_scenes() -> Result<Vec<Scene>, String> {
+    let log = Logger::new(crate::MODEL_IDENTIFIER, None, false);
+    let presets = std::iter::once("").chain(tld_solver::scene::PRESETS.iter().map(|p| p.name));
+    presets
+        .map(|name| {
+            let mut v = Values::start(&VARIABLES);
+            v.host_string(vars::PRESET, name);
+            scene_of(&v, &log, &Resources::default())
+        })
+        .collect()
+}
+
+/// Directory of the stored starts in the FMU's resources (docs/fmu.md#stored-starts).
+pub const STORED_STARTS_DIR: &str = "start";
+
+/// Put the stored start of `scene` from `resources/start/` (if the package has it) into the
+/// process's cache, so that building the solver needs no settling run; logged. A file that
+/// cannot be taken is a warning: the scene then settles as without it.
+fn load_stored_start(scene: &Scene, log: &Logger, resources: &Resources) {
+    let Some(dir) = resources.dir() else { return };
+    match tld_solver::start::load(scene, &dir.join(STORED_STARTS_DIR)) {
+        Ok(Loaded::From(path)) => log.event(&format!(
+            "equilibrium start from the stored start {}",
+            path.display()
+        )),
+        Ok(Loaded::Absent) => log.event(
+            "no stored start of this scene in the resources: the equilibrium start settles it",
+        ),
+        Ok(Loaded::Cached | Loaded::NotSettled) => {}
+        Err(e) => log.warning(&format!("{e}; the equilibrium start settles the scene")),
+    }
+}
+
 fn screen_at(x: f64, values: &Values) -> Screen {
     let mut sc = Screen {
         x,

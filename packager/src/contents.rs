@@ -1,16 +1,17 @@
 //! The files of `TunedLiquidDamper.fmu` besides the library: `modelDescription.xml` (generated from
-//! the FMU's variable table, dated at packaging), `resources/default_scene.toml` and
-//! `documentation/index.html`; the zip that holds them; the checked-in copies under
-//! `modelDescription/`.
+//! the FMU's variable table, dated at packaging), `resources/default_scene.toml`,
+//! `documentation/index.html` and the stored starts ([`crate::starts`]); the zip that holds them;
+//! the checked-in copies under `modelDescription/`.
 
 use crate::date::UtcDateTime;
 use crate::paths::workspace_root;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use tld_solver::Scene;
+use tld_solver::{Scene, StoredStart};
 use TunedLiquidDamper::model_description::{
     guid, model_description_xml, model_description_xml_generated_at,
 };
+use TunedLiquidDamper::tld_model::STORED_STARTS_DIR;
 use TunedLiquidDamper::vars::{Causality, Kind, Start, LOG_CATEGORIES, VARIABLES};
 use TunedLiquidDamper::MODEL_IDENTIFIER;
 
@@ -123,9 +124,15 @@ An internal panic returns fmi2Fatal; it never crosses into the host.</li>
     )
 }
 
-/// Write `<out_dir>/TunedLiquidDamper.fmu` around an already built `libTunedLiquidDamper.so`, with
-/// `generated` as the modelDescription's `generationDateAndTime` and the entries' zip time stamps.
-pub fn write_fmu(lib: &Path, out_dir: &Path, generated: UtcDateTime) -> Result<PathBuf, String> {
+/// Write `<out_dir>/TunedLiquidDamper.fmu` around an already built `libTunedLiquidDamper.so` and
+/// the stored starts `starts` (in `resources/start/`), with `generated` as the modelDescription's
+/// `generationDateAndTime` and the entries' zip time stamps.
+pub fn write_fmu(
+    lib: &Path,
+    starts: &[StoredStart],
+    out_dir: &Path,
+    generated: UtcDateTime,
+) -> Result<PathBuf, String> {
     let so = std::fs::read(lib).map_err(|e| format!("cannot read {}: {e}", lib.display()))?;
     std::fs::create_dir_all(out_dir)
         .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
@@ -151,7 +158,7 @@ pub fn write_fmu(lib: &Path, out_dir: &Path, generated: UtcDateTime) -> Result<P
     ) {
         opts = opts.last_modified_time(t);
     }
-    let entries: [(String, Vec<u8>); 4] = [
+    let mut entries: Vec<(String, Vec<u8>)> = vec![
         (
             "modelDescription.xml".into(),
             model_description_xml_generated_at(&generated.xs_date_time()).into_bytes(),
@@ -166,6 +173,12 @@ pub fn write_fmu(lib: &Path, out_dir: &Path, generated: UtcDateTime) -> Result<P
             documentation_html().into_bytes(),
         ),
     ];
+    entries.extend(starts.iter().map(|s| {
+        (
+            format!("resources/{STORED_STARTS_DIR}/{}", s.name),
+            s.bytes.clone(),
+        )
+    }));
     let werr = |e: &dyn std::fmt::Display| format!("writing {}: {e}", tmp.display());
     for (name, data) in &entries {
         zip.start_file(name.as_str(), opts).map_err(|e| werr(&e))?;
@@ -231,8 +244,8 @@ mod tests {
         let lib = dir.join("lib.so");
         std::fs::write(&lib, b"not really a library").unwrap();
         let at = crate::date::UtcDateTime::from_unix(1_700_000_000);
-        let a = write_fmu(&lib, &dir.join("a"), at).unwrap();
-        let b = write_fmu(&lib, &dir.join("b"), at).unwrap();
+        let a = write_fmu(&lib, &[], &dir.join("a"), at).unwrap();
+        let b = write_fmu(&lib, &[], &dir.join("b"), at).unwrap();
         assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
         let e = entries(&a);
         let names: Vec<&str> = e.iter().map(|(n, _)| n.as_str()).collect();
@@ -250,6 +263,7 @@ mod tests {
         assert_eq!(e[1].1, b"not really a library");
         let later = write_fmu(
             &lib,
+            &[],
             &dir.join("c"),
             crate::date::UtcDateTime::from_unix(1_800_000_000),
         )

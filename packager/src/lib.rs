@@ -9,10 +9,12 @@
 //! * [`contents`] — `modelDescription.xml` (generated from the FMU's variable table, the one source
 //!   of truth), the default scene, `documentation/index.html`, the zip, the checked-in copies;
 //! * [`elf`] — the symbol versions and sections of the built library (what it needs to load);
-//! * [`date`] — the `generationDateAndTime`: `SOURCE_DATE_EPOCH` if set, else the time of packaging.
+//! * [`date`] — the `generationDateAndTime`: `SOURCE_DATE_EPOCH` if set, else the time of packaging;
+//! * [`starts`] — the stored equilibrium starts of the default scene at every preset.
 //!
 //! The `.fmu` holds `modelDescription.xml`, `binaries/linux64/TunedLiquidDamper.so`,
-//! `resources/default_scene.toml` and `documentation/index.html`.
+//! `resources/default_scene.toml`, the stored starts `resources/start/*.start` and
+//! `documentation/index.html`.
 
 #![warn(missing_docs)]
 
@@ -21,6 +23,7 @@ pub mod date;
 pub mod elf;
 pub mod library;
 pub mod paths;
+pub mod starts;
 
 pub use contents::{checked_in_files, write_checked_in_files, write_fmu};
 pub use library::{build_library, BuildMode, Library};
@@ -42,7 +45,8 @@ pub struct Packaged {
 pub fn package(out_dir: &Path, mode: BuildMode) -> Result<Packaged, String> {
     let generated = date::packaging_time()?;
     let library = build_library(mode)?;
-    let fmu = write_fmu(&library.path, out_dir, generated)?;
+    let starts = starts::default_starts(&library.path, &library::build_dir())?;
+    let fmu = write_fmu(&library.path, &starts, out_dir, generated)?;
     Ok(Packaged { fmu, library })
 }
 

@@ -9,7 +9,8 @@
 //! neighbour lists (`neighbours`) and the effects of its scene — screens (`screens`),
 //! containment (`containment`), probes (`probes`) — and runs the passes of a step (`step`, or
 //! the converged pressure step of `ppe`) on the step grid of `clock`, from the equilibrium start
-//! of `start`. [`SolverState`] (module `state`) is a snapshot of the dynamic state and its byte
+//! of [`start`] (settled once per process and scene, or loaded from a stored start). [`checksum`]
+//! seals byte formats. [`SolverState`] (module `state`) is a snapshot of the dynamic state and its byte
 //! format. The step is assembled from the [`Scene`]'s effects: no screens → no screen stage,
 //! open top → no lid particles, nu = 0 → no viscous term, no buffer zone or reflection → passes
 //! compiled without them, probes evaluated only when asked.
@@ -24,6 +25,7 @@
 
 #![warn(missing_docs)]
 mod blocks;
+pub mod checksum;
 pub mod clock;
 mod containment;
 mod fluid;
@@ -38,7 +40,7 @@ mod probes;
 pub mod scene;
 mod screens;
 mod solver;
-mod start;
+pub mod start;
 mod state;
 mod step;
 mod tank;
@@ -54,6 +56,6 @@ pub use scene::{
     SceneProblem, Screen,
 };
 pub use solver::{Solver, StepError, MAX_REFINEMENTS};
-pub use start::{CACHE_ENTRIES, SETTLE_DAMPING};
+pub use start::{StoredStart, CACHE_ENTRIES, SETTLE_DAMPING};
 pub use state::SolverState;
 pub use tank::{BaseAccel, Force};

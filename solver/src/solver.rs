@@ -15,7 +15,7 @@ use crate::ppe::{self, Converged, PpeStats};
 use crate::probes::{self, StillLevel};
 use crate::scene::{ForceMethod, PressureScheme, Scene, SceneErrors, SceneProblem};
 use crate::screens::Screens;
-use crate::start::{self, Settled, SETTLE_DAMPING};
+use crate::start::{self, Settled, StoredStart, SETTLE_DAMPING};
 use crate::state::SolverState;
 use crate::step::{self, finish::Stretch, BodyForce};
 use crate::tank::{BaseAccel, Force, TankForces};
@@ -102,6 +102,14 @@ pub struct Solver {
     threads: blocks::StepThreads,
 }
 
+/// The scene error of a failed settling run.
+fn settle_failed(e: &StepError) -> SceneErrors {
+    SceneErrors(vec![SceneProblem {
+        field: "initial.settle".into(),
+        reason: format!("the settling run failed: {e}"),
+    }])
+}
+
 impl Solver {
     /// Build a solver at rest (flat surface, hydrostatic pressure) from a validated scene.
     ///
@@ -141,12 +149,7 @@ impl Solver {
         s.rebuild_neighbours(&xc, &zc).map_err(built)?;
         let settle = scene.initial.settle_time(scene.numerics.pressure);
         if settle > 0.0 {
-            let st = Solver::settled(&scene, settle).map_err(|e| {
-                SceneErrors(vec![SceneProblem {
-                    field: "initial.settle".into(),
-                    reason: format!("the settling run failed: {e}"),
-                }])
-            })?;
+            let st = Solver::settled(&scene, settle).map_err(|e| settle_failed(&e))?;
             s.start_from(&st).map_err(built)?;
         }
         let (p, f) = (&s.params, &s.fluid);
@@ -260,6 +263,22 @@ impl Solver {
                 candidate_z,
             },
         ))
+    }
+
+    /// The equilibrium start of `scene` as a file ([`StoredStart`]): its settled liquid, from
+    /// the process's cache or by the settling run [`Solver::new`] would make. None when the scene
+    /// starts from the lattice (no settle). [`crate::start::load`] gives it back to a later
+    /// process.
+    pub fn stored_start(scene: &Scene) -> Result<Option<StoredStart>, SceneErrors> {
+        let scene = scene.resolved()?;
+        scene.validate()?;
+        let duration = scene.initial.settle_time(scene.numerics.pressure);
+        if duration <= 0.0 {
+            return Ok(None);
+        }
+        let st = Solver::settled(&scene, duration).map_err(|e| settle_failed(&e))?;
+        let (_, bare) = start::key(&scene, duration);
+        Ok(Some(StoredStart::new(&bare, duration, &st)))
     }
 
     /// Start from a settled liquid: its positions and pressures, at rest, t = 0.

@@ -87,6 +87,11 @@ impl Resources {
         }
     }
 
+    /// The resource directory, if the host gave a usable one.
+    pub fn dir(&self) -> Option<&Path> {
+        self.dir.as_deref()
+    }
+
     /// The file a parameter names: a `file:` URI, an absolute path, or a path relative to the
     /// resource directory (an error without one).
     pub fn path(&self, name: &str) -> Result<PathBuf, String> {

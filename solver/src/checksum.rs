@@ -1,5 +1,6 @@
-//! The 64-bit checksum that seals a serialized FMU state (docs/fmu.md, "FMU state format"),
-//! and the FNV-1a content hash of the GUID and of the scene fingerprint.
+//! The 64-bit checksum that seals a serialized FMU state (docs/fmu.md, "FMU state format") and a
+//! stored start ([`crate::start`]), and the FNV-1a content hash of the FMU's GUID and of the scene
+//! fingerprint.
 //!
 //! The bytes are read as little-endian 64-bit words (the last one zero-padded) and spread over
 //! four lanes, word k to lane k mod 4; each lane absorbs its words as
