@@ -437,11 +437,11 @@ def test_communication_points_at_an_epoch_like_start_time(make_slave, vr):
 def test_default_start_is_the_equilibrium_with_the_probes_at_zero(make_slave, vr, tmp_path):
     """The default start is the equilibrium start (docs/scene.md): the instance starts at t = 0 at
     rest (Fx = 0, Fz = -rho g h L b, all liquid inside) with every probe at 0 (eta is measured from
-    the still level of the settled arrangement) and stays within 0.1 dp over 2 s at rest
-    (measured 0.005 dp); a square-lattice start (`[initial] settle = 0` through the `scene`
-    parameter) relaxes instead: its probes move about six times as far in 2 s (0.029 dp; the
-    explicit scheme's volume hold, docs/model.md, keeps its mean level, so the relaxation is the
-    rearrangement of the surface row)."""
+    the still level of the settled arrangement) and every reading stays within 0.1 dp over 2 s at
+    rest; a square-lattice start (`[initial] settle = 0` through the `scene` parameter) relaxes
+    instead: its probes' largest reading over the 2 s is more than three times the default
+    start's (measured at dp 14 mm: 0.012 dp against 0.108 dp; the explicit scheme's volume hold, docs/model.md, keeps its mean level, so the
+    relaxation is the rearrangement of the surface row)."""
     s = make_slave(name="default")
     init(s, vr)
     start = outputs(s, vr)
@@ -450,15 +450,15 @@ def test_default_start_is_the_equilibrium_with_the_probes_at_zero(make_slave, vr
     assert start[1] == pytest.approx(weight, rel=1e-3)
     assert start[2:5] == [0.0, 0.0, 0.0]
     assert start[5] == 1.0
-    at_rest = drive(s, vr, 0.0, 200, 0.01, amp=0.0)[-1]
+    at_rest = np.abs(drive(s, vr, 0.0, 200, 0.01, amp=0.0)[:, 2:5]).max(axis=0)
     scene = tmp_path / "lattice.toml"
     scene.write_text("[initial]\nsettle = 0.0\n")
     lattice = make_slave(name="lattice")
     init(lattice, vr, strings={"scene": str(scene)})
-    relaxed = drive(lattice, vr, 0.0, 200, 0.01, amp=0.0)[-1]
-    print(f"eta after 2 s at rest: default start {at_rest[2:5]} m, lattice start {relaxed[2:5]} m")
-    assert np.abs(at_rest[2:5]).max() < 0.1 * COARSE["dp"]
-    assert np.abs(relaxed[2:5]).max() > 3 * np.abs(at_rest[2:5]).max()
+    relaxed = np.abs(drive(lattice, vr, 0.0, 200, 0.01, amp=0.0)[:, 2:5]).max(axis=0)
+    print(f"largest |eta| over 2 s at rest: default start {at_rest / COARSE['dp']} dp, lattice start {relaxed / COARSE['dp']} dp")
+    assert at_rest.max() < 0.1 * COARSE["dp"]
+    assert relaxed.max() > 3 * at_rest.max()
 
 
 def test_scene_as_toml_text(make_slave, vr):
