@@ -461,8 +461,6 @@ fn outputs_without_probes(probes: usize) -> Option<String> {
     })
 }
 
-/// A screen at `x` (fraction of L) with the current values of the per-screen parameters (Cl,
-/// Cm), whether or not the host set them.
 /// The scenes of the FMU's start values with the `preset` parameter empty and at every preset:
 /// the scenes whose equilibrium starts the package stores (docs/fmu.md#stored-starts).
 pub fn default_scenes() -> Result<Vec<Scene>, String> {
@@ -498,6 +496,8 @@ fn load_stored_start(scene: &Scene, log: &Logger, resources: &Resources) {
     }
 }
 
+/// A screen at `x` (fraction of L) with the current values of the per-screen parameters (Cl,
+/// Cm), whether or not the host set them.
 fn screen_at(x: f64, values: &Values) -> Screen {
     let mut sc = Screen {
         x,
@@ -726,6 +726,29 @@ mod tests {
         }))
         .unwrap();
         assert_eq!(s.numerics.dt, 4.0e-4, "the preset's dt is capped too");
+    }
+
+    #[test]
+    fn the_stored_starts_are_those_of_the_start_values_at_every_preset() {
+        let scenes = default_scenes().unwrap();
+        assert_eq!(scenes[0], scene(&values(|_| {})).unwrap());
+        let presets: Vec<_> = scenes[1..]
+            .iter()
+            .map(|s| s.numerics.preset.clone())
+            .collect();
+        let names: Vec<_> = tld_solver::scene::PRESETS
+            .map(|p| Some(p.name.to_string()))
+            .into();
+        assert_eq!(presets, names);
+        let mut stored: Vec<_> = scenes.iter().map(tld_solver::start::stored_name).collect();
+        assert!(stored.iter().all(Option::is_some));
+        assert_eq!(
+            stored[0], stored[2],
+            "the empty preset is the standard liquid"
+        );
+        stored.sort();
+        stored.dedup();
+        assert_eq!(stored.len(), 4);
     }
 
     #[test]
