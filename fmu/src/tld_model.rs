@@ -84,9 +84,12 @@ impl Model for TldModel {
     /// each naming the variable), build the solver at rest.
     fn build(values: &Values, log: &Logger, resources: &Resources) -> Result<Self, String> {
         let scene = scene_of(values, log, resources)?;
-        load_stored_start(&scene, log, resources);
+        let started = load_stored_start(&scene, log, resources);
         let solver =
             crate::pool::run(|| Solver::new(&scene)).map_err(|e| invalid(problem_lines(&e.0)))?;
+        if !started {
+            keep_start(&scene, log);
+        }
         if let Some(note) = scene.added_mass_without_area() {
             log.warning(&note);
         }
@@ -478,21 +481,82 @@ pub fn default_scenes() -> Result<Vec<Scene>, String> {
 /// Directory of the stored starts in the FMU's resources (docs/fmu.md#stored-starts).
 pub const STORED_STARTS_DIR: &str = "start";
 
-/// Put the stored start of `scene` from `resources/start/` (if the package has it) into the
-/// process's cache, so that building the solver needs no settling run; logged. A file that
-/// cannot be taken is a warning: the scene then settles as without it.
-fn load_stored_start(scene: &Scene, log: &Logger, resources: &Resources) {
-    let Some(dir) = resources.dir() else { return };
-    match tld_solver::start::load(scene, &dir.join(STORED_STARTS_DIR)) {
-        Ok(Loaded::From(path)) => log.event(&format!(
-            "equilibrium start from the stored start {}",
+/// Environment variable naming a directory of settled starts the instances keep and take
+/// (docs/fmu.md#the-start-cache): an instance whose scene settles writes its settled liquid there,
+/// a later one (in any process, of the same build) starts from it.
+pub const START_CACHE_ENV: &str = "TLD_START_CACHE";
+
+/// The start cache directory, if [`START_CACHE_ENV`] names one.
+fn start_cache() -> Option<std::path::PathBuf> {
+    std::env::var_os(START_CACHE_ENV)
+        .filter(|v| !v.is_empty())
+        .map(Into::into)
+}
+
+/// Put the stored start of `scene` from `resources/start/` or the start cache into the process's
+/// cache, so that building the solver needs no settling run; logged. A file that cannot be taken
+/// is a warning: the scene then settles as without it. False when the scene will settle.
+fn load_stored_start(scene: &Scene, log: &Logger, resources: &Resources) -> bool {
+    let places = [
+        resources.dir().map(|d| {
+            (
+                d.join(STORED_STARTS_DIR),
+                "the stored start",
+                "the resources",
+            )
+        }),
+        start_cache().map(|d| (d, "the start cache", "the start cache")),
+    ];
+    let mut searched = Vec::new();
+    for (dir, what, place) in places.into_iter().flatten() {
+        match tld_solver::start::load(scene, &dir) {
+            Ok(Loaded::From(path)) => {
+                log.event(&format!("equilibrium start from {what} {}", path.display()));
+                return true;
+            }
+            Ok(Loaded::Cached | Loaded::NotSettled) => return true,
+            Ok(Loaded::Absent) => searched.push(place),
+            Err(e) => {
+                log.warning(&format!("{e}; the equilibrium start settles the scene"));
+                searched.push(place);
+            }
+        }
+    }
+    if !searched.is_empty() {
+        log.event(&format!(
+            "no stored start of this scene in {}: the equilibrium start settles it",
+            searched.join(" or ")
+        ));
+    }
+    false
+}
+
+/// Keep the settled start of `scene` in the start cache, if there is one (written to a
+/// temporary name, then renamed, so that a concurrent instance never reads half a file);
+/// logged, a failure as a warning.
+fn keep_start(scene: &Scene, log: &Logger) {
+    let Some(dir) = start_cache() else { return };
+    let kept = Solver::stored_start(scene)
+        .map_err(|e| e.to_string())
+        .and_then(|st| {
+            let Some(st) = st else { return Ok(None) };
+            let path = dir.join(&st.name);
+            let tmp = dir.join(format!(".{}.{}.tmp", st.name, std::process::id()));
+            std::fs::create_dir_all(&dir)
+                .and_then(|_| std::fs::write(&tmp, &st.bytes))
+                .and_then(|_| std::fs::rename(&tmp, &path))
+                .map_err(|e| format!("{}: {e}", dir.display()))?;
+            Ok(Some(path))
+        });
+    match kept {
+        Ok(Some(path)) => log.event(&format!(
+            "kept the settled start in the start cache {}",
             path.display()
         )),
-        Ok(Loaded::Absent) => log.event(
-            "no stored start of this scene in the resources: the equilibrium start settles it",
-        ),
-        Ok(Loaded::Cached | Loaded::NotSettled) => {}
-        Err(e) => log.warning(&format!("{e}; the equilibrium start settles the scene")),
+        Ok(None) => {}
+        Err(e) => log.warning(&format!(
+            "cannot keep the settled start ({START_CACHE_ENV}): {e}"
+        )),
     }
 }
 

@@ -100,8 +100,9 @@ pub(crate) fn remember(k: u64, st: Settled) -> Arc<Settled> {
 /// for, and the settled liquid. The file name ([`StoredStart::name`]) is the key of the scene;
 /// [`load`] takes a file only if its scene is the one asked for, and refuses a damaged one.
 ///
-/// Format (little-endian): the 8 bytes `TLDSTART`, the format version (u32), the TOML text
-/// (u64 length, bytes), the settling time (f64, s), the particle count n (u64), then n f64
+/// Format (little-endian): the 8 bytes `TLDSTART`, the format version (u32), the fingerprint
+/// of the solver's source that settled it (16 hex digits, [`SOURCE`]), the TOML text (u64
+/// length, bytes), the settling time (f64, s), the particle count n (u64), then n f64
 /// each of x, z, P, x*, z* and the candidate lists' x and z (m, Pa), and last the
 /// [`checksum`] of every byte before it (u64).
 #[derive(Clone, Debug, PartialEq)]
@@ -116,6 +117,11 @@ pub struct StoredStart {
 const MAGIC: &[u8; 8] = b"TLDSTART";
 /// Version of the stored start's format.
 const FORMAT_VERSION: u32 = 1;
+
+/// The fingerprint of this build's solver source (a hash of `solver/src/` and its
+/// `Cargo.toml`, from `build.rs`): a stored start is taken only by a build of the code that
+/// settled it, since other code settles to other bits.
+pub const SOURCE: &str = env!("TLD_SOLVER_SOURCE");
 
 /// The file name of the stored start of key `k`.
 fn file_name(k: u64) -> String {
@@ -155,9 +161,10 @@ impl StoredStart {
             &st.candidate_z,
         ];
         let n = f.len();
-        let mut b = Vec::with_capacity(40 + toml.len() + 56 * n);
+        let mut b = Vec::with_capacity(56 + toml.len() + 56 * n);
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        b.extend_from_slice(SOURCE.as_bytes());
         b.extend_from_slice(&(toml.len() as u64).to_le_bytes());
         b.extend_from_slice(toml.as_bytes());
         b.extend_from_slice(&duration.to_le_bytes());
@@ -191,6 +198,13 @@ impl StoredStart {
         }
         if checksum(body).to_le_bytes() != sum {
             return Err("checksum mismatch: the file is damaged".into());
+        }
+        let source = r.take(SOURCE.len())?;
+        if source != SOURCE.as_bytes() {
+            return Err(format!(
+                "settled by another build of the solver (source {}, this build {SOURCE})",
+                String::from_utf8_lossy(source)
+            ));
         }
         let toml_len = r.u64()? as usize;
         let toml = std::str::from_utf8(r.take(toml_len)?)
@@ -412,6 +426,12 @@ mod tests {
         let mut version = stored.bytes.clone();
         version[8] = 9;
         refused(&version, "format version 9");
+        let mut source = stored.bytes.clone();
+        source[12] ^= 0x01;
+        let n = source.len() - 8;
+        let sum = checksum(&source[..n]);
+        source[n..].copy_from_slice(&sum.to_le_bytes());
+        refused(&source, "another build of the solver");
         refused(&foreign.bytes, "another scene");
         forget(k);
         assert_eq!(

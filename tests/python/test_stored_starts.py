@@ -1,6 +1,8 @@
 """The stored equilibrium starts in the FMU's resources/start/ (docs/fmu.md#stored-starts): the
 default scene at every preset starts from its stored settled liquid, with the bits of the
-settling run; a damaged file is a warning, and the scene then settles as without it."""
+settling run; a damaged file is a warning, and the scene then settles as without it. The start
+cache (TLD_START_CACHE, docs/fmu.md#the-start-cache) does the same for any scene an instance
+settled."""
 
 import math
 import pathlib
@@ -27,9 +29,9 @@ def copy_of(unzipdir, tmp_path, name, starts=True):
     return d
 
 
-def run(d, md, vr, preset, steps=40, h=2.5e-3):
-    """Initialise the default scene at `preset` from the unzipped FMU `d` and sway it; the
-    outputs after every step and the log."""
+def run(d, md, vr, preset, steps=40, h=2.5e-3, reals=None):
+    """Initialise the default scene at `preset` (with the Real parameters `reals`) from the
+    unzipped FMU `d` and sway it; the outputs after every step and the log."""
     log = LogCollector()
     s = FMU2Slave(guid=md.guid, unzipDirectory=str(d), modelIdentifier=md.coSimulation.modelIdentifier, instanceName="starts")
     s.instantiate(callbacks=log.callbacks, loggingOn=True)
@@ -37,6 +39,8 @@ def run(d, md, vr, preset, steps=40, h=2.5e-3):
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
         s.setString([vr["preset"]], [preset])
+        if reals:
+            s.setReal([vr[k] for k in reals], list(reals.values()))
         s.exitInitializationMode()
         rec = []
         for k in range(steps):
@@ -83,3 +87,30 @@ def test_a_damaged_stored_start_is_a_warning_and_the_scene_settles(unzipdir, md,
     warnings = log.errors()
     assert "checksum mismatch" in warnings and "the equilibrium start settles the scene" in warnings, warnings
     assert np.array_equal(damaged, intact)
+
+
+def test_the_start_cache_keeps_a_settled_start_for_the_next_process(unzipdir, md, vr, tmp_path, monkeypatch):
+    """A scene the package does not store settles once: the instance keeps its settled liquid in
+    the start cache, and an instance of a freshly loaded library starts from it with the same
+    bits; a damaged cache file is a warning, the scene settles and the file is written again."""
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("TLD_START_CACHE", str(cache))
+    shallower = {"h": 0.1}
+    first, log = run(copy_of(unzipdir, tmp_path, "first"), md, vr, "draft", reals=shallower)
+    text = log.text()
+    assert "no stored start of this scene in the resources or the start cache" in text, text
+    assert "kept the settled start in the start cache" in text, text
+    files = list(cache.iterdir())
+    assert len(files) == 1 and files[0].suffix == ".start", files
+    second, log = run(copy_of(unzipdir, tmp_path, "second"), md, vr, "draft", reals=shallower)
+    assert "equilibrium start from the start cache" in log.text(), log.text()
+    assert "kept the settled start" not in log.text()
+    assert np.array_equal(first, second)
+    b = bytearray(files[0].read_bytes())
+    b[len(b) // 3] ^= 0x04
+    files[0].write_bytes(bytes(b))
+    third, log = run(copy_of(unzipdir, tmp_path, "third"), md, vr, "draft", reals=shallower)
+    assert "checksum mismatch" in log.errors(), log.errors()
+    assert "kept the settled start in the start cache" in log.text(), log.text()
+    assert np.array_equal(first, third)
+    assert files[0].read_bytes() != bytes(b), "the damaged file is written again"
