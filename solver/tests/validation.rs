@@ -1196,7 +1196,7 @@ fn faltinsen_2000_deep_tank_phase() {
 /// The crest and trough values with the explicit pressure step (the thesis's scheme) at
 /// dp = 14 mm, dt = 0.5 ms.
 #[test]
-#[ignore = "known: the explicit scheme's 2.57 s crest is 0.192-0.198 m (+35-39 %) at dp 20, 14, 10 and 7 mm and dt 0.5 and 0.25 ms (converged in dp and dt), its free period within 0.5 % of linear theory, at a tenth of the amplitude linear theory within 5 %; at dp 14 mm the first crest +19.6 %, the trough +10.6 % (docs/experiments.md)"]
+#[ignore = "known: the explicit scheme's 2.57 s crest is 0.195-0.204 m (+37-44 %) at dp 20, 14, 10 and 7 mm and dt 1, 0.5 and 0.25 ms (converging in dp and dt), its free period within 0.7 % of linear theory, at a tenth of the amplitude linear theory within 5.2 %; at dp 14 mm the first crest +22.1 %, the trough +10.3 %, the 2.57 s crest +40.8 % (docs/experiments.md)"]
 fn faltinsen_2000_deep_tank_explicit() {
     let (sim, exp) = faltinsen_deep_tank("standard", 0.014, 5e-4);
     assert_faltinsen_values(&sim, &exp);
@@ -1217,7 +1217,7 @@ fn faltinsen_2000_deep_tank_converged() {
 /// for the 11 periods of the measured record. In each measured period (t/T in 8.5–9.5,
 /// 9.5–10.5, 10.5–11) the bore's crest 0.05 m from the wall is within 15 % of the measured height
 /// (the measured crests differ by 7 % from period to period) and arrives within 0.05 T of the
-/// measured time; the liquid stays in the tank. Measured: −0.9, +1.9, +1.2 %, within 0.019 T.
+/// measured time; the liquid stays in the tank. Measured: +10.5, −1.4, −1.7 %, within 0.039 T.
 #[test]
 fn bouscasse_2013_shallow_water_bores() {
     let period = 1.0 / 0.333412264;
