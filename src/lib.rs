@@ -10,6 +10,7 @@
 //!   sweeps beside the mechanical model), [`cosim`] (structure–TLD cases through the FMU),
 //!   [`demo`] (the main job), [`soak`] (the containment soak), [`study`] (accuracy–cost) and
 //!   [`mod@bench`] (wall time per simulated second) and [`peer`] (beside a registry peer);
+//! * [`mod@start`] — the equilibrium start through the start cache (`TLD_START_CACHE`);
 //! * output: [`table`] (CSV with units in the headers), [`plot`] (SVG/PNG), [`progress`] (bars).
 //!
 //! ```no_run
@@ -37,6 +38,7 @@ pub mod progress;
 pub mod run;
 pub mod soak;
 pub mod solver_tld;
+pub mod start;
 pub mod study;
 pub mod sweep;
 pub mod table;

@@ -105,7 +105,7 @@ pub fn run(scene: &Scene, o: &RunOptions, pb: &ProgressBar) -> Result<RunSummary
     if let Some(w) = scene.added_mass_without_area() {
         crate::progress::say(pb, format!("warning: {w}"));
     }
-    let mut solver = Solver::new(scene).map_err(|e| e.to_string())?;
+    let mut solver = crate::start::solver(scene, |l| crate::progress::say(pb, l))?;
     let ax = scene_signal(&scene.excitation.ax)?;
     let az = scene_signal(&scene.excitation.az)?;
     let duration = o.duration.unwrap_or(scene.excitation.duration);

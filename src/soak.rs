@@ -244,7 +244,10 @@ pub fn run_method(
     pb: &ProgressBar,
     checkpoint: &mut dyn FnMut(&MethodResult),
 ) -> Result<MethodResult, String> {
-    let solver = Solver::new(&o.scene(m)).map_err(|e| format!("{}: {e}", m.name()))?;
+    let solver = crate::start::solver(&o.scene(m), |l| {
+        crate::progress::say(pb, format!("{}: {l}", m.name()))
+    })
+    .map_err(|e| format!("{}: {e}", m.name()))?;
     let dt = solver.dt();
     let every = (RECORD_DT / dt).round().max(1.0) as usize;
     let structure = Sdof::thesis_random().with_force(BandLimitedNoise::thesis(o.sigma, o.seed));

@@ -15,7 +15,7 @@ use std::time::Instant;
 use tld_cosim::excitation::{BandLimitedNoise, Harmonic, Signal};
 use tld_cosim::structure::Sdof;
 use tld_solver::scene::Preset;
-use tld_solver::{BaseAccel, Scene, Solver};
+use tld_solver::{BaseAccel, Scene};
 
 /// One grid point's results.
 #[derive(Clone, Debug)]
@@ -64,7 +64,7 @@ fn case_period(dp: f64, dt: f64, scheme: Option<Preset>) -> Result<(f64, f64, f6
     let t1 = 2.0 * PI / w1;
     let (t0, tp) = (1.0, 2.0 * t1);
     let amp = 0.004 * sc.liquid.g;
-    let mut s = Solver::new(&sc).map_err(|e| e.to_string())?;
+    let mut s = crate::start::solver(&sc, |l| eprintln!("{l}"))?;
     let start = t0 + tp + 0.25 * t1;
     let end = start + 6.0 * t1;
     let mut sig = Vec::new();
@@ -111,7 +111,7 @@ fn case_sweep_point(
     let sc = scene_for(dp, dt, scheme);
     let w = omega1(&sc);
     let base = Harmonic::base_displacement(0.005 * sc.tank.length, w);
-    let mut s = Solver::new(&sc).map_err(|e| e.to_string())?;
+    let mut s = crate::start::solver(&sc, |l| eprintln!("{l}"))?;
     let period = 2.0 * PI / w;
     let end = 20.0;
     let (mut emax, mut fmax) = (0.0f64, 0.0f64);
@@ -137,7 +137,7 @@ fn case_sweep_point(
 /// (c) SDOF–TLD (thesis 'Random' structure) under sigma_F = 165 N, 40 s, RMS displacement after 5 s.
 fn case_sdof(dp: f64, dt: f64, scheme: Option<Preset>) -> Result<(f64, f64, f64), String> {
     let sc = scene_for(dp, dt, scheme);
-    let tld = SolverTld(Solver::new(&sc).map_err(|e| e.to_string())?);
+    let tld = SolverTld(crate::start::solver(&sc, |l| eprintln!("{l}"))?);
     let noise = BandLimitedNoise::thesis(165.0, 1);
     let structure = Sdof::thesis_random().with_force(noise);
     let clock = Instant::now();

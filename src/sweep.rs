@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 use tld_cosim::excitation::{Harmonic, Signal};
 use tld_cosim::mech::{FreqPoint, RectTank};
 use tld_cosim::post;
-use tld_solver::{BaseAccel, Scene, Solver, ThreadPolicy};
+use tld_solver::{BaseAccel, Scene, ThreadPolicy};
 
 /// Column headers shared by the SPH sweep CSV and the mechanical-model CSV (so `tld compare` can
 /// pair them by name). Wave heights over the still depth h, forces over `m_w ω² X0` (eq. 2.27).
@@ -147,7 +147,10 @@ fn run_point_with(
     threads: Option<ThreadPolicy>,
 ) -> Result<PointResult, String> {
     let t_wall = std::time::Instant::now();
-    let mut s = Solver::new(scene).map_err(|e| e.to_string())?;
+    let mut s = crate::start::solver(scene, |l| match pb {
+        Some(pb) => crate::progress::say(pb, l),
+        None => eprintln!("{l}"),
+    })?;
     if let Some(p) = threads {
         s.set_thread_policy(p);
     }

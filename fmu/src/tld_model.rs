@@ -484,14 +484,7 @@ pub const STORED_STARTS_DIR: &str = "start";
 /// Environment variable naming a directory of settled starts the instances keep and take
 /// (docs/fmu.md#the-start-cache): an instance whose scene settles writes its settled liquid there,
 /// a later one (in any process, of the same build) starts from it.
-pub const START_CACHE_ENV: &str = "TLD_START_CACHE";
-
-/// The start cache directory, if [`START_CACHE_ENV`] names one.
-fn start_cache() -> Option<std::path::PathBuf> {
-    std::env::var_os(START_CACHE_ENV)
-        .filter(|v| !v.is_empty())
-        .map(Into::into)
-}
+pub const START_CACHE_ENV: &str = tld_solver::start::CACHE_ENV;
 
 /// Put the stored start of `scene` from `resources/start/` or the start cache into the process's
 /// cache, so that building the solver needs no settling run; logged. A file that cannot be taken
@@ -505,7 +498,7 @@ fn load_stored_start(scene: &Scene, log: &Logger, resources: &Resources) -> bool
                 "the resources",
             )
         }),
-        start_cache().map(|d| (d, "the start cache", "the start cache")),
+        tld_solver::start::cache_dir().map(|d| (d, "the start cache", "the start cache")),
     ];
     let mut searched = Vec::new();
     for (dir, what, place) in places.into_iter().flatten() {
@@ -535,20 +528,10 @@ fn load_stored_start(scene: &Scene, log: &Logger, resources: &Resources) -> bool
 /// temporary name, then renamed, so that a concurrent instance never reads half a file);
 /// logged, a failure as a warning.
 fn keep_start(scene: &Scene, log: &Logger) {
-    let Some(dir) = start_cache() else { return };
-    let kept = Solver::stored_start(scene)
-        .map_err(|e| e.to_string())
-        .and_then(|st| {
-            let Some(st) = st else { return Ok(None) };
-            let path = dir.join(&st.name);
-            let tmp = dir.join(format!(".{}.{}.tmp", st.name, std::process::id()));
-            std::fs::create_dir_all(&dir)
-                .and_then(|_| std::fs::write(&tmp, &st.bytes))
-                .and_then(|_| std::fs::rename(&tmp, &path))
-                .map_err(|e| format!("{}: {e}", dir.display()))?;
-            Ok(Some(path))
-        });
-    match kept {
+    let Some(dir) = tld_solver::start::cache_dir() else {
+        return;
+    };
+    match tld_solver::start::keep(scene, &dir) {
         Ok(Some(path)) => log.event(&format!(
             "kept the settled start in the start cache {}",
             path.display()

@@ -331,6 +331,36 @@ pub fn load(scene: &Scene, dir: &Path) -> Result<Loaded, String> {
     Ok(Loaded::From(path))
 }
 
+/// Environment variable naming the start cache, a directory of settled starts
+/// (docs/fmu.md#the-start-cache): an FMU instance or a `tld` command whose scene settles keeps
+/// its settled liquid there ([`keep`]), a later process of the same build starts from it
+/// ([`load`]).
+pub const CACHE_ENV: &str = "TLD_START_CACHE";
+
+/// The start cache directory, if [`CACHE_ENV`] names one.
+pub fn cache_dir() -> Option<PathBuf> {
+    std::env::var_os(CACHE_ENV)
+        .filter(|v| !v.is_empty())
+        .map(Into::into)
+}
+
+/// Keep the settled start of `scene` in `dir` as its [`StoredStart`] file (from the process's
+/// cache, or settled now): written to a temporary name, then renamed, so that a concurrent
+/// process never reads half a file. The path written, None when the scene does not settle; an
+/// error names the directory and the reason.
+pub fn keep(scene: &Scene, dir: &Path) -> Result<Option<PathBuf>, String> {
+    let Some(st) = crate::Solver::stored_start(scene).map_err(|e| e.to_string())? else {
+        return Ok(None);
+    };
+    let path = dir.join(&st.name);
+    let tmp = dir.join(format!(".{}.{}.tmp", st.name, std::process::id()));
+    std::fs::create_dir_all(dir)
+        .and_then(|_| std::fs::write(&tmp, &st.bytes))
+        .and_then(|_| std::fs::rename(&tmp, &path))
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
+    Ok(Some(path))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,6 +2,7 @@
 //! preset). The Cl = 0 ≡ no-screen test lives in `solver/tests/validation.rs`.
 
 use super::*;
+use tld_solver::Solver;
 
 /// T3 with screens at 0.4 L / 0.6 L (Cl = 2.16), draft resolution.
 fn t3_draft(shepard: bool) -> Scene {
