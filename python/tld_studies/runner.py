@@ -2,7 +2,8 @@
 
 * **Embedded** (no scheduler address): a ``LocalCluster`` of worker processes, each running one case
   at a time with ``RAYON_NUM_THREADS`` solver threads, workers × threads ≤ cores
-  (:func:`default_split`). The FMU is read from its path.
+  (:func:`default_split`). The FMU is read from its path. The workers share a start cache
+  (:func:`start_cache_of`), so each scene settles once for the study and its re-runs.
 * **Any Dask cluster** (``scheduler="tcp://HOST:PORT"``): the FMU is sent to every worker with
   ``Client.upload_file`` (also to workers that join later), or read from a path all workers see
   (``upload=False``); each worker checks the file's GUID and SHA-256 against the study's.
@@ -142,6 +143,14 @@ def run_study(study, out, scheduler=None, workers=None, threads=None, fmu=None, 
     return table
 
 
+def start_cache_of(out):
+    """The start cache of the embedded cluster's workers (``TLD_START_CACHE``, docs/fmu.md "The
+    start cache"): the caller's ``TLD_START_CACHE``, else ``OUT/starts``. Its workers keep the
+    settled liquid of every scene that settles there, so other workers and a re-run of the study
+    start those scenes from it with the same bits instead of settling them again."""
+    return os.environ.get("TLD_START_CACHE") or os.path.join(os.path.abspath(out), "starts")
+
+
 def _run_pending(pending, store, f, scheduler, workers, threads, upload, keep_history, progress,
                  retries, dashboard_address, quiet, keys, study):
     from distributed import Client, LocalCluster, as_completed
@@ -152,7 +161,8 @@ def _run_pending(pending, store, f, scheduler, workers, threads, upload, keep_hi
         if n * t > (os.cpu_count() or 1):
             _say(f"warning: {n} workers x {t} threads exceed the {os.cpu_count()} cores", quiet)
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               env={"RAYON_NUM_THREADS": str(t)}, dashboard_address=dashboard_address)
+                               env={"RAYON_NUM_THREADS": str(t), "TLD_START_CACHE": start_cache_of(store.out)},
+                               dashboard_address=dashboard_address)
         client = Client(cluster)
         upload = bool(upload)
     else:
@@ -174,7 +184,8 @@ def _run_pending(pending, store, f, scheduler, workers, threads, upload, keep_hi
         if versions != [__version__]:
             raise RuntimeError(f"workers run tld_studies {versions}, this client {__version__}")
         _say(f"{'embedded LocalCluster' if cluster else scheduler}: {len(info)} workers, "
-             f"RAYON_NUM_THREADS={'/'.join(threads_seen)}", quiet)
+             f"RAYON_NUM_THREADS={'/'.join(threads_seen)}"
+             + (f", TLD_START_CACHE={start_cache_of(store.out)}" if cluster else ""), quiet)
         if client.dashboard_link:
             _say(f"dashboard: {client.dashboard_link}", quiet)
         ref = {"path": f.path, "name": os.path.basename(f.path), "guid": f.guid, "sha256": f.sha256, "uploaded": upload}

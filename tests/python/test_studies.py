@@ -66,6 +66,10 @@ def test_smoke_study_gives_4_rows_and_a_rerun_skips_all_4(smoke, fmu_path):
     assert (t["rms_X"] < t["rms_X_bare"]).all()
     assert (t["zeta_eff"] > t["zeta_s"]).all()
     assert (out / "zeta_eff_vs_Lambda.svg").is_file()
+    # The lid changes the liquid at rest: that scene settled and its settled liquid is in the
+    # study's start cache (the open tank's is the package's stored start of the default scene).
+    assert f"TLD_START_CACHE={out / 'starts'}" in log
+    assert len(list((out / "starts").glob("*.start"))) == 1, list((out / "starts").iterdir())
 
     t0 = time.monotonic()
     again = cli("run", SMOKE, "--out", out, "--fmu", fmu_path)
