@@ -47,16 +47,12 @@ mostly, not fully, gone in the averaged half.
 Reproduce: `cargo build --release && bash docs/atlas/run_atlas.sh [NAME...]` (names as in
 `docs/atlas/runs.txt`; T3 and the last three with the defaults 7 × 30 s, the others
 `BETA=0.9:1.1:5 DUR=25`), `bash docs/atlas/run_mech.sh`, then `python3 docs/atlas/make_atlas_md.py`.
-The T3 sweep ran with the current solver (`RAYON_NUM_THREADS=1 bash docs/atlas/run_atlas.sh
-t3_hL0123_X0050`: the explicit scheme with its volume hold, the equilibrium start of 8 s with the
-hold, zeroed gauges); the other six with the solver of commit 7bb2f07 (the volume hold, the
-equilibrium start of 3 s without it, zeroed gauges; their rerun differs by the start's change,
-[validation.md](validation.md#figures-and-the-start)).
+All seven ran with the current solver (the explicit scheme with its volume hold, the equilibrium
+start of 8 s with the hold, zeroed gauges), with `RAYON_NUM_THREADS=1`.
 
-Wall times: T3 on one thread on the 2-core AMD EPYC VM with the other core loaded; the others
-2 threads while the VM was shared with other jobs (load average 6–9), one sweep after the other
-in the order h/L = 0.050, 0.200, 0.250, the 1.524 m tank, 0.100, 0.150; upper bounds, not the
-cost on a quiet machine (see [performance.md](performance.md)).
+Wall times: one thread on the 2-core AMD EPYC VM with the other core loaded by other jobs, one
+sweep after the other in the order h/L = 0.100, 0.150, 0.050, 0.200, 0.250, the 1.524 m tank (T3
+separately); upper bounds, not the cost on a quiet machine (see [performance.md](performance.md)).
 """
 out = HEADER.split("\n") + ["## SPH sweeps", "",
 "| case | X0/L | β points | s per β | wall [s] | peak Fs/(m_w ω² X0) at β | E η_max | E η_min | E F_w,max | E F_s,max | fluid inside (min) | plot |",
