@@ -128,7 +128,7 @@ impl PointResult {
 }
 
 /// Simulate one frequency `ω = β ω1` of the sweep (module doc: excitation, sign, steady state) with
-/// its own [`Solver`]; `pb` advances by simulated milliseconds.
+/// its own [`Solver`](tld_solver::Solver); `pb` advances by simulated milliseconds.
 pub fn run_point(
     scene: &Scene,
     beta: f64,
@@ -238,7 +238,7 @@ fn run_point_with(
     })
 }
 
-/// Run every β in parallel (rayon `par_iter`, each frequency its own [`Solver`]; the solver's own
+/// Run every β in parallel (rayon `par_iter`, each frequency its own [`Solver`](tld_solver::Solver); the solver's own
 /// rayon loops nest inside), with one progress bar over all simulated seconds. Results in β order.
 ///
 /// With at least as many frequencies as threads each solver steps on one thread
