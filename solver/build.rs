@@ -5,6 +5,12 @@
 
 use std::path::{Path, PathBuf};
 
+/// The crate's own FNV-1a (a build script cannot use the crate it builds, so the file is
+/// compiled into it too).
+#[allow(dead_code)]
+#[path = "src/checksum.rs"]
+mod checksum;
+
 fn files(dir: &Path, out: &mut Vec<PathBuf>) {
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
@@ -23,14 +29,13 @@ fn files(dir: &Path, out: &mut Vec<PathBuf>) {
 fn main() {
     let mut all = vec![PathBuf::from("Cargo.toml")];
     files(Path::new("src"), &mut all);
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut h = checksum::FNV_OFFSET_BASIS;
     for p in &all {
         let name = p.to_string_lossy().replace('\\', "/");
         let bytes = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-        for b in name.bytes().chain([0]).chain(bytes) {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
+        h = checksum::fnv1a_from(name.as_bytes(), h);
+        h = checksum::fnv1a_from(&[0], h);
+        h = checksum::fnv1a_from(&bytes, h);
     }
     println!("cargo:rustc-env=TLD_SOLVER_SOURCE={h:016x}");
     println!("cargo:rerun-if-changed=src");

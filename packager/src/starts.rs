@@ -78,13 +78,8 @@ fn start_of(name: &str, scene: &Scene, kept: &Path) -> Result<StoredStart, Strin
         "stored start of preset {preset}: settled in {:.1} s",
         t.elapsed().as_secs_f64()
     );
-    let written = std::fs::create_dir_all(kept)
-        .and_then(|_| std::fs::write(kept.join(&stored.name), &stored.bytes));
-    if let Err(e) = written {
-        eprintln!(
-            "warning: cannot keep the stored start in {}: {e}",
-            kept.display()
-        );
+    if let Err(e) = stored.write_to(kept) {
+        eprintln!("warning: cannot keep the stored start: {e}");
     }
     Ok(stored)
 }

@@ -156,12 +156,13 @@ def _run_pending(pending, store, f, scheduler, workers, threads, upload, keep_hi
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
+    start_cache = start_cache_of(store.out)
     if scheduler is None:
         n, t = default_split(workers=workers, threads=threads)
         if n * t > (os.cpu_count() or 1):
             _say(f"warning: {n} workers x {t} threads exceed the {os.cpu_count()} cores", quiet)
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               env={"RAYON_NUM_THREADS": str(t), "TLD_START_CACHE": start_cache_of(store.out)},
+                               env={"RAYON_NUM_THREADS": str(t), "TLD_START_CACHE": start_cache},
                                dashboard_address=dashboard_address)
         client = Client(cluster)
         upload = bool(upload)
@@ -185,7 +186,7 @@ def _run_pending(pending, store, f, scheduler, workers, threads, upload, keep_hi
             raise RuntimeError(f"workers run tld_studies {versions}, this client {__version__}")
         _say(f"{'embedded LocalCluster' if cluster else scheduler}: {len(info)} workers, "
              f"RAYON_NUM_THREADS={'/'.join(threads_seen)}"
-             + (f", TLD_START_CACHE={start_cache_of(store.out)}" if cluster else ""), quiet)
+             + (f", TLD_START_CACHE={start_cache}" if cluster else ""), quiet)
         if client.dashboard_link:
             _say(f"dashboard: {client.dashboard_link}", quiet)
         ref = {"path": f.path, "name": os.path.basename(f.path), "guid": f.guid, "sha256": f.sha256, "uploaded": upload}

@@ -180,6 +180,19 @@ impl StoredStart {
         }
     }
 
+    /// Write the file into `dir` (created if missing) under [`StoredStart::name`]: to a
+    /// temporary name, then renamed, so that a concurrent process never reads half a file. The
+    /// path written; an error names the directory and the reason.
+    pub fn write_to(&self, dir: &Path) -> Result<PathBuf, String> {
+        let path = dir.join(&self.name);
+        let tmp = dir.join(format!(".{}.{}.tmp", self.name, std::process::id()));
+        std::fs::create_dir_all(dir)
+            .and_then(|_| std::fs::write(&tmp, &self.bytes))
+            .and_then(|_| std::fs::rename(&tmp, &path))
+            .map_err(|e| format!("{}: {e}", dir.display()))?;
+        Ok(path)
+    }
+
     /// The settling scene's TOML text, the settling time and the settled liquid, with every
     /// check of the format (magic, version, sizes, checksum).
     fn decode(bytes: &[u8]) -> Result<(String, f64, Settled), String> {
@@ -345,20 +358,13 @@ pub fn cache_dir() -> Option<PathBuf> {
 }
 
 /// Keep the settled start of `scene` in `dir` as its [`StoredStart`] file (from the process's
-/// cache, or settled now): written to a temporary name, then renamed, so that a concurrent
-/// process never reads half a file. The path written, None when the scene does not settle; an
-/// error names the directory and the reason.
+/// cache, or settled now; [`StoredStart::write_to`]). The path written, None when the scene does
+/// not settle; an error names the directory and the reason.
 pub fn keep(scene: &Scene, dir: &Path) -> Result<Option<PathBuf>, String> {
     let Some(st) = crate::Solver::stored_start(scene).map_err(|e| e.to_string())? else {
         return Ok(None);
     };
-    let path = dir.join(&st.name);
-    let tmp = dir.join(format!(".{}.{}.tmp", st.name, std::process::id()));
-    std::fs::create_dir_all(dir)
-        .and_then(|_| std::fs::write(&tmp, &st.bytes))
-        .and_then(|_| std::fs::rename(&tmp, &path))
-        .map_err(|e| format!("{}: {e}", dir.display()))?;
-    Ok(Some(path))
+    st.write_to(dir).map(Some)
 }
 
 #[cfg(test)]
