@@ -10,7 +10,7 @@ use crate::shell::state_format::Payload;
 use crate::shell::values::Values;
 use crate::shell::{Model, StepFailure};
 use crate::vars::{self, SceneLink, AX, AZ, DT, ETA, FLUID_INSIDE, FX, FZ, SCENE, VARIABLES};
-use tld_solver::start::Loaded;
+use tld_solver::start::{with_start, Note, Place};
 use tld_solver::{num, BaseAccel, Scene, Screen, Solver, SolverState, StepError};
 
 /// Bound on the work of one fmi2DoStep, in fluid-particle internal steps (particles x steps,
@@ -84,12 +84,14 @@ impl Model for TldModel {
     /// each naming the variable), build the solver at rest.
     fn build(values: &Values, log: &Logger, resources: &Resources) -> Result<Self, String> {
         let scene = scene_of(values, log, resources)?;
-        let started = load_stored_start(&scene, log, resources);
-        let solver =
-            crate::pool::run(|| Solver::new(&scene)).map_err(|e| invalid(problem_lines(&e.0)))?;
-        if !started {
-            keep_start(&scene, log);
-        }
+        let mut note = |n: Note| match n {
+            Note::Event(l) => log.event(&l),
+            Note::Warning(l) => log.warning(&l),
+        };
+        let solver = with_start(&scene, &start_places(resources), &mut note, || {
+            crate::pool::run(|| Solver::new(&scene))
+        })
+        .map_err(|e| invalid(problem_lines(&e.0)))?;
         if let Some(note) = scene.added_mass_without_area() {
             log.warning(&note);
         }
@@ -481,66 +483,15 @@ pub fn default_scenes() -> Result<Vec<Scene>, String> {
 /// Directory of the stored starts in the FMU's resources (docs/fmu.md#stored-starts).
 pub const STORED_STARTS_DIR: &str = "start";
 
-/// Environment variable naming a directory of settled starts the instances keep and take
-/// (docs/fmu.md#the-start-cache): an instance whose scene settles writes its settled liquid there,
-/// a later one (in any process, of the same build) starts from it.
-pub const START_CACHE_ENV: &str = tld_solver::start::CACHE_ENV;
-
-/// Put the stored start of `scene` from `resources/start/` or the start cache into the process's
-/// cache, so that building the solver needs no settling run; logged. A file that cannot be taken
-/// is a warning: the scene then settles as without it. False when the scene will settle.
-fn load_stored_start(scene: &Scene, log: &Logger, resources: &Resources) -> bool {
-    let places = [
-        resources.dir().map(|d| {
-            (
-                d.join(STORED_STARTS_DIR),
-                "the stored start",
-                "the resources",
-            )
-        }),
-        tld_solver::start::cache_dir().map(|d| (d, "the start cache", "the start cache")),
-    ];
-    let mut searched = Vec::new();
-    for (dir, what, place) in places.into_iter().flatten() {
-        match tld_solver::start::load(scene, &dir) {
-            Ok(Loaded::From(path)) => {
-                log.event(&format!("equilibrium start from {what} {}", path.display()));
-                return true;
-            }
-            Ok(Loaded::Cached | Loaded::NotSettled) => return true,
-            Ok(Loaded::Absent) => searched.push(place),
-            Err(e) => {
-                log.warning(&format!("{e}; the equilibrium start settles the scene"));
-                searched.push(place);
-            }
-        }
-    }
-    if !searched.is_empty() {
-        log.event(&format!(
-            "no stored start of this scene in {}: the equilibrium start settles it",
-            searched.join(" or ")
-        ));
-    }
-    false
-}
-
-/// Keep the settled start of `scene` in the start cache, if there is one (written to a
-/// temporary name, then renamed, so that a concurrent instance never reads half a file);
-/// logged, a failure as a warning.
-fn keep_start(scene: &Scene, log: &Logger) {
-    let Some(dir) = tld_solver::start::cache_dir() else {
-        return;
-    };
-    match tld_solver::start::keep(scene, &dir) {
-        Ok(Some(path)) => log.event(&format!(
-            "kept the settled start in the start cache {}",
-            path.display()
-        )),
-        Ok(None) => {}
-        Err(e) => log.warning(&format!(
-            "cannot keep the settled start ({START_CACHE_ENV}): {e}"
-        )),
-    }
+/// Where an instance looks for its scene's stored start: `resources/start/`, then the start
+/// cache.
+fn start_places(resources: &Resources) -> Vec<Place> {
+    let stored = resources.dir().map(|d| Place {
+        dir: d.join(STORED_STARTS_DIR),
+        file: "the stored start",
+        name: "the resources",
+    });
+    stored.into_iter().chain(Place::cache()).collect()
 }
 
 /// A screen at `x` (fraction of L) with the current values of the per-screen parameters (Cl,

@@ -367,6 +367,97 @@ pub fn keep(scene: &Scene, dir: &Path) -> Result<Option<PathBuf>, String> {
     st.write_to(dir).map(Some)
 }
 
+/// A directory of stored starts to look in before a scene settles, with the words that name it
+/// in the log lines of [`with_start`].
+#[derive(Clone, Debug)]
+pub struct Place {
+    /// The directory.
+    pub dir: PathBuf,
+    /// What a file taken from it is, after "equilibrium start from" (e.g. "the stored start").
+    pub file: &'static str,
+    /// The directory, after "no stored start of this scene in" (e.g. "the resources").
+    pub name: &'static str,
+}
+
+impl Place {
+    /// The start cache ([`cache_dir`]), if [`CACHE_ENV`] names one.
+    pub fn cache() -> Option<Place> {
+        cache_dir().map(|dir| Place {
+            dir,
+            file: "the start cache",
+            name: "the start cache",
+        })
+    }
+}
+
+/// A log line of [`with_start`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Note {
+    /// What the start did: a file taken, a start kept, a scene that settles.
+    Event(String),
+    /// A file that could not be taken (the scene then settles) or a start that could not be kept.
+    Warning(String),
+}
+
+/// Build the solver of `scene` with `build` (which calls [`crate::Solver::new`] on this scene),
+/// its equilibrium start taken from the first of `places` that holds it ([`load`]). When none
+/// does and the scene settles, the settled start is then kept in the start cache, if there is
+/// one ([`keep`]). `note` receives a line for the file taken, for the places searched in vain
+/// and the start kept, and a warning for a file refused (the next place is searched, else the
+/// scene settles as without it) or a start that could not be written.
+pub fn with_start<T, E>(
+    scene: &Scene,
+    places: &[Place],
+    note: &mut dyn FnMut(Note),
+    build: impl FnOnce() -> Result<T, E>,
+) -> Result<T, E> {
+    let mut searched = Vec::new();
+    let mut settles = true;
+    for p in places {
+        match load(scene, &p.dir) {
+            Ok(Loaded::From(path)) => {
+                note(Note::Event(format!(
+                    "equilibrium start from {} {}",
+                    p.file,
+                    path.display()
+                )));
+                settles = false;
+            }
+            Ok(Loaded::Cached | Loaded::NotSettled) => settles = false,
+            Ok(Loaded::Absent) => searched.push(p.name),
+            Err(e) => {
+                note(Note::Warning(format!(
+                    "{e}; the equilibrium start settles the scene"
+                )));
+                searched.push(p.name);
+            }
+        }
+        if !settles {
+            break;
+        }
+    }
+    if settles && !searched.is_empty() {
+        note(Note::Event(format!(
+            "no stored start of this scene in {}: the equilibrium start settles it",
+            searched.join(" or ")
+        )));
+    }
+    let solver = build()?;
+    if let (true, Some(dir)) = (settles, cache_dir()) {
+        match keep(scene, &dir) {
+            Ok(Some(path)) => note(Note::Event(format!(
+                "kept the settled start in the start cache {}",
+                path.display()
+            ))),
+            Ok(None) => {}
+            Err(e) => note(Note::Warning(format!(
+                "cannot keep the settled start ({CACHE_ENV}): {e}"
+            ))),
+        }
+    }
+    Ok(solver)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
