@@ -35,6 +35,22 @@ struct Report {
     inside_min: f64,
 }
 
+/// A run chosen to trip the time-step limit at the full step: it did (the step refinement
+/// absorbed it, printed), every particle is finite and inside the tank.
+fn refined_finite_and_contained(sc: &Scene, s: &Solver) {
+    println!(
+        "refinements: {} (time-step limit events absorbed by halving the step)",
+        s.refinements()
+    );
+    assert!(
+        s.refinements() > 0,
+        "the case was chosen to trip the limit at the full step"
+    );
+    let (x, z) = s.positions();
+    assert!(x.iter().chain(z).all(|v| v.is_finite()));
+    assert_eq!(contained(sc, s), 1.0);
+}
+
 /// Fraction of the liquid inside the tank's walls (see `Report::contained_min`).
 fn contained(sc: &Scene, s: &Solver) -> f64 {
     let (x, z) = s.positions();
@@ -372,17 +388,7 @@ fn advance_refines_the_step_at_the_limit() {
         )
         .unwrap_or_else(|e| panic!("advance must refine instead of failing: {e}"));
     }
-    println!(
-        "refinements: {} (time-step limit events absorbed by halving the step)",
-        s.refinements()
-    );
-    assert!(
-        s.refinements() > 0,
-        "the case was chosen to trip the limit at the full step"
-    );
-    let (x, z) = s.positions();
-    assert!(x.iter().chain(z).all(|v| v.is_finite()));
-    assert_eq!(contained(&sc, &s), 1.0);
+    refined_finite_and_contained(&sc, &s);
 }
 
 /// A call redone at the time-step limit starts again from the snapshot that the previous
@@ -466,14 +472,7 @@ fn advance_refines_irregular_calls_at_the_limit() {
         k += 1;
         assert!((s.reached() - t).abs() < 1e-9 && t - s.time() < 1.2e-3);
     }
-    println!("refinements: {}", s.refinements());
-    assert!(
-        s.refinements() > 0,
-        "the case trips the limit at the full step"
-    );
-    let (x, z) = s.positions();
-    assert!(x.iter().chain(z).all(|v| v.is_finite()));
-    assert_eq!(contained(&sc, &s), 1.0);
+    refined_finite_and_contained(&sc, &s);
 }
 
 /// A failed `advance` changes nothing: after the time-step limit still broken at the finest
