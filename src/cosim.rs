@@ -636,11 +636,12 @@ pub fn write_outputs(case: &Case, r: &Report) -> Result<Vec<PathBuf>, String> {
     Ok(written)
 }
 
-/// A priori cost estimate, wall-s per simulated s, for a preset (measured T3 costs: `tld bench`).
+/// A priori cost estimate, wall-s per simulated s, for a preset (measured T3 costs: `tld bench`;
+/// `fine` and `accurate` about twice `standard`, docs/accuracy-cost.md).
 pub fn cost_estimate(preset: Option<&str>) -> (f64, f64) {
     match preset {
         Some("draft") => (0.2, 0.6),
-        Some("fine") => (2.0, 4.0),
+        Some("fine" | "accurate") => (2.0, 4.0),
         _ => (1.0, 2.0),
     }
 }

@@ -126,7 +126,7 @@ pub struct SoakOptions {
     pub sigma: f64,
     /// Seed of the noise phases.
     pub seed: u64,
-    /// Accuracy preset (`draft`, `standard`, `fine`).
+    /// Accuracy preset (`draft`, `standard`, `fine`, `accurate`).
     pub preset: String,
     /// Sampling interval of `fluid_inside`, s.
     pub sample: f64,
@@ -195,6 +195,20 @@ impl MethodResult {
     /// Fluid particles outside the tank at the last sample.
     pub fn lost(&self) -> usize {
         ((1.0 - self.final_inside()) * self.n_fluid as f64).round() as usize
+    }
+}
+
+/// A priori wall-s per simulated s of one soak method on one core (low, high): the violent
+/// record's step refinements make it 2–6 times a resonant run of the same preset. `draft` and
+/// `accurate` as measured (docs/containment-soak.md: 1.2–2.7 and 8.0 with the other core busy),
+/// `standard` and `fine` scaled from `draft` by the presets' cost (`draft` about 0.3 of
+/// `standard`, `fine` about twice it).
+pub fn wall_per_simulated_s(preset: &str) -> (f64, f64) {
+    match preset {
+        "draft" => (1.2, 2.7),
+        "fine" => (8.0, 18.0),
+        "accurate" => (5.0, 10.0),
+        _ => (4.0, 9.0),
     }
 }
 

@@ -3,7 +3,6 @@
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use std::path::PathBuf;
-use tld::cosim::cost_estimate;
 use tld::soak::{self, Method, SoakOptions, CHECKPOINT_WALL};
 
 #[derive(Args)]
@@ -28,7 +27,7 @@ pub struct SoakArgs {
     /// Seed of the noise phases.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Accuracy preset: draft (dp 10 mm, dt 1 ms), standard (7 mm, 0.5 ms) or fine (5 mm, 0.5 ms); the communication step is its dt.
+    /// Accuracy preset: draft (dp 10 mm, dt 1 ms), standard (7 mm, 0.5 ms), fine (5 mm, 0.5 ms) or accurate (converged pressure, 7 mm, 2 ms); the communication step is its dt.
     #[arg(long, default_value = "draft")]
     preset: String,
     /// Sampling interval of fluid_inside in simulated s.
@@ -83,8 +82,9 @@ pub fn main(a: SoakArgs) -> Result<(), String> {
         checkpoint: CHECKPOINT_WALL,
     };
     soak::validate(&o)?;
-    let (lo, hi) = cost_estimate(Some(&o.preset));
-    let total = o.duration * o.methods.len() as f64 / o.jobs.max(1) as f64;
+    let (lo, hi) = soak::wall_per_simulated_s(&o.preset);
+    let runs_at_once = o.jobs.clamp(1, o.methods.len().max(1)) as f64;
+    let total = o.duration * (o.methods.len() as f64 / runs_at_once).ceil();
     println!(
         "containment soak: {} method(s), {} s each, σ_F = {} N (seed {}), preset {}; expected wall time ≈ {:.0}–{:.0} min",
         o.methods.len(),
