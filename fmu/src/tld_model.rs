@@ -88,7 +88,7 @@ impl Model for TldModel {
             Note::Event(l) => log.event(&l),
             Note::Warning(l) => log.warning(&l),
         };
-        let solver = with_start(&scene, &start_places(resources), &mut note, || {
+        let solver = with_start(&scene, stored_place(resources), &mut note, || {
             crate::pool::run(|| Solver::new(&scene))
         })
         .map_err(|e| invalid(problem_lines(&e.0)))?;
@@ -483,15 +483,14 @@ pub fn default_scenes() -> Result<Vec<Scene>, String> {
 /// Directory of the stored starts in the FMU's resources (docs/fmu.md#stored-starts).
 pub const STORED_STARTS_DIR: &str = "start";
 
-/// Where an instance looks for its scene's stored start: `resources/start/`, then the start
-/// cache.
-fn start_places(resources: &Resources) -> Vec<Place> {
-    let stored = resources.dir().map(|d| Place {
+/// Where an instance looks for its scene's stored start before the start cache:
+/// `resources/start/`, when the host gave the resources.
+fn stored_place(resources: &Resources) -> Option<Place> {
+    resources.dir().map(|d| Place {
         dir: d.join(STORED_STARTS_DIR),
         file: "the stored start",
         name: "the resources",
-    });
-    stored.into_iter().chain(Place::cache()).collect()
+    })
 }
 
 /// A screen at `x` (fraction of L) with the current values of the per-screen parameters (Cl,

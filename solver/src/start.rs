@@ -379,17 +379,6 @@ pub struct Place {
     pub name: &'static str,
 }
 
-impl Place {
-    /// The start cache ([`cache_dir`]), if [`CACHE_ENV`] names one.
-    pub fn cache() -> Option<Place> {
-        cache_dir().map(|dir| Place {
-            dir,
-            file: "the start cache",
-            name: "the start cache",
-        })
-    }
-}
-
 /// A log line of [`with_start`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum Note {
@@ -400,42 +389,51 @@ pub enum Note {
 }
 
 /// Build the solver of `scene` with `build` (which calls [`crate::Solver::new`] on this scene),
-/// its equilibrium start taken from the first of `places` that holds it ([`load`]). When none
-/// does and the scene settles, the settled start is then kept in the start cache, if there is
-/// one ([`keep`]). `note` receives a line for the file taken, for the places searched in vain
-/// and the start kept, and a warning for a file refused (the next place is searched, else the
-/// scene settles as without it) or a start that could not be written.
+/// its equilibrium start taken from `stored` (e.g. the FMU's resources) or else from the start
+/// cache ([`cache_dir`]), whichever holds it first ([`load`]). When neither does and the scene
+/// settles, the settled start is then kept in the start cache, if there is one ([`keep`]).
+/// `note` receives a line for the file taken, for the places searched in vain and the start
+/// kept, and a warning for a file refused (the next place is searched, else the scene settles
+/// as without it) or a start that could not be written.
 pub fn with_start<T, E>(
     scene: &Scene,
-    places: &[Place],
+    stored: Option<Place>,
     note: &mut dyn FnMut(Note),
     build: impl FnOnce() -> Result<T, E>,
 ) -> Result<T, E> {
+    let cache = cache_dir();
+    let cached = cache.clone().map(|dir| Place {
+        dir,
+        file: "the start cache",
+        name: "the start cache",
+    });
     let mut searched = Vec::new();
-    let mut settles = true;
-    for p in places {
-        match load(scene, &p.dir) {
+    // the first place that has the scene's liquid (or a scene that does not settle) ends the search
+    let settles = stored
+        .iter()
+        .chain(&cached)
+        .all(|p| match load(scene, &p.dir) {
             Ok(Loaded::From(path)) => {
                 note(Note::Event(format!(
                     "equilibrium start from {} {}",
                     p.file,
                     path.display()
                 )));
-                settles = false;
+                false
             }
-            Ok(Loaded::Cached | Loaded::NotSettled) => settles = false,
-            Ok(Loaded::Absent) => searched.push(p.name),
+            Ok(Loaded::Cached | Loaded::NotSettled) => false,
+            Ok(Loaded::Absent) => {
+                searched.push(p.name);
+                true
+            }
             Err(e) => {
                 note(Note::Warning(format!(
                     "{e}; the equilibrium start settles the scene"
                 )));
                 searched.push(p.name);
+                true
             }
-        }
-        if !settles {
-            break;
-        }
-    }
+        });
     if settles && !searched.is_empty() {
         note(Note::Event(format!(
             "no stored start of this scene in {}: the equilibrium start settles it",
@@ -443,7 +441,7 @@ pub fn with_start<T, E>(
         )));
     }
     let solver = build()?;
-    if let (true, Some(dir)) = (settles, cache_dir()) {
+    if let (true, Some(dir)) = (settles, cache) {
         match keep(scene, &dir) {
             Ok(Some(path)) => note(Note::Event(format!(
                 "kept the settled start in the start cache {}",
