@@ -185,7 +185,7 @@ fn v2_dam_break_surge_front() {
 
 /// V2 with the converged pressure scheme (the same bounds).
 #[test]
-#[ignore = "known: the converged scheme's surge front runs 5.6-13.8 % ahead of Martin & Moyce (the explicit scheme 4.7-9.6 %): one or two particles run ahead of the tongue's tip (docs/validation.md); residual column within bounds"]
+#[ignore = "known: the converged scheme's surge front runs 5.6-14.0 % ahead of Martin & Moyce (the explicit scheme 4.7-9.6 %): its tongue runs fast up to T = 2 and a near-lone particle leads it from T = 2.2 (docs/validation.md); residual column within bounds"]
 fn v2_dam_break_surge_front_converged() {
     v2_dam_break(PressureScheme::Converged);
 }
@@ -223,9 +223,24 @@ fn v2_dam_break(pressure: PressureScheme) {
         let zf = front / a;
         let zref = interp(&front_ref, big_t);
         let rel = (zf - zref).abs() / zref;
+        // the connected tongue's front: the furthest particle near the floor with at least
+        // three others within the support 2h (leaves out a near-lone particle ahead of it)
+        let support2 = (2.0 * sc.smoothing_length()).powi(2);
+        let connected = (0..x.len())
+            .filter(|&k| z[k] < 3.0 * 0.005)
+            .filter(|&k| {
+                (0..x.len())
+                    .filter(|&l| l != k && (x[l] - x[k]).powi(2) + (z[l] - z[k]).powi(2) < support2)
+                    .count()
+                    >= 3
+            })
+            .map(|k| x[k])
+            .fold(0.0, f64::max)
+            / a;
         println!(
-            "V2 {pressure:?} T = {big_t:.2}: Z = {zf:.3} (M&M {zref:.3}, {:.1} %)",
-            100.0 * rel
+            "V2 {pressure:?} T = {big_t:.2}: Z = {zf:.3} (M&M {zref:.3}, {:+.1} %), connected front {connected:.3} ({:+.1} %)",
+            100.0 * (zf - zref) / zref,
+            100.0 * (connected - zref) / zref
         );
         worst = worst.max(rel);
         checked += 1;
