@@ -36,6 +36,23 @@ pub(crate) trait PairTerm<const K: usize>: Sync + Copy {
     /// The terms of the pair (i, j) for i's sums and for j's sums, from the pair's W,
     /// (1/r) dW/dr and Laplacian factor (exact zeros beyond the support).
     fn pair(&self, i: &Self::Own, j: usize, w: f64, f: f64, c: f64) -> ([f64; K], [f64; K]);
+    /// Whether the pass takes its pairs four at a time ([`PairTerm::pair4`]).
+    const GROUPED: bool = false;
+    /// The terms of the four pairs (i, j[q]) with the records `rec[q]` = [W, (1/r) dW/dr,
+    /// Laplacian factor, inside] in order: each the bits of [`PairTerm::pair`] (the same
+    /// operations, lane by lane). `AVX`: the caller is compiled for AVX (the CPU has it).
+    #[inline(always)]
+    fn pair4<const AVX: bool>(
+        &self,
+        i: &Self::Own,
+        j: [usize; 4],
+        rec: &[[f32; 4]; 4],
+    ) -> [([f64; K], [f64; K]); 4] {
+        std::array::from_fn(|q| {
+            let [w, f, c, _] = rec[q];
+            self.pair(i, j[q], w as f64, f as f64, c as f64)
+        })
+    }
 }
 
 /// The half-pair layout of the fluid–fluid pairs (from the candidate rebuild) and the sums of
@@ -358,17 +375,18 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
             unsafe { self.run_avx(k, win) };
             return;
         }
-        self.run_generic(k, win);
+        self.run_generic::<false>(k, win);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     unsafe fn run_avx(&self, k: usize, win: &mut [[f64; K]]) {
-        self.run_generic(k, win);
+        self.run_generic::<true>(k, win);
     }
 
+    /// `AVX`: compiled for AVX ([`PairTerm::pair4`]).
     #[inline(always)]
-    fn run_generic(&self, k: usize, win: &mut [[f64; K]]) {
+    fn run_generic<const AVX: bool>(&self, k: usize, win: &mut [[f64; K]]) {
         let &Chunks {
             term: &term,
             n,
@@ -397,13 +415,13 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
         for i in base..(base + CHUNK).min(n) {
             let pairs = off[i] as usize..off[i + 1] as usize;
             let acc = if all_near {
-                pair_sums(&term, i, pairs, b, (p0, val), |j, tj| {
+                pair_sums::<K, T, AVX>(&term, i, pairs, b, (p0, val), |j, tj| {
                     // SAFETY: a chunk without far slots has every partner j in its window,
                     // base <= j < base + span (`Half::consistent`), and `win` has span slots.
                     add(unsafe { win.get_unchecked_mut(j - base) }, tj)
                 })
             } else {
-                pair_sums(&term, i, pairs, b, (p0, val), |j, tj| {
+                pair_sums::<K, T, AVX>(&term, i, pairs, b, (p0, val), |j, tj| {
                     // the partner's slot in the window (None beyond it: a far slot)
                     match win.get_mut(j.wrapping_sub(base)) {
                         Some(s) => add(s, tj),
@@ -425,7 +443,7 @@ impl<const K: usize, T: PairTerm<K>> Chunks<'_, K, T> {
 /// The sums of particle i over its pairs `pairs`, each partner's terms given to `partner`;
 /// `val` holds the records of the pairs from `p0` on.
 #[inline(always)]
-fn pair_sums<const K: usize, T: PairTerm<K>>(
+fn pair_sums<const K: usize, T: PairTerm<K>, const AVX: bool>(
     term: &T,
     i: usize,
     pairs: std::ops::Range<usize>,
@@ -435,6 +453,26 @@ fn pair_sums<const K: usize, T: PairTerm<K>>(
 ) -> [f64; K] {
     let own = term.own(i);
     let mut acc = [0.0; K];
+    let mut pairs = pairs;
+    if T::GROUPED {
+        while pairs.len() >= 4 {
+            let p = pairs.start;
+            debug_assert!(p + 4 - p0 <= val.len());
+            // SAFETY: as below, for the four pairs p..p + 4 of the range; a record is four
+            // 4-byte words (`PairVal`, `repr(C)`).
+            let (j, rec) = unsafe {
+                (
+                    std::array::from_fn(|q| at(b, p + q) as usize),
+                    &*val.as_ptr().add(p - p0).cast::<[[f32; 4]; 4]>(),
+                )
+            };
+            for (q, (ti, tj)) in term.pair4::<AVX>(&own, j, rec).iter().enumerate() {
+                add(&mut acc, ti);
+                partner(j[q], tj);
+            }
+            pairs.start += 4;
+        }
+    }
     for p in pairs {
         // SAFETY: pair indices are checked at the rebuild (`Neighbours::check_indices`,
         // `Half::consistent`).

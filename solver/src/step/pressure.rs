@@ -138,6 +138,91 @@ impl PairTerm<4> for PressurePairs<'_> {
         let cij = self.kc * lap;
         ([w, div, cij, cij * pj], [w, div, cij, cij * pi])
     }
+    const GROUPED: bool = true;
+    #[inline(always)]
+    fn pair4<const AVX: bool>(
+        &self,
+        own: &(Predicted, f64),
+        j: [usize; 4],
+        rec: &[[f32; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: AVX: the caller is compiled for AVX; pair indices are within the
+            // fluid arrays (`at`).
+            return unsafe { pressure4_avx(self, own, j, rec) };
+        }
+        std::array::from_fn(|q| {
+            let [w, f, c, _] = rec[q];
+            self.pair(own, j[q], w as f64, f as f64, c as f64)
+        })
+    }
+}
+
+/// [`PressurePairs::pair`] of four pairs, lane by lane in AVX registers: the same operations
+/// in the same order (no FMA), so the same bits.
+///
+/// # Safety
+/// The CPU has AVX; every j is within the fluid arrays.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn pressure4_avx(
+    t: &PressurePairs,
+    &([xi, zi, ui, wi], pi): &(Predicted, f64),
+    j: [usize; 4],
+    rec: &[[f32; 4]; 4],
+) -> [([f64; 4], [f64; 4]); 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's contract (j within the arrays; `rec` is 16-byte aligned records,
+    // read unaligned anyway).
+    unsafe {
+        let state = |q: usize| _mm256_loadu_pd(t.predicted.as_ptr().add(j[q]).cast::<f64>());
+        let (s0, s1, s2, s3) = (state(0), state(1), state(2), state(3));
+        // [x, z, u, w] of four partners to x, z, u, w of the four
+        let (a, b) = (_mm256_unpacklo_pd(s0, s1), _mm256_unpackhi_pd(s0, s1));
+        let (c, d) = (_mm256_unpacklo_pd(s2, s3), _mm256_unpackhi_pd(s2, s3));
+        let xj = _mm256_permute2f128_pd(a, c, 0x20);
+        let uj = _mm256_permute2f128_pd(a, c, 0x31);
+        let zj = _mm256_permute2f128_pd(b, d, 0x20);
+        let wj = _mm256_permute2f128_pd(b, d, 0x31);
+        // the records [W, grad, lap, inside] to W, grad and lap of the four
+        let r = |q: usize| _mm_loadu_ps(rec[q].as_ptr());
+        let (r0, r1, r2, r3) = (r(0), r(1), r(2), r(3));
+        let (lo01, hi01) = (_mm_unpacklo_ps(r0, r1), _mm_unpackhi_ps(r0, r1));
+        let (lo23, hi23) = (_mm_unpacklo_ps(r2, r3), _mm_unpackhi_ps(r2, r3));
+        let w = _mm256_cvtps_pd(_mm_movelh_ps(lo01, lo23));
+        let grad = _mm256_cvtps_pd(_mm_movehl_ps(lo23, lo01));
+        let lap = _mm256_cvtps_pd(_mm_movelh_ps(hi01, hi23));
+        let p = |q: usize| *t.pressure.get_unchecked(j[q]);
+        let pj = _mm256_set_pd(p(3), p(2), p(1), p(0));
+        let set = _mm256_set1_pd;
+        let div = _mm256_mul_pd(
+            _mm256_add_pd(
+                _mm256_mul_pd(_mm256_sub_pd(set(ui), uj), _mm256_sub_pd(set(xi), xj)),
+                _mm256_mul_pd(_mm256_sub_pd(set(wi), wj), _mm256_sub_pd(set(zi), zj)),
+            ),
+            grad,
+        );
+        let cij = _mm256_mul_pd(set(t.kc), lap);
+        let cpj = _mm256_mul_pd(cij, pj);
+        let cpi = _mm256_mul_pd(cij, set(pi));
+        // back to one vector per pair: [W, div, cij, cij P_j] and [W, div, cij, cij P_i]
+        let (a, b) = (_mm256_unpacklo_pd(w, div), _mm256_unpackhi_pd(w, div));
+        let (c, d) = (_mm256_unpacklo_pd(cij, cpj), _mm256_unpackhi_pd(cij, cpj));
+        let (e, g) = (_mm256_unpacklo_pd(cij, cpi), _mm256_unpackhi_pd(cij, cpi));
+        let v = |m: __m256d| std::mem::transmute::<__m256d, [f64; 4]>(m);
+        let per = |lo: __m256d, hi: __m256d, sel: i32| match sel {
+            0 => v(_mm256_permute2f128_pd(lo, hi, 0x20)),
+            _ => v(_mm256_permute2f128_pd(lo, hi, 0x31)),
+        };
+        [
+            (per(a, c, 0), per(a, e, 0)),
+            (per(b, d, 0), per(b, g, 0)),
+            (per(a, c, 1), per(a, e, 1)),
+            (per(b, d, 1), per(b, g, 1)),
+        ]
+    }
 }
 
 /// The interior particles of one chunk of the pressure pass: summed in chunk order.
@@ -180,4 +265,66 @@ pub(crate) fn interior_density_mean(p: &Parameters, ff: &List, fw: &List, n: usi
         }
     }
     (count > 0).then(|| sum / count as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pressure pass's four-pair form gives each pair the bits of the pair-by-pair form,
+    /// in AVX registers (where the CPU has AVX) and without, for pairs with records inside and
+    /// beyond the support (exact zeros) and partners in any order.
+    #[test]
+    fn four_pairs_at_once_are_the_bits_of_one_at_a_time() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = 64;
+        let predicted: Vec<Predicted> = (0..n)
+            .map(|_| [rnd(), rnd(), 0.3 * rnd(), 0.3 * rnd()])
+            .collect();
+        let pressure: Vec<f64> = (0..n).map(|_| 3e3 * (rnd() + 0.6)).collect();
+        let t = PressurePairs {
+            predicted: &predicted,
+            pressure: &pressure,
+            kc: 2e-9,
+        };
+        let bits = |r: &[([f64; 4], [f64; 4]); 4]| {
+            r.map(|(a, b)| (a.map(f64::to_bits), b.map(f64::to_bits)))
+        };
+        for case in 0..500 {
+            let i = case % n;
+            let own = t.own(i);
+            let j: [usize; 4] = std::array::from_fn(|_| ((rnd() + 0.5) * n as f64) as usize % n);
+            let rec: [[f32; 4]; 4] = std::array::from_fn(|q| {
+                if (case + q) % 5 == 0 {
+                    [0.0; 4]
+                } else {
+                    [
+                        (50.0 * (rnd() + 0.5)) as f32,
+                        (-4e4 * (rnd() + 0.5)) as f32,
+                        (-2e3 * (rnd() + 0.5)) as f32,
+                        1.0,
+                    ]
+                }
+            });
+            let one: [([f64; 4], [f64; 4]); 4] = std::array::from_fn(|q| {
+                let [w, f, c, _] = rec[q];
+                t.pair(&own, j[q], w as f64, f as f64, c as f64)
+            });
+            assert_eq!(bits(&t.pair4::<false>(&own, j, &rec)), bits(&one));
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                assert_eq!(
+                    bits(&t.pair4::<true>(&own, j, &rec)),
+                    bits(&one),
+                    "case {case}"
+                );
+            }
+        }
+    }
 }
