@@ -37,7 +37,7 @@ mod surface;
 use crate::fluid::Predicted;
 use crate::kernel::Wendland;
 use crate::memory::{self, OutOfMemory};
-use crate::neighbours::{at, List, Neighbours};
+use crate::neighbours::{at, List, Nb, Neighbours};
 use crate::params::Parameters;
 use crate::scene::{ConvergedOptions, DensityOption};
 use krylov::{Krylov, Operator, Outcome};
@@ -300,18 +300,12 @@ impl Converged {
             .enumerate()
             .with_min_len(crate::blocks::min_len(n))
             .for_each(|(i, (((diag, inv), fixed), (rhs, void)))| {
-                let [xi, zi, ui, wi] = star[i];
-                let (mut sdiv, mut sa, mut swall) = (0.0, 0.0, 0.0);
-                let (mut mx, mut mz) = (0.0, 0.0);
+                let own = star[i];
+                let mut sums = RowSums::default();
+                let mut swall = 0.0;
                 for nb in ff.of(i) {
                     // SAFETY: list indices are within the fluid arrays (`at`).
-                    let [xj, zj, uj, wj] = unsafe { at(star, nb.j as usize) };
-                    let (dx, dz) = (xi - xj, zi - zj);
-                    sdiv += ((ui - uj) * dx + (wi - wj) * dz) * nb.grad_factor();
-                    let a = kc * nb.laplacian_factor();
-                    sa += a;
-                    mx -= a * dx;
-                    mz -= a * dz;
+                    sums.add(kc, own, unsafe { at(star, nb.j as usize) }, nb);
                 }
                 for nb in fw.of(i) {
                     let j = nb.j as usize;
@@ -326,16 +320,17 @@ impl Converged {
                             at(wl.body, j),
                         )
                     };
-                    let (dx, dz) = (xi - xj, zi - zj);
-                    sdiv += ((ui - uj) * dx + (wi - wj) * dz) * nb.grad_factor();
-                    let a = kc * nb.laplacian_factor();
-                    sa += a;
-                    mx -= a * dx;
-                    mz -= a * dz;
+                    let a = sums.add(kc, own, [xj, zj, uj, wj], nb);
                     if sum > 0.0 {
                         swall += a * body / sum;
                     }
                 }
+                let RowSums {
+                    div: sdiv,
+                    diag: sa,
+                    mx,
+                    mz,
+                } = sums;
                 let rho_num = rhat[i] * c.rest_density * c.lattice_sum;
                 let div = -c.particle_mass * sdiv / c.rest_density;
                 let src = source(c, blend, rho_num, div, inv_dt, inv_dt2);
@@ -371,6 +366,39 @@ impl Converged {
     /// Free-surface geometry of the last assembly.
     pub(crate) fn voids(&self) -> &[Void] {
         &self.void
+    }
+}
+
+/// The sums of one row of the PPE over a particle's neighbours, fluid and wall alike.
+#[derive(Clone, Copy, Default)]
+struct RowSums {
+    /// sum_j (u_i - u_j) . x_ij (1/r) dW/dr.
+    div: f64,
+    /// The row's diagonal: sum_j a_ij, a_ij = kc c_ij (m3/kg over m2).
+    diag: f64,
+    /// -sum_j a_ij x_ij: the direction of the void in a truncated support.
+    mx: f64,
+    mz: f64,
+}
+
+impl RowSums {
+    /// Add the pair of particle `[x, z, u, w]` `i` and neighbour `j` with the record `nb`;
+    /// returns its coefficient a_ij.
+    #[inline(always)]
+    fn add(
+        &mut self,
+        kc: f64,
+        [xi, zi, ui, wi]: Predicted,
+        [xj, zj, uj, wj]: Predicted,
+        nb: &Nb,
+    ) -> f64 {
+        let (dx, dz) = (xi - xj, zi - zj);
+        self.div += ((ui - uj) * dx + (wi - wj) * dz) * nb.grad_factor();
+        let a = kc * nb.laplacian_factor();
+        self.diag += a;
+        self.mx -= a * dx;
+        self.mz -= a * dz;
+        a
     }
 }
 
