@@ -371,24 +371,23 @@ fn over_large_dt_is_reported() {
 /// limit instead of failing: the run that trips the guard with fixed steps goes through.
 #[test]
 fn advance_refines_the_step_at_the_limit() {
+    let (sc, accel) = limit_case();
+    let mut s = Solver::new(&sc).unwrap();
+    while s.time() < 2.0 {
+        s.advance(sc.numerics.dt, accel(s.time()))
+            .unwrap_or_else(|e| panic!("advance must refine instead of failing: {e}"));
+    }
+    refined_finite_and_contained(&sc, &s);
+}
+
+/// The case that trips the time-step limit: T3 at dp 14 mm and dt 1.2 ms under a sine base motion
+/// of amplitude 0.2 L at w1 (its splashes at the walls break the limit with fixed steps).
+fn limit_case() -> (Scene, impl Fn(f64) -> BaseAccel) {
     let mut sc = Scene::default();
     sc.numerics.dp = 0.014;
     sc.numerics.dt = 1.2e-3;
-    let mut s = Solver::new(&sc).unwrap();
-    let w = omega1(&sc);
-    let x0 = 0.05 * sc.tank.length;
-    while s.time() < 2.0 {
-        let t = s.time();
-        s.advance(
-            1.2e-3,
-            BaseAccel {
-                ax: -x0 * w * w * (w * t).sin() * 4.0,
-                az: 0.0,
-            },
-        )
-        .unwrap_or_else(|e| panic!("advance must refine instead of failing: {e}"));
-    }
-    refined_finite_and_contained(&sc, &s);
+    let accel = sine_displacement(4.0 * 0.05 * sc.tank.length, omega1(&sc));
+    (sc, accel)
 }
 
 /// A call redone at the time-step limit starts again from the snapshot that the previous
@@ -398,11 +397,7 @@ fn advance_refines_the_step_at_the_limit() {
 /// particle.
 #[test]
 fn a_call_redone_from_the_handed_on_snapshot_equals_one_from_a_copy() {
-    let mut sc = Scene::default();
-    sc.numerics.dp = 0.014;
-    sc.numerics.dt = 1.2e-3;
-    let w = omega1(&sc);
-    let x0 = 0.05 * sc.tank.length;
+    let (sc, accel) = limit_case();
     let (mut handed, mut copied) = (Solver::new(&sc).unwrap(), Solver::new(&sc).unwrap());
     // the snapshot is handed on only by steps split over threads: two of them, on any machine
     handed.set_thread_policy(ThreadPolicy::All);
@@ -413,12 +408,8 @@ fn a_call_redone_from_the_handed_on_snapshot_equals_one_from_a_copy() {
     let mut eta = Vec::new();
     pool.install(|| {
         for k in 0..1700 {
-            let h = [1.0, 2.0, 0.5][k % 3] * 1.2e-3;
-            let t = handed.reached();
-            let a = BaseAccel {
-                ax: -x0 * w * w * (w * t).sin() * 4.0,
-                az: 0.0,
-            };
+            let h = [1.0, 2.0, 0.5][k % 3] * sc.numerics.dt;
+            let a = accel(handed.reached());
             handed.advance(h, a).unwrap();
             // a restore forgets what the last step gathered: the next call copies its snapshot
             copied.set_state(&copied.state()).unwrap();
@@ -455,22 +446,18 @@ fn a_call_redone_from_the_handed_on_snapshot_equals_one_from_a_copy() {
 /// steps whose first one averages two inputs) goes through as well.
 #[test]
 fn advance_refines_irregular_calls_at_the_limit() {
-    let mut sc = Scene::default();
-    sc.numerics.dp = 0.014;
-    sc.numerics.dt = 1.2e-3;
+    let (sc, accel) = limit_case();
+    let dt = sc.numerics.dt;
     let mut s = Solver::new(&sc).unwrap();
-    let w = omega1(&sc);
-    let x0 = 0.05 * sc.tank.length;
     let mut t = 0.0;
     let mut k = 0;
     while t < 2.0 {
-        let h = [0.37, 2.9, 1.0][k % 3] * 1.2e-3;
-        let ax = -x0 * w * w * (w * t).sin() * 4.0;
-        s.advance(h, BaseAccel { ax, az: 0.0 })
+        let h = [0.37, 2.9, 1.0][k % 3] * dt;
+        s.advance(h, accel(t))
             .unwrap_or_else(|e| panic!("advance must refine instead of failing: {e}"));
         t += h;
         k += 1;
-        assert!((s.reached() - t).abs() < 1e-9 && t - s.time() < 1.2e-3);
+        assert!((s.reached() - t).abs() < 1e-9 && t - s.time() < dt);
     }
     refined_finite_and_contained(&sc, &s);
 }
