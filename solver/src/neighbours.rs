@@ -25,7 +25,7 @@ use std::fmt;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 mod half;
-pub(crate) use half::{HalfSums, PairTerm};
+pub(crate) use half::{one_at_a_time, HalfSums, PairTerm};
 
 /// Why the neighbour lists could not be built.
 #[derive(Clone, Debug, PartialEq)]

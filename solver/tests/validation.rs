@@ -213,11 +213,12 @@ fn v2_dam_break(pressure: PressureScheme) {
     for big_t in [0.84, 1.19, 1.43, 1.63, 1.83, 1.98, 2.2, 2.32, 2.51] {
         run_to(&mut s, t_of(big_t), rest, |_| {});
         let (x, z) = s.positions();
+        let near_floor = 3.0 * sc.numerics.dp;
         // front: the furthest fluid particle near the floor (as PySPH's dam-break post-processing)
         let front = x
             .iter()
             .zip(z)
-            .filter(|(_, z)| **z < 3.0 * 0.005)
+            .filter(|(_, z)| **z < near_floor)
             .map(|(x, _)| *x)
             .fold(0.0, f64::max);
         let zf = front / a;
@@ -227,7 +228,7 @@ fn v2_dam_break(pressure: PressureScheme) {
         // three others within the support 2h (leaves out a near-lone particle ahead of it)
         let support2 = (2.0 * sc.smoothing_length()).powi(2);
         let connected = (0..x.len())
-            .filter(|&k| z[k] < 3.0 * 0.005)
+            .filter(|&k| z[k] < near_floor)
             .filter(|&k| {
                 (0..x.len())
                     .filter(|&l| l != k && (x[l] - x[k]).powi(2) + (z[l] - z[k]).powi(2) < support2)

@@ -48,11 +48,22 @@ pub(crate) trait PairTerm<const K: usize>: Sync + Copy {
         j: [usize; 4],
         rec: &[[f32; 4]; 4],
     ) -> [([f64; K], [f64; K]); 4] {
-        std::array::from_fn(|q| {
-            let [w, f, c, _] = rec[q];
-            self.pair(i, j[q], w as f64, f as f64, c as f64)
-        })
+        one_at_a_time(self, i, j, rec)
     }
+}
+
+/// [`PairTerm::pair`] of the four pairs of [`PairTerm::pair4`], one after the other.
+#[inline(always)]
+pub(crate) fn one_at_a_time<const K: usize, T: PairTerm<K>>(
+    term: &T,
+    i: &T::Own,
+    j: [usize; 4],
+    rec: &[[f32; 4]; 4],
+) -> [([f64; K], [f64; K]); 4] {
+    std::array::from_fn(|q| {
+        let [w, f, c, _] = rec[q];
+        term.pair(i, j[q], w as f64, f as f64, c as f64)
+    })
 }
 
 /// The half-pair layout of the fluid–fluid pairs (from the candidate rebuild) and the sums of

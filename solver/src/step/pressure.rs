@@ -8,7 +8,7 @@
 
 use crate::blocks;
 use crate::fluid::{Predicted, WallParticles};
-use crate::neighbours::{at, Fused, HalfSums, List, PairTerm};
+use crate::neighbours::{at, one_at_a_time, Fused, HalfSums, List, PairTerm};
 use crate::params::Parameters;
 use rayon::prelude::*;
 
@@ -152,10 +152,7 @@ impl PairTerm<4> for PressurePairs<'_> {
             // fluid arrays (`at`).
             return unsafe { pressure4_avx(self, own, j, rec) };
         }
-        std::array::from_fn(|q| {
-            let [w, f, c, _] = rec[q];
-            self.pair(own, j[q], w as f64, f as f64, c as f64)
-        })
+        one_at_a_time(self, own, j, rec)
     }
 }
 
@@ -211,16 +208,15 @@ unsafe fn pressure4_avx(
         let (a, b) = (_mm256_unpacklo_pd(w, div), _mm256_unpackhi_pd(w, div));
         let (c, d) = (_mm256_unpacklo_pd(cij, cpj), _mm256_unpackhi_pd(cij, cpj));
         let (e, g) = (_mm256_unpacklo_pd(cij, cpi), _mm256_unpackhi_pd(cij, cpi));
+        // the low 128-bit halves of two vectors (pairs 0, 1) or their high halves (pairs 2, 3)
         let v = |m: __m256d| std::mem::transmute::<__m256d, [f64; 4]>(m);
-        let per = |lo: __m256d, hi: __m256d, sel: i32| match sel {
-            0 => v(_mm256_permute2f128_pd(lo, hi, 0x20)),
-            _ => v(_mm256_permute2f128_pd(lo, hi, 0x31)),
-        };
+        let low = |x, y| v(_mm256_permute2f128_pd(x, y, 0x20));
+        let high = |x, y| v(_mm256_permute2f128_pd(x, y, 0x31));
         [
-            (per(a, c, 0), per(a, e, 0)),
-            (per(b, d, 0), per(b, g, 0)),
-            (per(a, c, 1), per(a, e, 1)),
-            (per(b, d, 1), per(b, g, 1)),
+            (low(a, c), low(a, e)),
+            (low(b, d), low(b, g)),
+            (high(a, c), high(a, e)),
+            (high(b, d), high(b, g)),
         ]
     }
 }
@@ -312,10 +308,7 @@ mod tests {
                     ]
                 }
             });
-            let one: [([f64; 4], [f64; 4]); 4] = std::array::from_fn(|q| {
-                let [w, f, c, _] = rec[q];
-                t.pair(&own, j[q], w as f64, f as f64, c as f64)
-            });
+            let one = one_at_a_time(&t, &own, j, &rec);
             assert_eq!(bits(&t.pair4::<false>(&own, j, &rec)), bits(&one));
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx") {
